@@ -1,0 +1,19 @@
+//! # slabsettle
+//!
+//! Allowable subgrade differential settlement for CRTS I slab track, from Zhai's vertical
+//! vehicle–track coupled dynamics with the self-weight of every track layer (the seed paper,
+//! `../shared/seed/000_21184bf07a3e6cef.txt`).
+//!
+//! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
+//! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
+//! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
+//!
+//! The library does no I/O; the `slabsettle` binary reads files and writes results.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod model;
+pub mod output;
+pub mod solver;
+
+pub use error::{ParamError, SimError};

@@ -1,0 +1,87 @@
+//! Discretisation and run-control parameters (not physics).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ParamError;
+use crate::model::{at_least, positive};
+
+/// Solver parameters. SI units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverParams {
+    /// Rail modes per fastener bay; NM = this × number of fasteners. Default 2 (384 modes on
+    /// the default track; physics reference §10 case 3: one mode per bay errs by ~1.2 %).
+    pub rail_modes_per_bay: usize,
+    /// Modes per track slab, including its 2 rigid modes (NS of eq. 3). Default 8.
+    pub slab_modes: usize,
+    /// Modes per concrete base section, including its 2 rigid modes (NB of eq. 4). Default 14.
+    pub base_modes: usize,
+    /// Gravity g (m/s²). Default 9.81.
+    pub gravity_m_s2: f64,
+    /// Automatic time step = this × stability limit 2/ω_max. Default 0.8 (keeps ω_max Δt ≤ 1.6,
+    /// inside the damped limit 1.64 of ξ = 0.1, physics reference §4).
+    pub dt_safety_factor: f64,
+    /// Upper bound of the automatic time step (s). Default 1e-4.
+    pub max_dt_s: f64,
+    /// Car-body centre position at t = 0 (m). Default 25.
+    pub car_start_m: f64,
+    /// The run ends when the rear wheel is this far past the end of the trough (m). Default 12.
+    pub run_out_m: f64,
+    /// Rear-wheel position at which a run without a localised trough ends (m). Default 85.
+    pub end_rear_wheel_without_trough_m: f64,
+    /// The leading wheel must stay at least this far from the rail end (m). Default 3.
+    pub rail_end_clearance_m: f64,
+    /// Maxima are taken after this time (s), skipping the start-up transient. Default 0.05.
+    pub settle_time_s: f64,
+    /// Static equilibrium: convergence tolerance on the residual force (N). Default 1e-3.
+    pub static_tolerance_n: f64,
+    /// Static equilibrium: maximum Newton iterations. Default 60.
+    pub static_max_iterations: usize,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        Self {
+            rail_modes_per_bay: 2,
+            slab_modes: 8,
+            base_modes: 14,
+            gravity_m_s2: 9.81,
+            dt_safety_factor: 0.8,
+            max_dt_s: 1e-4,
+            car_start_m: 25.0,
+            run_out_m: 12.0,
+            end_rear_wheel_without_trough_m: 85.0,
+            rail_end_clearance_m: 3.0,
+            settle_time_s: 0.05,
+            static_tolerance_n: 1e-3,
+            static_max_iterations: 60,
+        }
+    }
+}
+
+impl SolverParams {
+    /// Reject impossible values, naming the field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        at_least("solver.rail_modes_per_bay", self.rail_modes_per_bay, 1)?;
+        at_least("solver.slab_modes", self.slab_modes, 2)?;
+        at_least("solver.base_modes", self.base_modes, 2)?;
+        if self.slab_modes > 30 || self.base_modes > 30 {
+            return Err(ParamError::new("solver.slab_modes/base_modes", "at most 30 modes per slab or base section are supported"));
+        }
+        positive("solver.gravity_m_s2", self.gravity_m_s2)?;
+        positive("solver.dt_safety_factor", self.dt_safety_factor)?;
+        if self.dt_safety_factor >= 1.0 {
+            return Err(ParamError::new("solver.dt_safety_factor", format!("must be below 1, got {}", self.dt_safety_factor)));
+        }
+        positive("solver.max_dt_s", self.max_dt_s)?;
+        positive("solver.run_out_m", self.run_out_m)?;
+        positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
+        crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
+        positive("solver.static_tolerance_n", self.static_tolerance_n)?;
+        at_least("solver.static_max_iterations", self.static_max_iterations, 1)?;
+        if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
+            return Err(ParamError::new("solver.car_start_m", "must be finite"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,421 @@
+//! The simulation driver: static equilibrium without and with the train, then the dynamic run
+//! with Zhai's integrator, collecting the maxima the design criteria need. Observers see every
+//! step (recorders, progress, early stop) through a generic parameter — no dynamic dispatch in
+//! the time-step loop.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use super::integrator::{SecondOrderSystem, Zhai, ZhaiParams};
+use super::stability::{dt_limit_s, omega_max};
+use super::statics::{solve_static, StaticSolution};
+use super::system::{Config, Model, System};
+use crate::error::{ParamError, SimError};
+use crate::model::Settlement;
+
+/// One simulation case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Train speed (m/s), > 0.
+    pub speed_m_s: f64,
+    /// Subgrade settlement.
+    pub settlement: Settlement,
+    /// Track layers carry their self-weight (default true; false = seed Fig. 1a model).
+    pub self_weight: bool,
+    /// Rigid track: rail fixed, settlement applied directly as the rail surface profile.
+    pub rigid_track: bool,
+    /// Time step (s); `None` chooses `solver.dt_safety_factor` × the stability limit, capped at
+    /// `solver.max_dt_s`.
+    pub dt_s: Option<f64>,
+}
+
+impl Scenario {
+    /// A flexible-track scenario with self-weight and an automatic time step.
+    pub fn new(speed_m_s: f64, settlement: Settlement) -> Self {
+        Self { speed_m_s, settlement, self_weight: true, rigid_track: false, dt_s: None }
+    }
+}
+
+/// Running maxima of one dynamic run (SI units; track values `None` on rigid track).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Maxima {
+    /// max |car body vertical acceleration| at the centre (m/s²).
+    pub car_accel_centre_m_s2: f64,
+    /// max |car body vertical acceleration| above either bogie centre (m/s²).
+    pub car_accel_bogie_m_s2: f64,
+    /// Largest wheel–rail force over all wheels (N).
+    pub wheel_force_max_n: f64,
+    /// Smallest wheel–rail force over all wheels (N).
+    pub wheel_force_min_n: f64,
+    /// Largest fastener compression (N).
+    pub fastener_compression_max_n: f64,
+    /// Largest fastener tension, as a positive magnitude (N).
+    pub fastener_tension_max_n: f64,
+    /// Largest CA mortar pressure (Pa).
+    pub ca_pressure_max_pa: f64,
+    /// Largest gap between base and settled subgrade (m).
+    pub base_gap_max_m: f64,
+}
+
+impl Maxima {
+    fn empty() -> Self {
+        Self {
+            car_accel_centre_m_s2: 0.0,
+            car_accel_bogie_m_s2: 0.0,
+            wheel_force_max_n: f64::NEG_INFINITY,
+            wheel_force_min_n: f64::INFINITY,
+            fastener_compression_max_n: 0.0,
+            fastener_tension_max_n: 0.0,
+            ca_pressure_max_pa: 0.0,
+            base_gap_max_m: 0.0,
+        }
+    }
+
+    /// Wheel load reduction rate PD = (P0 − P_min)/P0.
+    pub fn wheel_load_reduction(&self, p0_n: f64) -> f64 {
+        (p0_n - self.wheel_force_min_n) / p0_n
+    }
+}
+
+/// Track-only quantities of a static state (fastener, CA and base–subgrade maxima).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackMaxima {
+    /// Largest fastener compression (N).
+    pub fastener_compression_max_n: f64,
+    /// Largest fastener tension, positive (N).
+    pub fastener_tension_max_n: f64,
+    /// Largest CA mortar pressure (Pa).
+    pub ca_pressure_max_pa: f64,
+    /// Largest base–subgrade gap (m).
+    pub base_gap_max_m: f64,
+}
+
+fn track_maxima(sys: &System) -> TrackMaxima {
+    let m = sys.model;
+    let mut t = TrackMaxima { fastener_compression_max_n: 0.0, fastener_tension_max_n: 0.0, ca_pressure_max_pa: 0.0, base_gap_max_m: 0.0 };
+    for &f in &sys.f_f {
+        t.fastener_compression_max_n = t.fastener_compression_max_n.max(f);
+        t.fastener_tension_max_n = t.fastener_tension_max_n.max(-f);
+    }
+    let fmax = sys.f_ca.iter().cloned().fold(0.0, f64::max);
+    t.ca_pressure_max_pa = fmax / m.ca_area_m2;
+    for j in 0..sys.f_sg.len() {
+        t.base_gap_max_m = t.base_gap_max_m.max(sys.z_set_sg[j] - sys.zb_sg[j]);
+    }
+    t
+}
+
+/// The track at rest on the settled subgrade without the train (the seed's "without train
+/// loading"), SI units; compression positive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticTrack {
+    /// Fastener positions (m).
+    pub fastener_x_m: Vec<f64>,
+    /// Rail displacement at the fasteners (m).
+    pub rail_disp_m: Vec<f64>,
+    /// Slab displacement under the fasteners (m).
+    pub slab_disp_m: Vec<f64>,
+    /// Fastener forces (N).
+    pub fastener_force_n: Vec<f64>,
+    /// CA spring positions (m).
+    pub ca_x_m: Vec<f64>,
+    /// CA spring forces (N).
+    pub ca_force_n: Vec<f64>,
+    /// CA pressure (Pa).
+    pub ca_pressure_pa: Vec<f64>,
+    /// Slab displacement at the CA springs (m).
+    pub ca_slab_disp_m: Vec<f64>,
+    /// Base displacement at the CA springs (m).
+    pub ca_base_disp_m: Vec<f64>,
+    /// Subgrade spring positions (m).
+    pub sg_x_m: Vec<f64>,
+    /// Subgrade spring forces (N).
+    pub sg_force_n: Vec<f64>,
+    /// Settlement at the springs (m).
+    pub sg_settlement_m: Vec<f64>,
+    /// Base displacement at the springs (m).
+    pub sg_base_disp_m: Vec<f64>,
+    /// Gap base–subgrade, max(0, settlement − base displacement) (m).
+    pub sg_gap_m: Vec<f64>,
+    /// Maxima of the above.
+    pub maxima: TrackMaxima,
+    /// Static residual (N).
+    pub residual_n: f64,
+    /// Sum of the subgrade reactions (N).
+    pub subgrade_reaction_sum_n: f64,
+}
+
+impl StaticTrack {
+    fn from_system(sys: &System, sol: &StaticSolution) -> Self {
+        let l = &sys.model.layout;
+        let area = sys.model.ca_area_m2;
+        Self {
+            fastener_x_m: l.fastener_x_m.clone(),
+            rail_disp_m: sys.zr_f.clone(),
+            slab_disp_m: sys.zs_f.clone(),
+            fastener_force_n: sys.f_f.clone(),
+            ca_x_m: l.ca_x_m.clone(),
+            ca_force_n: sys.f_ca.clone(),
+            ca_pressure_pa: sys.f_ca.iter().map(|f| f / area).collect(),
+            ca_slab_disp_m: sys.zs_ca.clone(),
+            ca_base_disp_m: sys.zb_ca.clone(),
+            sg_x_m: l.sg_x_m.clone(),
+            sg_force_n: sys.f_sg.clone(),
+            sg_settlement_m: sys.z_set_sg.clone(),
+            sg_base_disp_m: sys.zb_sg.clone(),
+            sg_gap_m: sys.z_set_sg.iter().zip(&sys.zb_sg).map(|(z, b)| (z - b).max(0.0)).collect(),
+            maxima: track_maxima(sys),
+            residual_n: sol.residual_n,
+            subgrade_reaction_sum_n: sys.f_sg.iter().sum(),
+        }
+    }
+}
+
+/// What an observer sees after each time step.
+#[derive(Debug)]
+pub struct StepView<'a, 'm> {
+    /// Time (s).
+    pub t_s: f64,
+    /// Car-body centre position (m).
+    pub car_x_m: f64,
+    /// Car body vertical acceleration at the centre (m/s²).
+    pub car_accel_centre_m_s2: f64,
+    /// Car body vertical acceleration above the front and rear bogie centres (m/s²).
+    pub car_accel_bogie_m_s2: [f64; 2],
+    /// The system with this step's forces in its scratch buffers.
+    pub system: &'a System<'m>,
+    /// Generalised displacements.
+    pub x: &'a [f64],
+    /// Maxima so far (only steps after the settle time count).
+    pub maxima: &'a Maxima,
+    /// Whether this step counts for the maxima (t ≥ settle time).
+    pub counted: bool,
+}
+
+/// Watches a run step by step; returning `Break` stops the run early (e.g. a limit is already
+/// exceeded).
+pub trait Observer {
+    /// Called after every step.
+    fn on_step(&mut self, step: &StepView<'_, '_>) -> ControlFlow<()>;
+}
+
+/// The observer that does nothing.
+impl Observer for () {
+    #[inline]
+    fn on_step(&mut self, _step: &StepView<'_, '_>) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// Everything a run produces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Maxima during the passage (after the settle time).
+    pub maxima: Maxima,
+    /// The track at rest without the train (`None` on rigid track).
+    pub static_track: Option<StaticTrack>,
+    /// Residual of the static state with the train (N).
+    pub static_residual_n: f64,
+    /// Newton iterations of the two static solves.
+    pub static_iterations: [usize; 2],
+    /// Nominal static wheel load P0 (N).
+    pub static_wheel_load_n: f64,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Stability limit 2/ω_max (s).
+    pub dt_limit_s: f64,
+    /// ω_max (rad/s).
+    pub omega_max_rad_s: f64,
+    /// Steps computed.
+    pub steps: u64,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// The observer stopped the run before its end.
+    pub stopped_early: bool,
+    /// Wall-clock time of the run (s).
+    pub run_time_s: f64,
+    /// Car-body centre at the start and at the planned end (m).
+    pub car_path_m: (f64, f64),
+}
+
+fn config_for(sc: &Scenario, vehicle: bool) -> Config {
+    Config { flexible_track: !sc.rigid_track, vehicle, self_weight: sc.self_weight }
+}
+
+/// Planned car-body path (start, end) in m, validated against the model extent.
+pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> {
+    let s = &model.solver;
+    let offs = model.vehicle.wheel_offsets_m();
+    let (front, rear) = (offs[0], offs[3]);
+    let l = model.layout.rail_length_m;
+    let start = s.car_start_m;
+    let end = match sc.settlement.extent_m() {
+        Some((a, b)) => {
+            if a < 0.0 || b > l {
+                return Err(ParamError::new(
+                    "settlement",
+                    format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
+                ));
+            }
+            b + s.run_out_m - rear
+        }
+        None => s.end_rear_wheel_without_trough_m - rear,
+    };
+    if start + rear < s.rail_end_clearance_m {
+        return Err(ParamError::new(
+            "solver.car_start_m",
+            format!("the rear wheel would start at {:.3} m, closer than {} m to the rail end", start + rear, s.rail_end_clearance_m),
+        ));
+    }
+    if end <= start {
+        return Err(ParamError::new("settlement", format!("the run would end (car centre {end:.3} m) before it starts ({start:.3} m)")));
+    }
+    if end + front > l - s.rail_end_clearance_m {
+        let need = end + front + s.rail_end_clearance_m;
+        return Err(ParamError::new(
+            "settlement",
+            format!(
+                "the run must continue until the rear wheel is {} m past the trough, which puts the leading \
+                 wheel at {:.3} m, beyond the modelled rail ({l:.3} m less {} m clearance); move the trough or \
+                 lengthen the model (track.layout.base_sections; about {:.1} m of rail is needed)",
+                s.run_out_m,
+                end + front,
+                s.rail_end_clearance_m,
+                need
+            ),
+        ));
+    }
+    Ok((start, end))
+}
+
+impl Model {
+    /// ω_max (rad/s) of the linearised system of a configuration (vehicle at its start).
+    pub fn omega_max_rad_s(&self, flexible_track: bool) -> f64 {
+        let cfg = Config { flexible_track, vehicle: true, self_weight: true };
+        let mut sys = System::new(self, cfg, 1.0, self.solver.car_start_m, Settlement::None);
+        let x = vec![0.0; sys.dofs.n];
+        let mut a = vec![0.0; sys.dofs.n];
+        sys.accelerations(0.0, &x, &x.clone(), &mut a);
+        omega_max(&sys)
+    }
+}
+
+/// Run one scenario. `omega_max_rad_s` is the model's highest frequency for the scenario's
+/// track type (from [`Model::omega_max_rad_s`]; pass `None` to compute it here).
+pub fn simulate<O: Observer>(
+    model: &Model,
+    sc: &Scenario,
+    omega_max_rad_s: Option<f64>,
+    observer: &mut O,
+) -> Result<RunResult, SimError> {
+    let clock = Instant::now();
+    if !(sc.speed_m_s.is_finite() && sc.speed_m_s > 0.0) {
+        return Err(ParamError::new("speed", format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s)).into());
+    }
+    sc.settlement.validate()?;
+    let (x_start, x_end) = car_path(model, sc)?;
+    let omega = omega_max_rad_s.unwrap_or_else(|| model.omega_max_rad_s(!sc.rigid_track));
+    let limit = dt_limit_s(omega);
+    let dt = match sc.dt_s {
+        Some(dt) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(ParamError::new("dt", format!("must be a finite time step > 0 s, got {dt}")).into());
+            }
+            if dt >= limit {
+                return Err(SimError::TimeStepTooLarge { dt_s: dt, limit_s: limit, omega_max_rad_s: omega });
+            }
+            dt
+        }
+        None => (model.solver.dt_safety_factor * limit).min(model.solver.max_dt_s),
+    };
+
+    // 1. The track alone at rest on the settled subgrade.
+    let static_track = if sc.rigid_track {
+        None
+    } else {
+        let mut sys = System::new(model, config_for(sc, false), sc.speed_m_s, x_start, sc.settlement.clone());
+        let n0 = sys.dofs.n;
+        let sol = solve_static(&mut sys, 0.0, vec![0.0; n0])?;
+        Some((StaticTrack::from_system(&sys, &sol), sol))
+    };
+    // 2. The same with the vehicle standing at its start position: the initial state.
+    let mut sys = System::new(model, config_for(sc, true), sc.speed_m_s, x_start, sc.settlement.clone());
+    let mut x0 = vec![0.0; sys.dofs.n];
+    if let Some((_, sol)) = &static_track {
+        x0[..sol.x.len()].copy_from_slice(&sol.x);
+    }
+    let sol = solve_static(&mut sys, 0.0, x0)?;
+    let static_iterations = [static_track.as_ref().map_or(0, |(_, s)| s.iterations), sol.iterations];
+
+    // 3. The dynamic run.
+    let duration = (x_end - x_start) / sc.speed_m_s;
+    let n_steps = (duration / dt).ceil() as u64;
+    let n = sys.dofs.n;
+    let mut zhai = Zhai::new(&mut sys, ZhaiParams::default(), dt, 0.0, sol.x.clone(), vec![0.0; n]);
+    let o = sys.dofs.vehicle;
+    let lc = model.vehicle.half_bogie_spacing_m;
+    let settle = model.solver.settle_time_s;
+    let mut mx = Maxima::empty();
+    let mut stopped = false;
+    let flexible = !sc.rigid_track;
+    for _ in 0..n_steps {
+        zhai.step(&mut sys);
+        let t = zhai.t;
+        let ac = zhai.a[o];
+        let ab = zhai.a[o + 1];
+        let af = ac + lc * ab;
+        let ar = ac - lc * ab;
+        let counted = t >= settle;
+        let pmax = sys.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if !(pmax.is_finite() && pmax < 1e8 && ac.is_finite()) {
+            return Err(SimError::Unstable {
+                time_s: t,
+                what: format!("wheel-rail force {pmax:.3e} N, car body acceleration {ac:.3e} m/s²; reduce --dt"),
+            });
+        }
+        if counted {
+            mx.car_accel_centre_m_s2 = mx.car_accel_centre_m_s2.max(ac.abs());
+            mx.car_accel_bogie_m_s2 = mx.car_accel_bogie_m_s2.max(af.abs()).max(ar.abs());
+            for &p in &sys.p {
+                mx.wheel_force_max_n = mx.wheel_force_max_n.max(p);
+                mx.wheel_force_min_n = mx.wheel_force_min_n.min(p);
+            }
+            if flexible {
+                let tm = track_maxima(&sys);
+                mx.fastener_compression_max_n = mx.fastener_compression_max_n.max(tm.fastener_compression_max_n);
+                mx.fastener_tension_max_n = mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
+                mx.ca_pressure_max_pa = mx.ca_pressure_max_pa.max(tm.ca_pressure_max_pa);
+                mx.base_gap_max_m = mx.base_gap_max_m.max(tm.base_gap_max_m);
+            }
+        }
+        let view = StepView {
+            t_s: t,
+            car_x_m: sys.car_position_m(t),
+            car_accel_centre_m_s2: ac,
+            car_accel_bogie_m_s2: [af, ar],
+            system: &sys,
+            x: &zhai.x,
+            maxima: &mx,
+            counted,
+        };
+        if observer.on_step(&view).is_break() {
+            stopped = true;
+            break;
+        }
+    }
+    Ok(RunResult {
+        maxima: mx,
+        static_iterations,
+        static_residual_n: sol.residual_n,
+        static_track: static_track.map(|(t, _)| t),
+        static_wheel_load_n: model.static_wheel_load_n(),
+        dt_s: dt,
+        dt_limit_s: limit,
+        omega_max_rad_s: omega,
+        steps: zhai.steps,
+        duration_s: zhai.t,
+        stopped_early: stopped,
+        run_time_s: clock.elapsed().as_secs_f64(),
+        car_path_m: (x_start, x_end),
+    })
+}
