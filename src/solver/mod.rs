@@ -9,6 +9,7 @@ pub mod integrator;
 pub mod linalg;
 pub mod modes;
 pub mod railfft;
+pub mod recorder;
 pub mod run;
 pub mod stability;
 pub mod statics;

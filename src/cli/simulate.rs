@@ -1,0 +1,230 @@
+//! `slabsettle simulate`: one passage, with summary, time series and static profiles.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use slabsettle::model::{CosineTrough, Settlement};
+use slabsettle::output::{kmh_to_m_s, kn, mm, mpa, Summary};
+use slabsettle::solver::recorder::TimeSeriesRecorder;
+use slabsettle::solver::{simulate, Scenario};
+use slabsettle::ParamError;
+
+use super::io::{csv_bytes, write_atomic};
+use super::ModelArgs;
+
+/// Arguments of `simulate`.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// Train speed (km/h).
+    #[arg(long, default_value_t = 300.0, value_name = "KMH")]
+    pub speed: f64,
+    /// Settlement wavelength λ = trough length (m).
+    #[arg(long, default_value_t = 20.0, value_name = "M")]
+    pub wavelength: f64,
+    /// Settlement amplitude A = maximum depth (mm); omitted or 0 = no settlement.
+    #[arg(long, value_name = "MM")]
+    pub amplitude: Option<f64>,
+    /// Trough position 1..8 across the settlement base section (1 = trough starts at the
+    /// section start, 8 = at its end). Default 1.
+    #[arg(long, value_name = "1..8", conflicts_with = "x0")]
+    pub position: Option<u32>,
+    /// Trough start x0 along the model (m), instead of --position.
+    #[arg(long, value_name = "M")]
+    pub x0: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "reports/simulate", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Leave out the self-weight of the track layers (the conventional model, seed Fig. 1a).
+    #[arg(long)]
+    pub no_self_weight: bool,
+    /// Rigid track: rail fixed, settlement applied directly as the rail surface profile.
+    #[arg(long)]
+    pub rigid_track: bool,
+    /// Time step (s); default: 0.8 × the stability limit, at most solver.max_dt_s.
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
+    /// Keep one time step in N in timeseries.csv.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub record_every: u64,
+    #[command(flatten)]
+    pub files: ModelArgs,
+}
+
+#[derive(Serialize)]
+struct SeriesRow {
+    t_s: f64,
+    car_x_m: f64,
+    car_accel_centre_m_s2: f64,
+    car_accel_front_bogie_m_s2: f64,
+    car_accel_rear_bogie_m_s2: f64,
+    wheel1_force_kn: f64,
+    wheel2_force_kn: f64,
+    wheel3_force_kn: f64,
+    wheel4_force_kn: f64,
+    car_disp_mm: f64,
+    rail_disp_wheel1_mm: f64,
+    fastener_compression_max_kn: f64,
+    fastener_tension_max_kn: f64,
+}
+
+#[derive(Serialize)]
+struct FastenerRow {
+    x_m: f64,
+    rail_disp_mm: f64,
+    slab_disp_mm: f64,
+    fastener_force_kn: f64,
+}
+
+#[derive(Serialize)]
+struct SupportRow {
+    kind: &'static str,
+    x_m: f64,
+    force_kn: f64,
+    ca_pressure_mpa: Option<f64>,
+    settlement_mm: Option<f64>,
+    upper_disp_mm: f64,
+    base_disp_mm: f64,
+    gap_mm: f64,
+}
+
+fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ParamError::new(name, format!("must be a finite number, got {v}")))
+    }
+}
+
+/// Run `simulate`.
+pub fn run(a: SimulateArgs) -> Result<ExitCode> {
+    let model = a.files.model()?;
+    let speed = finite("--speed", a.speed)?;
+    if speed <= 0.0 {
+        return Err(ParamError::new("--speed", format!("must be > 0 km/h, got {speed}")).into());
+    }
+    let amp_mm = finite("--amplitude", a.amplitude.unwrap_or(0.0))?;
+    if amp_mm < 0.0 {
+        return Err(ParamError::new("--amplitude", format!("must be >= 0 mm (depth, positive downward), got {amp_mm}")).into());
+    }
+    let wavelength = finite("--wavelength", a.wavelength)?;
+    if wavelength <= 0.0 {
+        return Err(ParamError::new("--wavelength", format!("must be > 0 m, got {wavelength}")).into());
+    }
+    let settlement = if amp_mm == 0.0 {
+        Settlement::None
+    } else {
+        let start = match a.x0 {
+            Some(x0) => finite("--x0", x0)?,
+            None => model.layout.trough_start_for_position(a.position.unwrap_or(1)).map_err(|e| ParamError::new("--position", e.message))?,
+        };
+        Settlement::Cosine(CosineTrough { start_m: start, wavelength_m: wavelength, amplitude_m: amp_mm / 1e3 })
+    };
+    if let Some(dt) = a.dt {
+        finite("--dt", dt)?;
+    }
+    let sc = Scenario {
+        speed_m_s: kmh_to_m_s(speed),
+        settlement,
+        self_weight: !a.no_self_weight,
+        rigid_track: a.rigid_track,
+        dt_s: a.dt,
+    };
+    let mut rec = TimeSeriesRecorder::new(a.record_every);
+    let r = simulate(&model, &sc, None, &mut rec)?;
+    let summary = Summary::new(&model, &sc, &r);
+
+    let out = &a.out;
+    write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    let rows = rec.samples.iter().map(|s| SeriesRow {
+        t_s: s.t_s,
+        car_x_m: s.car_x_m,
+        car_accel_centre_m_s2: s.car_accel_centre_m_s2,
+        car_accel_front_bogie_m_s2: s.car_accel_front_m_s2,
+        car_accel_rear_bogie_m_s2: s.car_accel_rear_m_s2,
+        wheel1_force_kn: kn(s.wheel_force_n[0]),
+        wheel2_force_kn: kn(s.wheel_force_n[1]),
+        wheel3_force_kn: kn(s.wheel_force_n[2]),
+        wheel4_force_kn: kn(s.wheel_force_n[3]),
+        car_disp_mm: mm(s.car_disp_m),
+        rail_disp_wheel1_mm: mm(s.rail_disp_wheel1_m),
+        fastener_compression_max_kn: kn(s.fastener_compression_n),
+        fastener_tension_max_kn: kn(s.fastener_tension_n),
+    });
+    write_atomic(&out.join("timeseries.csv"), &csv_bytes(rows)?)?;
+    if let Some(st) = &r.static_track {
+        let rows = (0..st.fastener_x_m.len()).map(|i| FastenerRow {
+            x_m: st.fastener_x_m[i],
+            rail_disp_mm: mm(st.rail_disp_m[i]),
+            slab_disp_mm: mm(st.slab_disp_m[i]),
+            fastener_force_kn: kn(st.fastener_force_n[i]),
+        });
+        write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(rows)?)?;
+        let ca = (0..st.ca_x_m.len()).map(|i| SupportRow {
+            kind: "ca_mortar",
+            x_m: st.ca_x_m[i],
+            force_kn: kn(st.ca_force_n[i]),
+            ca_pressure_mpa: Some(mpa(st.ca_pressure_pa[i])),
+            settlement_mm: None,
+            upper_disp_mm: mm(st.ca_slab_disp_m[i]),
+            base_disp_mm: mm(st.ca_base_disp_m[i]),
+            gap_mm: mm((st.ca_base_disp_m[i] - st.ca_slab_disp_m[i]).max(0.0)),
+        });
+        let sg = (0..st.sg_x_m.len()).map(|i| SupportRow {
+            kind: "subgrade",
+            x_m: st.sg_x_m[i],
+            force_kn: kn(st.sg_force_n[i]),
+            ca_pressure_mpa: None,
+            settlement_mm: Some(mm(st.sg_settlement_m[i])),
+            upper_disp_mm: mm(st.sg_base_disp_m[i]),
+            base_disp_mm: mm(st.sg_base_disp_m[i]),
+            gap_mm: mm(st.sg_gap_m[i]),
+        });
+        write_atomic(&out.join("static_supports.csv"), &csv_bytes(ca.chain(sg))?)?;
+    }
+    print_summary(&summary);
+    println!("\nwrote {}", out.display());
+    std::io::Write::flush(&mut std::io::stdout()).context("stdout")?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_summary(s: &Summary) {
+    let opt = |v: Option<f64>, prec: usize| v.map_or("n/a (rigid track)".to_string(), |x| format!("{x:.prec$}"));
+    let settle = match (s.wavelength_m, s.amplitude_mm, s.trough_start_m) {
+        (Some(l), Some(a), Some(x0)) => format!("cosine trough λ = {l} m, A = {a} mm, x0 = {x0:.3} m"),
+        _ => "none".to_string(),
+    };
+    println!("slabsettle simulate — {} km/h, settlement: {settle}", s.speed_km_h);
+    println!(
+        "model: {}{}; dt = {:.3e} s (limit {:.3e} s), {} steps, modes rail/slab/base = {}/{}/{}",
+        if s.rigid_track { "rigid track" } else { "flexible CRTS I track" },
+        if s.self_weight { ", with self-weight" } else { ", without self-weight" },
+        s.dt_s,
+        s.dt_limit_s,
+        s.steps,
+        s.rail_modes,
+        s.slab_modes,
+        s.base_modes
+    );
+    println!();
+    println!("{:<52} {:>14}", "quantity", "value");
+    println!("{:-<52} {:->14}", "", "");
+    let row = |name: &str, v: String| println!("{name:<52} {v:>14}");
+    row("car body accel, centre, max |a| (m/s²)", format!("{:.4}", s.car_body_accel_centre_max_m_s2));
+    row("car body accel, above bogies, max |a| (m/s²)", format!("{:.4}", s.car_body_accel_bogie_max_m_s2));
+    row("wheel load reduction rate PD (-)", format!("{:.4}", s.wheel_load_reduction_max));
+    row("wheel-rail force, max (kN)", format!("{:.3}", s.wheel_force_max_kn));
+    row("wheel-rail force, min (kN)", format!("{:.3}", s.wheel_force_min_kn));
+    row("fastener compression, no train, max (kN)", opt(s.fastener_compression_max_static_kn, 3));
+    row("fastener tension, no train, max (kN)", opt(s.fastener_tension_max_static_kn, 3));
+    row("CA mortar pressure, no train, max (MPa)", opt(s.ca_pressure_max_static_mpa, 4));
+    row("base-subgrade gap, no train, max (mm)", opt(s.base_gap_max_static_mm, 3));
+    row("fastener compression, passage, max (kN)", opt(s.fastener_compression_max_kn, 3));
+    row("fastener tension, passage, max (kN)", opt(s.fastener_tension_max_kn, 3));
+    row("CA mortar pressure, passage, max (MPa)", opt(s.ca_pressure_max_mpa, 4));
+    row("base-subgrade gap, passage, max (mm)", opt(s.base_gap_max_mm, 3));
+    row("static residual, with train (N)", format!("{:.2e}", s.static_residual_n));
+    row("run time (s)", format!("{:.3}", s.run_time_s));
+}
