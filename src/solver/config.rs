@@ -35,7 +35,7 @@ pub struct SolverParams {
     pub settle_time_s: f64,
     /// Static equilibrium: convergence tolerance on the residual force (N). Default 1e-3.
     pub static_tolerance_n: f64,
-    /// Static equilibrium: maximum Newton iterations. Default 60.
+    /// Static equilibrium: maximum Newton iterations. Default 100.
     pub static_max_iterations: usize,
 }
 
@@ -54,7 +54,7 @@ impl Default for SolverParams {
             rail_end_clearance_m: 3.0,
             settle_time_s: 0.05,
             static_tolerance_n: 1e-3,
-            static_max_iterations: 60,
+            static_max_iterations: 100,
         }
     }
 }

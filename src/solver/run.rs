@@ -20,7 +20,10 @@ pub struct Scenario {
     pub speed_m_s: f64,
     /// Subgrade settlement.
     pub settlement: Settlement,
-    /// Track layers carry their self-weight (default true; false = seed Fig. 1a model).
+    /// Track layers carry their self-weight (default true). False gives the conventional model
+    /// of seed Fig. 1a: no track self-weight and, as in VICT, linear CA mortar and subgrade
+    /// springs, except that in the settled zone the subgrade acts only once the base reaches
+    /// the settled surface (so the track settles only when the train arrives).
     pub self_weight: bool,
     /// Rigid track: rail fixed, settlement applied directly as the rail surface profile.
     pub rigid_track: bool,

@@ -5,8 +5,8 @@
 //! The problem is nonlinear (one-sided CA mortar and subgrade springs, Hertz contact). It is
 //! solved by a semi-smooth Newton method: at each iterate the tangent stiffness is assembled
 //! with the springs that are in compression, the Hertz springs linearised, and the linear step
-//! solved with a dense Cholesky factorisation. With a fixed active set the problem is linear,
-//! so the iteration ends when the active set stops changing and the residual is below the
+//! solved with a dense Cholesky factorisation. With a fixed active set the problem is linear;
+//! the iteration ends when the residual of the true (one-sided) forces is below the
 //! tolerance.
 
 use nalgebra::{DMatrix, DVector};
@@ -82,6 +82,88 @@ pub fn residual_n(sys: &System, f: &[f64]) -> f64 {
     r
 }
 
+/// Relative stiffness given to slack one-sided springs in the Newton tangent only (never in
+/// the forces), so that a body resting on no compressed spring — an unloaded base without
+/// self-weight — does not make the tangent singular. The residual is always evaluated with
+/// the true forces, so the converged state does not depend on it.
+const INACTIVE: f64 = 1e-8;
+
+/// Potential energy Π(x) of the static problem (J): strain energy of beams, fasteners,
+/// one-sided supports (½ k max(0, Δ)²), suspensions and Hertz contacts
+/// ((2/5) δ^{5/2} / G^{3/2}), minus the work of gravity. Its negative gradient is the force
+/// vector [`forces`] computes; `scratch` is overwritten.
+pub(crate) fn potential_energy(sys: &mut System, t: f64, x: &[f64], scratch: &mut [f64]) -> f64 {
+    let v = vec![0.0; x.len()];
+    sys.accelerations(t, x, &v, scratch);
+    let m = sys.model;
+    let d = sys.dofs;
+    let g = m.solver.gravity_m_s2;
+    let sw = if sys.config.self_weight { 1.0 } else { 0.0 };
+    let mut e = 0.0;
+    if sys.config.flexible_track {
+        let l = &m.layout;
+        for k in 0..m.nm {
+            e += 0.5 * m.rail_omega2[k] * x[k] * x[k] - sw * m.rail_grav[k] * x[k];
+        }
+        let gs = m.slab.gravity_load(0, g);
+        for s in 0..l.n_slabs {
+            let o = d.slab + s * m.ns;
+            for k in 0..m.ns {
+                e += 0.5 * m.slab_omega2[k] * x[o + k] * x[o + k];
+            }
+            e -= sw * gs * x[o];
+        }
+        let gb = m.base.gravity_load(0, g);
+        for b in 0..l.n_bases {
+            let o = d.base + b * m.nb;
+            for k in 0..m.nb {
+                e += 0.5 * m.base_omega2[k] * x[o + k] * x[o + k];
+            }
+            e -= sw * gb * x[o];
+        }
+        for i in 0..sys.f_f.len() {
+            let dl = sys.zr_f[i] - sys.zs_f[i];
+            e += 0.5 * m.kp * dl * dl;
+        }
+        for c in 0..sys.f_ca.len() {
+            let dl = sys.zs_ca[c] - sys.zb_ca[c];
+            let dl = if sys.ca_one_sided { dl.max(0.0) } else { dl };
+            e += 0.5 * m.kca * dl * dl;
+        }
+        for j in 0..sys.f_sg.len() {
+            let dl = sys.zb_sg[j] - sys.z_set_sg[j];
+            let dl = if sys.sg_one_sided[j] { dl.max(0.0) } else { dl };
+            e += 0.5 * m.ksg * dl * dl;
+        }
+    }
+    if sys.config.vehicle {
+        let vp = &m.vehicle;
+        let o = d.vehicle;
+        let xv = &x[o..o + VEHICLE_DOFS];
+        let (lc, lt) = (vp.half_bogie_spacing_m, vp.half_wheelbase_m);
+        for (i, s) in [lc, -lc].into_iter().enumerate() {
+            let dl = xv[0] + s * xv[1] - xv[2 + 2 * i];
+            e += 0.5 * vp.secondary_stiffness_n_per_m * dl * dl;
+            for (jj, r) in [lt, -lt].into_iter().enumerate() {
+                let dp = xv[2 + 2 * i] + r * xv[3 + 2 * i] - xv[6 + 2 * i + jj];
+                e += 0.5 * vp.primary_stiffness_n_per_m * dp * dp;
+            }
+        }
+        e -= g * (vp.car_body_mass_kg * xv[0] + vp.bogie_mass_kg * (xv[2] + xv[4]) + vp.wheelset_mass_kg * (xv[6] + xv[7] + xv[8] + xv[9]));
+        let gh = m.hertz.g_m_per_n23;
+        for j in 0..4 {
+            let dl = sys.delta[j].max(0.0);
+            e += 0.4 * dl * dl * dl.sqrt() / (gh * gh.sqrt());
+        }
+    }
+    e
+}
+
+/// Springs within this distance (m) of the kink of their one-sided law count as active in
+/// the tangent: without self-weight most of the track rests exactly at Δ = 0, and round-off
+/// of ±1e-15 m would otherwise flip thousands of springs between iterations.
+const KINK_M: f64 = 1e-9;
+
 /// Add k a aᵀ for a sparse vector a given as (index, value) pairs.
 fn add_rank1(kmat: &mut DMatrix<f64>, k: f64, a: &[(usize, f64)]) {
     for &(i, ai) in a {
@@ -100,7 +182,7 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
     let mut k = DMatrix::<f64>::zeros(n, n);
     let is_active = |e: f64| match active {
         ActiveSet::All => true,
-        ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0),
+        ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0) || e > -KINK_M,
     };
     let mut a: Vec<(usize, f64)> = Vec::with_capacity(m.nm + 2 * m.nb.max(m.ns) + 2);
     if sys.config.flexible_track {
@@ -113,25 +195,23 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
         let nsgp = l.sg_local_m.len();
         let spb = l.slabs_per_base;
         for c in 0..sys.f_ca.len() {
-            if !is_active(sys.zs_ca[c] - sys.zb_ca[c]) {
-                continue;
-            }
+            let on = !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]);
+            let kc = if on { m.kca } else { INACTIVE * m.kca };
             let (s, cl) = (c / ncps, c % ncps);
             let b = s / spb;
             let r = (s % spb) * ncps + cl;
             a.clear();
             a.extend((0..ns).map(|kk| (d.slab + s * ns + kk, m.slab_ca[cl * ns + kk])));
             a.extend((0..nb).map(|kk| (d.base + b * nb + kk, -m.base_ca[r * nb + kk])));
-            add_rank1(&mut k, m.kca, &a);
+            add_rank1(&mut k, kc, &a);
         }
         for jg in 0..sys.f_sg.len() {
-            if !is_active(sys.zb_sg[jg] - sys.z_set_sg[jg]) {
-                continue;
-            }
+            let on = !sys.sg_one_sided[jg] || is_active(sys.zb_sg[jg] - sys.z_set_sg[jg]);
+            let ks = if on { m.ksg } else { INACTIVE * m.ksg };
             let (b, j) = (jg / nsgp, jg % nsgp);
             a.clear();
             a.extend((0..nb).map(|kk| (d.base + b * nb + kk, m.base_sg[j * nb + kk])));
-            add_rank1(&mut k, m.ksg, &a);
+            add_rank1(&mut k, ks, &a);
         }
     }
     if sys.config.vehicle {
@@ -228,17 +308,6 @@ impl super::system::Model {
     }
 }
 
-/// Signature of the active set, to detect when it stops changing.
-fn active_signature(sys: &System) -> Vec<bool> {
-    let mut s = Vec::with_capacity(sys.f_ca.len() + sys.f_sg.len() + 4);
-    s.extend((0..sys.f_ca.len()).map(|c| sys.zs_ca[c] - sys.zb_ca[c] > 0.0));
-    s.extend((0..sys.f_sg.len()).map(|j| sys.zb_sg[j] - sys.z_set_sg[j] > 0.0));
-    if sys.config.vehicle {
-        s.extend(sys.delta.iter().map(|&d| d > 0.0));
-    }
-    s
-}
-
 /// Solve F(x) = 0 at time `t` from the initial guess `x0`.
 pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolution, SimError> {
     let n = sys.dofs.n;
@@ -249,10 +318,11 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
     let mut f = vec![0.0; n];
     forces(sys, t, &x, &mass, &mut f);
     let mut res = residual_n(sys, &f);
-    let mut prev_sig: Option<Vec<bool>> = None;
     for it in 0..max_it {
-        let sig = active_signature(sys);
-        if res <= tol && prev_sig.as_ref() == Some(&sig) {
+        // The residual uses the true one-sided forces: a wrong active set in the last step
+        // leaves a residual of k·Δ at every spring it got wrong, so a small residual means
+        // an equilibrium.
+        if res <= tol {
             return Ok(StaticSolution { x, residual_n: res, iterations: it });
         }
         let kmat = tangent(sys, ActiveSet::Current { boundary: it == 0 });
@@ -267,18 +337,36 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
                     .into(),
             })?,
         };
-        for (xi, di) in x.iter_mut().zip(dx.iter()) {
-            *xi += di;
-        }
-        prev_sig = Some(sig);
+        // Damped Newton on the potential energy Π (convex: linear springs, max(0,Δ)² for the
+        // one-sided supports, δ^{5/2} for Hertz, F = −∇Π): the Newton direction descends Π
+        // because K is positive definite, and Armijo backtracking on Π rules out the
+        // active-set cycling of plain semi-smooth Newton.
+        let pi0 = potential_energy(sys, t, &x, &mut f);
         forces(sys, t, &x, &mass, &mut f);
+        let slope: f64 = f.iter().zip(dx.iter()).map(|(a, b)| a * b).sum();
+        let res0 = res;
+        let x_old = x.clone();
+        let mut alpha = 1.0;
+        loop {
+            for ((xi, xo), di) in x.iter_mut().zip(&x_old).zip(dx.iter()) {
+                *xi = xo + alpha * di;
+            }
+            let pi = potential_energy(sys, t, &x, &mut f);
+            forces(sys, t, &x, &mass, &mut f);
+            let rounding = 1e-12 * pi0.abs().max(pi.abs());
+            let armijo = pi <= pi0 - 1e-4 * alpha * slope;
+            let flat = (pi - pi0).abs() <= rounding && residual_n(sys, &f) < res0;
+            if armijo || flat || alpha < 1e-6 {
+                break;
+            }
+            alpha *= 0.5;
+        }
         res = residual_n(sys, &f);
         if !res.is_finite() {
             break;
         }
     }
-    let sig = active_signature(sys);
-    if res <= tol && prev_sig.as_ref() == Some(&sig) {
+    if res <= tol {
         return Ok(StaticSolution { x, residual_n: res, iterations: max_it });
     }
     Err(SimError::StaticNotConverged {

@@ -245,6 +245,14 @@ pub struct System<'m> {
     pub settlement: Settlement,
     /// Settlement at the foot of each subgrade spring (m).
     pub z_set_sg: Vec<f64>,
+    /// The CA mortar carries no tension (true with self-weight; the conventional model
+    /// without self-weight uses linear springs, as VICT does).
+    pub ca_one_sided: bool,
+    /// Per subgrade spring: no tension (eq. 8). Always with self-weight; without it only in
+    /// the settled zone, where the conventional model has no support until the base reaches
+    /// the settled surface (seed §1: "the subgrade stiffness and damping is zero in the area
+    /// where the differential settlement takes place").
+    pub sg_one_sided: Vec<bool>,
     /// Wheel offsets from the car centre (m).
     pub wheel_offsets_m: [f64; 4],
     // ---- scratch, filled by `accelerations` ----
@@ -262,12 +270,12 @@ pub struct System<'m> {
     /// Base displacement at the CA springs (m).
     pub zb_ca: Vec<f64>,
     pub(crate) vb_ca: Vec<f64>,
-    /// CA spring forces, compression positive, never negative (N).
+    /// CA spring forces, compression positive (N); never negative when one-sided.
     pub f_ca: Vec<f64>,
     /// Base displacement at the subgrade springs (m).
     pub zb_sg: Vec<f64>,
     pub(crate) vb_sg: Vec<f64>,
-    /// Subgrade spring forces, never negative (N).
+    /// Subgrade spring forces, compression positive (N); never negative when one-sided.
     pub f_sg: Vec<f64>,
     /// Y_k at the four wheels: wheel × mode.
     pub(crate) yw: Vec<f64>,
@@ -302,7 +310,9 @@ impl<'m> System<'m> {
         let nf = if config.flexible_track { l.n_fasteners() } else { 0 };
         let nca = n_slabs * l.ca_local_m.len();
         let nsg = n_bases * l.sg_local_m.len();
-        let z_set_sg = if config.flexible_track { l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect() } else { vec![] };
+        let z_set_sg: Vec<f64> =
+            if config.flexible_track { l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect() } else { vec![] };
+        let sg_one_sided = z_set_sg.iter().map(|&z| config.self_weight || z > 0.0).collect();
         Self {
             model,
             config,
@@ -311,6 +321,8 @@ impl<'m> System<'m> {
             car_x0_m,
             settlement,
             z_set_sg,
+            ca_one_sided: config.self_weight,
+            sg_one_sided,
             wheel_offsets_m: model.vehicle.wheel_offsets_m(),
             zr_f: vec![0.0; nf],
             vr_f: vec![0.0; nf],
@@ -440,13 +452,14 @@ impl<'m> System<'m> {
         // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled.
         for c in 0..self.f_ca.len() {
             let gap = self.zs_ca[c] - self.zb_ca[c];
-            self.f_ca[c] =
-                if gap > 0.0 { (m.kca * gap + m.cca * (self.vs_ca[c] - self.vb_ca[c])).max(0.0) } else { 0.0 };
+            let f = m.kca * gap + m.cca * (self.vs_ca[c] - self.vb_ca[c]);
+            self.f_ca[c] = if !self.ca_one_sided { f } else if gap > 0.0 { f.max(0.0) } else { 0.0 };
         }
         // Eq. (8): zero force when the base is above the settled subgrade.
         for j in 0..self.f_sg.len() {
             let e = self.zb_sg[j] - self.z_set_sg[j];
-            self.f_sg[j] = if e > 0.0 { (m.ksg * e + m.csg * self.vb_sg[j]).max(0.0) } else { 0.0 };
+            let f = m.ksg * e + m.csg * self.vb_sg[j];
+            self.f_sg[j] = if !self.sg_one_sided[j] { f } else if e > 0.0 { f.max(0.0) } else { 0.0 };
         }
         // Rail modal equations (eq. 2) without the wheel term.
         let ar = &mut a[..nm];

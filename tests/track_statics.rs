@@ -1,0 +1,201 @@
+//! Static equilibrium of the whole track under self-weight and settlement (acceptance 5–7).
+
+use std::ops::ControlFlow;
+
+use slabsettle::model::{CosineTrough, Settlement};
+use slabsettle::solver::statics::solve_static;
+use slabsettle::solver::{simulate, Config, Model, Observer, Scenario, StepView, System};
+
+fn static_state<'m>(model: &'m Model, vehicle: bool, self_weight: bool, settlement: Settlement) -> (System<'m>, f64) {
+    let cfg = Config { flexible_track: true, vehicle, self_weight };
+    let mut sys = System::new(model, cfg, 1.0, model.solver.car_start_m, settlement);
+    let n = sys.dofs.n;
+    let sol = solve_static(&mut sys, 0.0, vec![0.0; n]).expect("static solve");
+    (sys, sol.residual_n)
+}
+
+/// Fasteners away from the simply supported rail ends: not on the first two or the last two
+/// base sections.
+fn interior(model: &Model) -> impl Iterator<Item = usize> + '_ {
+    let l = &model.layout;
+    let (lo, hi) = (l.base_start_m[2], l.base_start_m[l.n_bases - 2]);
+    (0..l.n_fasteners()).filter(move |&i| l.fastener_x_m[i] > lo && l.fastener_x_m[i] < hi)
+}
+
+/// Reference: rail weight per fastener bay m_r g a = 60.64 × 9.81 × 0.629 = 374.18 N
+/// (seed §2.2 (1): "approximately equal to 370 N per fastener, the weight of the rail per
+/// fastener"). The subgrade carries the weight of everything above it (global equilibrium,
+/// physics-reference.md §10 case 2); the rail's simply supported ends carry the rest.
+///
+/// The interior fastener forces average to the rail weight per bay (±1 N); individually they
+/// scatter by up to ±1.05 % (370.25–376.94 N), because the supports are not level: each slab rests on 16 discrete,
+/// stiff CA springs (2.2 GN/m each) and bends locally under its own fastener loads, so the
+/// slab under a fastener sits up to ~0.1 µm higher or lower than under its neighbours
+/// (0.06 µm × 60 MN/m = 3.6 N). Stiffening the slab ×1000 halves the scatter; more modes do
+/// not remove it (it is the discrete-support model, not truncation).
+#[test]
+fn self_weight_fastener_forces_and_weight_balance() {
+    let model = Model::default_model();
+    let (sys, res) = static_state(&model, false, true, Settlement::None);
+    assert!(res < 1e-3, "residual {res} N");
+    let bay = 60.64 * 9.81 * 0.629;
+    let inner: Vec<usize> = interior(&model).collect();
+    let mean = inner.iter().map(|&i| sys.f_f[i]).sum::<f64>() / inner.len() as f64;
+    assert!((mean - bay).abs() < 1.0, "mean interior fastener force {mean} N vs {bay} N");
+    for &i in &inner {
+        assert!((sys.f_f[i] - bay).abs() < 0.012 * bay, "fastener {i} at {} m: {} N", model.layout.fastener_x_m[i], sys.f_f[i]);
+    }
+    let sg: f64 = sys.f_sg.iter().sum();
+    let ca: f64 = sys.f_ca.iter().sum();
+    let fast: f64 = sys.f_f.iter().sum();
+    let l = &model.layout;
+    let g = 9.81;
+    let slabs = g * model.slab.mass_per_length_kg_per_m * l.slab_length_m * l.n_slabs as f64;
+    let bases = g * model.base.mass_per_length_kg_per_m * l.base_length_m * l.n_bases as f64;
+    // Exact equilibrium of the free–free bodies (translation modes).
+    assert!((ca - (slabs + fast)).abs() < 1e-6 * ca, "slabs: ΣCA {ca} vs slab weight + Σfasteners {}", slabs + fast);
+    assert!((sg - (bases + ca)).abs() < 1e-6 * sg, "bases: Σsubgrade {sg} vs base weight + ΣCA {}", bases + ca);
+    // Whole track: all but the share of the rail weight taken by the two rail-end supports,
+    // which pin the rail at zero while the track below settles ~61 µm under its weight.
+    // Estimate for that share: a semi-infinite beam on elastic foundation with a prescribed
+    // end deflection s carries R = (k/2β) s at its end (k = kp/a, β = (k/4EI)^{1/4}), i.e.
+    // about 2 × 2.1 kN here; the discrete model gives 3.5 kN (0.17 % of the track weight).
+    let total = model.track_weight_n();
+    let rail = g * 60.64 * l.rail_length_m;
+    let end_share = rail - fast;
+    let k: f64 = 60e6 / 0.629;
+    let beta = (k / (4.0 * 2.059e11 * 3.217e-5)).powf(0.25);
+    let s = sys.zs_f[l.n_fasteners() / 2];
+    let boef = 2.0 * k / (2.0 * beta) * s;
+    assert!((end_share - boef).abs() < 0.3 * boef, "rail-end reactions {end_share} N vs BOEF estimate {boef} N");
+    assert!((sg + end_share - total).abs() / total < 1e-9, "Σ subgrade {sg} N + rail ends {end_share} N vs track weight {total} N");
+
+    // With the vehicle standing on the track: + its weight (four wheel loads on the rail).
+    let (sysv, resv) = static_state(&model, true, true, Settlement::None);
+    assert!(resv < 1e-3, "residual {resv} N");
+    let sgv: f64 = sysv.f_sg.iter().sum();
+    let wheels: f64 = sysv.p.iter().sum();
+    let vehicle = model.vehicle.total_mass_kg() * g;
+    assert!((wheels - vehicle).abs() < 1e-6 * vehicle, "Σ wheel loads {wheels} vs vehicle weight {vehicle}");
+    let end_v = rail + wheels - sysv.f_f.iter().sum::<f64>();
+    assert!((end_v - end_share).abs() < 0.01 * end_share, "the vehicle, 10 m from the rail ends, does not load them");
+    assert!((sgv + end_v - (total + vehicle)).abs() / (total + vehicle) < 1e-9, "Σ subgrade {sgv} vs {}", total + vehicle);
+    assert!(((sgv - sg) - vehicle).abs() < 1e-3 * vehicle, "the vehicle adds its weight: {}", sgv - sg);
+}
+
+/// A uniform settlement of the whole subgrade moves the whole track down rigidly: every
+/// displacement shifts by the settlement and no force changes (physics-reference.md §10
+/// case 4). Checked away from the rail ends, which the simply supported rail pins at zero.
+#[test]
+fn uniform_settlement_is_a_rigid_shift() {
+    let model = Model::default_model();
+    let (a, _) = static_state(&model, true, true, Settlement::None);
+    let s = 0.005;
+    let (b, _) = static_state(&model, true, true, Settlement::Uniform { depth_m: s });
+    for i in interior(&model) {
+        assert!((b.zr_f[i] - a.zr_f[i] - s).abs() < 1e-9, "rail at fastener {i}");
+        assert!((b.zs_f[i] - a.zs_f[i] - s).abs() < 1e-9, "slab at fastener {i}");
+        assert!((b.f_f[i] - a.f_f[i]).abs() < 1e-3, "fastener {i}: {} vs {} N", b.f_f[i], a.f_f[i]);
+    }
+    let l = &model.layout;
+    for j in 0..l.sg_x_m.len() {
+        let x = l.sg_x_m[j];
+        if x > l.base_start_m[2] && x < l.base_start_m[l.n_bases - 2] {
+            assert!((b.f_sg[j] - a.f_sg[j]).abs() < 1e-3, "subgrade {j}");
+            assert!((b.zb_sg[j] - a.zb_sg[j] - s).abs() < 1e-9);
+        }
+    }
+    for j in 0..4 {
+        assert!((b.p[j] - a.p[j]).abs() < 1e-6 * a.p[j], "wheel {j}: {} vs {}", b.p[j], a.p[j]);
+    }
+}
+
+/// Captures the fastener forces at the step nearest a given time.
+struct Snapshot {
+    t: f64,
+    taken: Option<(f64, Vec<f64>, [f64; 4])>,
+}
+
+impl Observer for Snapshot {
+    fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
+        if self.taken.is_none() && s.t_s >= self.t {
+            self.taken = Some((s.t_s, s.system.f_f.clone(), s.system.p));
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Seed Fig. 2 / §2.2 (1): without settlement, the wheel–rail force is nearly unaffected by
+/// the track's self-weight, and fastener forces differ by the rail weight per fastener
+/// (≈ 370 N; 374.18 N for 60.64 kg/m and 0.629 m).
+#[test]
+fn self_weight_changes_fastener_forces_by_rail_weight_only() {
+    let model = Model::default_model();
+    let om = model.omega_max_rad_s(true);
+    let mut with = Scenario::new(200.0 / 3.6, Settlement::None);
+    with.dt_s = Some(5e-5);
+    let mut without = with.clone();
+    without.self_weight = false;
+    let mut sa = Snapshot { t: 0.3, taken: None };
+    let mut sb = Snapshot { t: 0.3, taken: None };
+    let ra = simulate(&model, &with, Some(om), &mut sa).unwrap();
+    let rb = simulate(&model, &without, Some(om), &mut sb).unwrap();
+    let (ma, mb) = (ra.maxima, rb.maxima);
+    assert!((ma.wheel_force_max_n - mb.wheel_force_max_n).abs() / mb.wheel_force_max_n < 0.01);
+    assert!((ma.wheel_force_min_n - mb.wheel_force_min_n).abs() / mb.wheel_force_min_n < 0.01);
+    let (ta, fa, pa) = sa.taken.unwrap();
+    let (tb, fb, pb) = sb.taken.unwrap();
+    assert_eq!(ta, tb);
+    for j in 0..4 {
+        assert!((pa[j] - pb[j]).abs() / pb[j] < 0.01, "wheel {j}: {} vs {}", pa[j], pb[j]);
+    }
+    let bay = 60.64 * 9.81 * 0.629;
+    let mut worst = 0.0f64;
+    for i in interior(&model) {
+        let d = fa[i] - fb[i];
+        worst = worst.max((d - bay).abs());
+    }
+    // Exact in the linear regime; a few newtons where the unloaded (no self-weight) mortar
+    // and subgrade springs next to the wheels lift off.
+    assert!(worst < 10.0, "fastener force difference deviates from {bay} N by up to {worst} N");
+}
+
+/// The trough is where the settlement says: a cosine settlement produces a base–subgrade
+/// gap only inside the trough, and the static state is converged.
+#[test]
+fn cosine_settlement_static_state() {
+    let model = Model::default_model();
+    let x0 = model.layout.trough_start_for_position(1).unwrap();
+    let c = CosineTrough { start_m: x0, wavelength_m: 20.0, amplitude_m: 0.02 };
+    let (sys, res) = static_state(&model, false, true, Settlement::Cosine(c));
+    assert!(res < 1e-3);
+    // Base sections that do not overlap the trough stay on the subgrade (the sections that
+    // do may tilt and lift an end: the base is stiff).
+    let l = &model.layout;
+    let mut gap_in_trough = 0.0f64;
+    for (j, &x) in l.sg_x_m.iter().enumerate() {
+        let gap = sys.z_set_sg[j] - sys.zb_sg[j];
+        let b = j / l.sg_local_m.len();
+        let (bs, be) = (l.base_start_m[b], l.base_start_m[b] + l.base_length_m);
+        if be < x0 || bs > x0 + 20.0 {
+            assert!(gap <= 0.0, "gap {gap} m at {x} m in a section outside the trough");
+        } else {
+            gap_in_trough = gap_in_trough.max(gap);
+        }
+    }
+    assert!(gap_in_trough > 0.0, "a 20 mm / 20 m trough under a stiff base opens a gap");
+    // The rail follows the trough: its deepest point is near the trough centre.
+    let (imax, _) = sys.zr_f.iter().enumerate().fold((0, f64::MIN), |b, (i, &z)| if z > b.1 { (i, z) } else { b });
+    let xm = model.layout.fastener_x_m[imax];
+    assert!((xm - (x0 + 10.0)).abs() < 2.0, "deepest rail point at {xm} m");
+}
+
+#[test]
+#[ignore]
+fn print_self_weight_fastener_forces() {
+    let model = Model::default_model();
+    let (sys, _) = static_state(&model, false, true, Settlement::None);
+    for i in 0..model.layout.n_fasteners() {
+        println!("{:3} {:8.4} {:10.4}", i, model.layout.fastener_x_m[i], sys.f_f[i]);
+    }
+}
