@@ -9,7 +9,14 @@ fn main() {
     let om = model.omega_max_rad_s(true);
     println!("omega {om} {:?}", t.elapsed());
     let x0 = model.layout.trough_start_for_position(1).unwrap();
-    let sc = Scenario::new(300.0/3.6, Settlement::Cosine(CosineTrough{start_m:x0, wavelength_m:20.0, amplitude_m:0.02}));
+    let sc = Scenario::new(
+        300.0 / 3.6,
+        Settlement::Cosine(CosineTrough {
+            start_m: x0,
+            wavelength_m: 20.0,
+            amplitude_m: 0.02,
+        }),
+    );
     let r = simulate(&model, &sc, Some(om), &mut ()).unwrap();
     let s = slabsettle::output::Summary::new(&model, &sc, &r);
     println!("{}", serde_json::to_string_pretty(&s).unwrap());

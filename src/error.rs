@@ -15,7 +15,10 @@ pub struct ParamError {
 impl ParamError {
     /// Build an error for `field` with a message.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { field: field.into(), message: message.into() }
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
     }
 }
 

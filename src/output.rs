@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use crate::solver::{Model, RunResult, Scenario};
 use crate::model::Settlement;
+use crate::solver::{Model, RunResult, Scenario};
 
 /// N → kN.
 pub fn kn(n: f64) -> f64 {
@@ -107,7 +107,11 @@ impl Summary {
         let tr = |v: f64| if flex { Some(v) } else { None };
         let st = r.static_track.as_ref();
         let (wl, amp, x0) = match &sc.settlement {
-            Settlement::Cosine(c) => (Some(c.wavelength_m), Some(mm(c.amplitude_m)), Some(c.start_m)),
+            Settlement::Cosine(c) => (
+                Some(c.wavelength_m),
+                Some(mm(c.amplitude_m)),
+                Some(c.start_m),
+            ),
             _ => (None, None, None),
         };
         Self {

@@ -6,8 +6,17 @@ use slabsettle::model::{CosineTrough, Settlement};
 use slabsettle::solver::statics::solve_static;
 use slabsettle::solver::{simulate, Config, Model, Observer, Scenario, StepView, System};
 
-fn static_state<'m>(model: &'m Model, vehicle: bool, self_weight: bool, settlement: Settlement) -> (System<'m>, f64) {
-    let cfg = Config { flexible_track: true, vehicle, self_weight };
+fn static_state<'m>(
+    model: &'m Model,
+    vehicle: bool,
+    self_weight: bool,
+    settlement: Settlement,
+) -> (System<'m>, f64) {
+    let cfg = Config {
+        flexible_track: true,
+        vehicle,
+        self_weight,
+    };
     let mut sys = System::new(model, cfg, 1.0, model.solver.car_start_m, settlement);
     let n = sys.dofs.n;
     let sol = solve_static(&mut sys, 0.0, vec![0.0; n]).expect("static solve");
@@ -41,9 +50,17 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let bay = 60.64 * 9.81 * 0.629;
     let inner: Vec<usize> = interior(&model).collect();
     let mean = inner.iter().map(|&i| sys.f_f[i]).sum::<f64>() / inner.len() as f64;
-    assert!((mean - bay).abs() < 1.0, "mean interior fastener force {mean} N vs {bay} N");
+    assert!(
+        (mean - bay).abs() < 1.0,
+        "mean interior fastener force {mean} N vs {bay} N"
+    );
     for &i in &inner {
-        assert!((sys.f_f[i] - bay).abs() < 0.012 * bay, "fastener {i} at {} m: {} N", model.layout.fastener_x_m[i], sys.f_f[i]);
+        assert!(
+            (sys.f_f[i] - bay).abs() < 0.012 * bay,
+            "fastener {i} at {} m: {} N",
+            model.layout.fastener_x_m[i],
+            sys.f_f[i]
+        );
     }
     let sg: f64 = sys.f_sg.iter().sum();
     let ca: f64 = sys.f_ca.iter().sum();
@@ -53,8 +70,16 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let slabs = g * model.slab.mass_per_length_kg_per_m * l.slab_length_m * l.n_slabs as f64;
     let bases = g * model.base.mass_per_length_kg_per_m * l.base_length_m * l.n_bases as f64;
     // Exact equilibrium of the free–free bodies (translation modes).
-    assert!((ca - (slabs + fast)).abs() < 1e-6 * ca, "slabs: ΣCA {ca} vs slab weight + Σfasteners {}", slabs + fast);
-    assert!((sg - (bases + ca)).abs() < 1e-6 * sg, "bases: Σsubgrade {sg} vs base weight + ΣCA {}", bases + ca);
+    assert!(
+        (ca - (slabs + fast)).abs() < 1e-6 * ca,
+        "slabs: ΣCA {ca} vs slab weight + Σfasteners {}",
+        slabs + fast
+    );
+    assert!(
+        (sg - (bases + ca)).abs() < 1e-6 * sg,
+        "bases: Σsubgrade {sg} vs base weight + ΣCA {}",
+        bases + ca
+    );
     // Whole track: all but the share of the rail weight taken by the two rail-end supports,
     // which pin the rail at zero while the track below settles ~61 µm under its weight.
     // Estimate for that share: a semi-infinite beam on elastic foundation with a prescribed
@@ -67,8 +92,14 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let beta = (k / (4.0 * 2.059e11 * 3.217e-5)).powf(0.25);
     let s = sys.zs_f[l.n_fasteners() / 2];
     let boef = 2.0 * k / (2.0 * beta) * s;
-    assert!((end_share - boef).abs() < 0.3 * boef, "rail-end reactions {end_share} N vs BOEF estimate {boef} N");
-    assert!((sg + end_share - total).abs() / total < 1e-9, "Σ subgrade {sg} N + rail ends {end_share} N vs track weight {total} N");
+    assert!(
+        (end_share - boef).abs() < 0.3 * boef,
+        "rail-end reactions {end_share} N vs BOEF estimate {boef} N"
+    );
+    assert!(
+        (sg + end_share - total).abs() / total < 1e-9,
+        "Σ subgrade {sg} N + rail ends {end_share} N vs track weight {total} N"
+    );
 
     // With the vehicle standing on the track: + its weight (four wheel loads on the rail).
     let (sysv, resv) = static_state(&model, true, true, Settlement::None);
@@ -76,11 +107,25 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let sgv: f64 = sysv.f_sg.iter().sum();
     let wheels: f64 = sysv.p.iter().sum();
     let vehicle = model.vehicle.total_mass_kg() * g;
-    assert!((wheels - vehicle).abs() < 1e-6 * vehicle, "Σ wheel loads {wheels} vs vehicle weight {vehicle}");
+    assert!(
+        (wheels - vehicle).abs() < 1e-6 * vehicle,
+        "Σ wheel loads {wheels} vs vehicle weight {vehicle}"
+    );
     let end_v = rail + wheels - sysv.f_f.iter().sum::<f64>();
-    assert!((end_v - end_share).abs() < 0.01 * end_share, "the vehicle, 10 m from the rail ends, does not load them");
-    assert!((sgv + end_v - (total + vehicle)).abs() / (total + vehicle) < 1e-9, "Σ subgrade {sgv} vs {}", total + vehicle);
-    assert!(((sgv - sg) - vehicle).abs() < 1e-3 * vehicle, "the vehicle adds its weight: {}", sgv - sg);
+    assert!(
+        (end_v - end_share).abs() < 0.01 * end_share,
+        "the vehicle, 10 m from the rail ends, does not load them"
+    );
+    assert!(
+        (sgv + end_v - (total + vehicle)).abs() / (total + vehicle) < 1e-9,
+        "Σ subgrade {sgv} vs {}",
+        total + vehicle
+    );
+    assert!(
+        ((sgv - sg) - vehicle).abs() < 1e-3 * vehicle,
+        "the vehicle adds its weight: {}",
+        sgv - sg
+    );
 }
 
 /// A uniform settlement of the whole subgrade moves the whole track down rigidly: every
@@ -93,9 +138,20 @@ fn uniform_settlement_is_a_rigid_shift() {
     let s = 0.005;
     let (b, _) = static_state(&model, true, true, Settlement::Uniform { depth_m: s });
     for i in interior(&model) {
-        assert!((b.zr_f[i] - a.zr_f[i] - s).abs() < 1e-9, "rail at fastener {i}");
-        assert!((b.zs_f[i] - a.zs_f[i] - s).abs() < 1e-9, "slab at fastener {i}");
-        assert!((b.f_f[i] - a.f_f[i]).abs() < 1e-3, "fastener {i}: {} vs {} N", b.f_f[i], a.f_f[i]);
+        assert!(
+            (b.zr_f[i] - a.zr_f[i] - s).abs() < 1e-9,
+            "rail at fastener {i}"
+        );
+        assert!(
+            (b.zs_f[i] - a.zs_f[i] - s).abs() < 1e-9,
+            "slab at fastener {i}"
+        );
+        assert!(
+            (b.f_f[i] - a.f_f[i]).abs() < 1e-3,
+            "fastener {i}: {} vs {} N",
+            b.f_f[i],
+            a.f_f[i]
+        );
     }
     let l = &model.layout;
     for j in 0..l.sg_x_m.len() {
@@ -106,7 +162,12 @@ fn uniform_settlement_is_a_rigid_shift() {
         }
     }
     for j in 0..4 {
-        assert!((b.p[j] - a.p[j]).abs() < 1e-6 * a.p[j], "wheel {j}: {} vs {}", b.p[j], a.p[j]);
+        assert!(
+            (b.p[j] - a.p[j]).abs() < 1e-6 * a.p[j],
+            "wheel {j}: {} vs {}",
+            b.p[j],
+            a.p[j]
+        );
     }
 }
 
@@ -136,8 +197,14 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
     with.dt_s = Some(5e-5);
     let mut without = with.clone();
     without.self_weight = false;
-    let mut sa = Snapshot { t: 0.3, taken: None };
-    let mut sb = Snapshot { t: 0.3, taken: None };
+    let mut sa = Snapshot {
+        t: 0.3,
+        taken: None,
+    };
+    let mut sb = Snapshot {
+        t: 0.3,
+        taken: None,
+    };
     let ra = simulate(&model, &with, Some(om), &mut sa).unwrap();
     let rb = simulate(&model, &without, Some(om), &mut sb).unwrap();
     let (ma, mb) = (ra.maxima, rb.maxima);
@@ -147,7 +214,12 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
     let (tb, fb, pb) = sb.taken.unwrap();
     assert_eq!(ta, tb);
     for j in 0..4 {
-        assert!((pa[j] - pb[j]).abs() / pb[j] < 0.01, "wheel {j}: {} vs {}", pa[j], pb[j]);
+        assert!(
+            (pa[j] - pb[j]).abs() / pb[j] < 0.01,
+            "wheel {j}: {} vs {}",
+            pa[j],
+            pb[j]
+        );
     }
     let bay = 60.64 * 9.81 * 0.629;
     let mut worst = 0.0f64;
@@ -157,7 +229,10 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
     }
     // Exact in the linear regime; a few newtons where the unloaded (no self-weight) mortar
     // and subgrade springs next to the wheels lift off.
-    assert!(worst < 10.0, "fastener force difference deviates from {bay} N by up to {worst} N");
+    assert!(
+        worst < 10.0,
+        "fastener force difference deviates from {bay} N by up to {worst} N"
+    );
 }
 
 /// The trough is where the settlement says: a cosine settlement produces a base–subgrade
@@ -166,7 +241,11 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
 fn cosine_settlement_static_state() {
     let model = Model::default_model();
     let x0 = model.layout.trough_start_for_position(1).unwrap();
-    let c = CosineTrough { start_m: x0, wavelength_m: 20.0, amplitude_m: 0.02 };
+    let c = CosineTrough {
+        start_m: x0,
+        wavelength_m: 20.0,
+        amplitude_m: 0.02,
+    };
     let (sys, res) = static_state(&model, false, true, Settlement::Cosine(c));
     assert!(res < 1e-3);
     // Base sections that do not overlap the trough stay on the subgrade (the sections that
@@ -178,16 +257,29 @@ fn cosine_settlement_static_state() {
         let b = j / l.sg_local_m.len();
         let (bs, be) = (l.base_start_m[b], l.base_start_m[b] + l.base_length_m);
         if be < x0 || bs > x0 + 20.0 {
-            assert!(gap <= 0.0, "gap {gap} m at {x} m in a section outside the trough");
+            assert!(
+                gap <= 0.0,
+                "gap {gap} m at {x} m in a section outside the trough"
+            );
         } else {
             gap_in_trough = gap_in_trough.max(gap);
         }
     }
-    assert!(gap_in_trough > 0.0, "a 20 mm / 20 m trough under a stiff base opens a gap");
+    assert!(
+        gap_in_trough > 0.0,
+        "a 20 mm / 20 m trough under a stiff base opens a gap"
+    );
     // The rail follows the trough: its deepest point is near the trough centre.
-    let (imax, _) = sys.zr_f.iter().enumerate().fold((0, f64::MIN), |b, (i, &z)| if z > b.1 { (i, z) } else { b });
+    let (imax, _) = sys
+        .zr_f
+        .iter()
+        .enumerate()
+        .fold((0, f64::MIN), |b, (i, &z)| if z > b.1 { (i, z) } else { b });
     let xm = model.layout.fastener_x_m[imax];
-    assert!((xm - (x0 + 10.0)).abs() < 2.0, "deepest rail point at {xm} m");
+    assert!(
+        (xm - (x0 + 10.0)).abs() < 2.0,
+        "deepest rail point at {xm} m"
+    );
 }
 
 #[test]
@@ -196,6 +288,9 @@ fn print_self_weight_fastener_forces() {
     let model = Model::default_model();
     let (sys, _) = static_state(&model, false, true, Settlement::None);
     for i in 0..model.layout.n_fasteners() {
-        println!("{:3} {:8.4} {:10.4}", i, model.layout.fastener_x_m[i], sys.f_f[i]);
+        println!(
+            "{:3} {:8.4} {:10.4}",
+            i, model.layout.fastener_x_m[i], sys.f_f[i]
+        );
     }
 }

@@ -92,10 +92,16 @@ impl Settlement {
             }
             Settlement::Cosine(c) => {
                 if !(c.wavelength_m.is_finite() && c.wavelength_m > 0.0) {
-                    return Err(ParamError::new("wavelength", format!("must be a finite number > 0 m, got {}", c.wavelength_m)));
+                    return Err(ParamError::new(
+                        "wavelength",
+                        format!("must be a finite number > 0 m, got {}", c.wavelength_m),
+                    ));
                 }
                 if !(c.amplitude_m.is_finite() && c.amplitude_m >= 0.0) {
-                    return Err(ParamError::new("amplitude", format!("must be a finite number >= 0, got {} m", c.amplitude_m)));
+                    return Err(ParamError::new(
+                        "amplitude",
+                        format!("must be a finite number >= 0, got {} m", c.amplitude_m),
+                    ));
                 }
                 if !c.start_m.is_finite() {
                     return Err(ParamError::new("x0", "must be finite"));
@@ -104,11 +110,17 @@ impl Settlement {
             }
             Settlement::Sampled { x_m, z_m } => {
                 if x_m.len() < 2 || x_m.len() != z_m.len() {
-                    return Err(ParamError::new("settlement.profile", "needs at least two (x, z) samples of equal count"));
+                    return Err(ParamError::new(
+                        "settlement.profile",
+                        "needs at least two (x, z) samples of equal count",
+                    ));
                 }
                 for (i, w) in x_m.windows(2).enumerate() {
                     if !(w[1] > w[0]) {
-                        return Err(ParamError::new("settlement.profile", format!("chainage not strictly increasing at sample {}", i + 1)));
+                        return Err(ParamError::new(
+                            "settlement.profile",
+                            format!("chainage not strictly increasing at sample {}", i + 1),
+                        ));
                     }
                 }
                 if x_m.iter().chain(z_m.iter()).any(|v| !v.is_finite()) {
@@ -126,7 +138,11 @@ mod tests {
 
     #[test]
     fn cosine_trough_shape() {
-        let c = CosineTrough { start_m: 10.0, wavelength_m: 20.0, amplitude_m: 0.02 };
+        let c = CosineTrough {
+            start_m: 10.0,
+            wavelength_m: 20.0,
+            amplitude_m: 0.02,
+        };
         assert_eq!(c.depth_m(9.0), 0.0);
         assert!((c.depth_m(20.0) - 0.02).abs() < 1e-15);
         assert!((c.depth_m(15.0) - 0.01).abs() < 1e-12);
@@ -135,7 +151,10 @@ mod tests {
 
     #[test]
     fn sampled_interpolates() {
-        let s = Settlement::Sampled { x_m: vec![0.0, 1.0, 2.0], z_m: vec![0.0, 0.01, 0.0] };
+        let s = Settlement::Sampled {
+            x_m: vec![0.0, 1.0, 2.0],
+            z_m: vec![0.0, 0.01, 0.0],
+        };
         assert!((s.depth_m(0.5) - 0.005).abs() < 1e-15);
         assert!((s.depth_m(1.5) - 0.005).abs() < 1e-15);
         assert_eq!(s.depth_m(3.0), 0.0);

@@ -66,19 +66,29 @@ impl SolverParams {
         at_least("solver.slab_modes", self.slab_modes, 2)?;
         at_least("solver.base_modes", self.base_modes, 2)?;
         if self.slab_modes > 30 || self.base_modes > 30 {
-            return Err(ParamError::new("solver.slab_modes/base_modes", "at most 30 modes per slab or base section are supported"));
+            return Err(ParamError::new(
+                "solver.slab_modes/base_modes",
+                "at most 30 modes per slab or base section are supported",
+            ));
         }
         positive("solver.gravity_m_s2", self.gravity_m_s2)?;
         positive("solver.dt_safety_factor", self.dt_safety_factor)?;
         if self.dt_safety_factor >= 1.0 {
-            return Err(ParamError::new("solver.dt_safety_factor", format!("must be below 1, got {}", self.dt_safety_factor)));
+            return Err(ParamError::new(
+                "solver.dt_safety_factor",
+                format!("must be below 1, got {}", self.dt_safety_factor),
+            ));
         }
         positive("solver.max_dt_s", self.max_dt_s)?;
         positive("solver.run_out_m", self.run_out_m)?;
         positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
         crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;
-        at_least("solver.static_max_iterations", self.static_max_iterations, 1)?;
+        at_least(
+            "solver.static_max_iterations",
+            self.static_max_iterations,
+            1,
+        )?;
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
             return Err(ParamError::new("solver.car_start_m", "must be finite"));
         }

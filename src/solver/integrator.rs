@@ -57,19 +57,40 @@ pub struct Zhai {
 
 impl Zhai {
     /// Start from (x0, v0) at t0; A_0 is taken from the equations of motion.
-    pub fn new<S: SecondOrderSystem>(sys: &mut S, params: ZhaiParams, dt: f64, t0: f64, x0: Vec<f64>, v0: Vec<f64>) -> Self {
+    pub fn new<S: SecondOrderSystem>(
+        sys: &mut S,
+        params: ZhaiParams,
+        dt: f64,
+        t0: f64,
+        x0: Vec<f64>,
+        v0: Vec<f64>,
+    ) -> Self {
         let n = sys.dofs();
         assert_eq!(x0.len(), n);
         assert_eq!(v0.len(), n);
         let mut a = vec![0.0; n];
         sys.accelerations(t0, &x0, &v0, &mut a);
-        Self { params, dt, t0, t: t0, steps: 0, x: x0, v: v0, a_prev: vec![0.0; n], a }
+        Self {
+            params,
+            dt,
+            t0,
+            t: t0,
+            steps: 0,
+            x: x0,
+            v: v0,
+            a_prev: vec![0.0; n],
+            a,
+        }
     }
 
     /// Advance one step.
     #[inline]
     pub fn step<S: SecondOrderSystem>(&mut self, sys: &mut S) {
-        let (psi, phi) = if self.steps == 0 { (0.0, 0.0) } else { (self.params.psi, self.params.phi) };
+        let (psi, phi) = if self.steps == 0 {
+            (0.0, 0.0)
+        } else {
+            (self.params.psi, self.params.phi)
+        };
         let dt = self.dt;
         let dt2 = dt * dt;
         let cx = (0.5 + psi) * dt2;
@@ -105,7 +126,14 @@ mod tests {
     #[test]
     fn time_has_no_drift() {
         let mut s = Osc(1.0);
-        let mut z = Zhai::new(&mut s, ZhaiParams::default(), 0.1, 0.0, vec![1.0], vec![0.0]);
+        let mut z = Zhai::new(
+            &mut s,
+            ZhaiParams::default(),
+            0.1,
+            0.0,
+            vec![1.0],
+            vec![0.0],
+        );
         for _ in 0..1000 {
             z.step(&mut s);
         }

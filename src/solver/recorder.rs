@@ -42,7 +42,11 @@ pub struct TimeSeriesRecorder {
 impl TimeSeriesRecorder {
     /// A recorder keeping one step in `every` (≥ 1).
     pub fn new(every: u64) -> Self {
-        Self { every: every.max(1), samples: Vec::new(), count: 0 }
+        Self {
+            every: every.max(1),
+            samples: Vec::new(),
+            count: 0,
+        }
     }
 }
 

@@ -35,7 +35,13 @@ pub struct Scenario {
 impl Scenario {
     /// A flexible-track scenario with self-weight and an automatic time step.
     pub fn new(speed_m_s: f64, settlement: Settlement) -> Self {
-        Self { speed_m_s, settlement, self_weight: true, rigid_track: false, dt_s: None }
+        Self {
+            speed_m_s,
+            settlement,
+            self_weight: true,
+            rigid_track: false,
+            dt_s: None,
+        }
     }
 }
 
@@ -95,7 +101,12 @@ pub struct TrackMaxima {
 
 fn track_maxima(sys: &System) -> TrackMaxima {
     let m = sys.model;
-    let mut t = TrackMaxima { fastener_compression_max_n: 0.0, fastener_tension_max_n: 0.0, ca_pressure_max_pa: 0.0, base_gap_max_m: 0.0 };
+    let mut t = TrackMaxima {
+        fastener_compression_max_n: 0.0,
+        fastener_tension_max_n: 0.0,
+        ca_pressure_max_pa: 0.0,
+        base_gap_max_m: 0.0,
+    };
     for &f in &sys.f_f {
         t.fastener_compression_max_n = t.fastener_compression_max_n.max(f);
         t.fastener_tension_max_n = t.fastener_tension_max_n.max(-f);
@@ -166,7 +177,12 @@ impl StaticTrack {
             sg_force_n: sys.f_sg.clone(),
             sg_settlement_m: sys.z_set_sg.clone(),
             sg_base_disp_m: sys.zb_sg.clone(),
-            sg_gap_m: sys.z_set_sg.iter().zip(&sys.zb_sg).map(|(z, b)| (z - b).max(0.0)).collect(),
+            sg_gap_m: sys
+                .z_set_sg
+                .iter()
+                .zip(&sys.zb_sg)
+                .map(|(z, b)| (z - b).max(0.0))
+                .collect(),
             maxima: track_maxima(sys),
             residual_n: sol.residual_n,
             subgrade_reaction_sum_n: sys.f_sg.iter().sum(),
@@ -242,7 +258,11 @@ pub struct RunResult {
 }
 
 fn config_for(sc: &Scenario, vehicle: bool) -> Config {
-    Config { flexible_track: !sc.rigid_track, vehicle, self_weight: sc.self_weight }
+    Config {
+        flexible_track: !sc.rigid_track,
+        vehicle,
+        self_weight: sc.self_weight,
+    }
 }
 
 /// Planned car-body path (start, end) in m, validated against the model extent.
@@ -267,11 +287,18 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
     if start + rear < s.rail_end_clearance_m {
         return Err(ParamError::new(
             "solver.car_start_m",
-            format!("the rear wheel would start at {:.3} m, closer than {} m to the rail end", start + rear, s.rail_end_clearance_m),
+            format!(
+                "the rear wheel would start at {:.3} m, closer than {} m to the rail end",
+                start + rear,
+                s.rail_end_clearance_m
+            ),
         ));
     }
     if end <= start {
-        return Err(ParamError::new("settlement", format!("the run would end (car centre {end:.3} m) before it starts ({start:.3} m)")));
+        return Err(ParamError::new(
+            "settlement",
+            format!("the run would end (car centre {end:.3} m) before it starts ({start:.3} m)"),
+        ));
     }
     if end + front > l - s.rail_end_clearance_m {
         let need = end + front + s.rail_end_clearance_m;
@@ -294,7 +321,11 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
 impl Model {
     /// ω_max (rad/s) of the linearised system of a configuration (vehicle at its start).
     pub fn omega_max_rad_s(&self, flexible_track: bool) -> f64 {
-        let cfg = Config { flexible_track, vehicle: true, self_weight: true };
+        let cfg = Config {
+            flexible_track,
+            vehicle: true,
+            self_weight: true,
+        };
         let mut sys = System::new(self, cfg, 1.0, self.solver.car_start_m, Settlement::None);
         let x = vec![0.0; sys.dofs.n];
         let mut a = vec![0.0; sys.dofs.n];
@@ -313,7 +344,11 @@ pub fn simulate<O: Observer>(
 ) -> Result<RunResult, SimError> {
     let clock = Instant::now();
     if !(sc.speed_m_s.is_finite() && sc.speed_m_s > 0.0) {
-        return Err(ParamError::new("speed", format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s)).into());
+        return Err(ParamError::new(
+            "speed",
+            format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s),
+        )
+        .into());
     }
     sc.settlement.validate()?;
     let (x_start, x_end) = car_path(model, sc)?;
@@ -322,10 +357,18 @@ pub fn simulate<O: Observer>(
     let dt = match sc.dt_s {
         Some(dt) => {
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(ParamError::new("dt", format!("must be a finite time step > 0 s, got {dt}")).into());
+                return Err(ParamError::new(
+                    "dt",
+                    format!("must be a finite time step > 0 s, got {dt}"),
+                )
+                .into());
             }
             if dt >= limit {
-                return Err(SimError::TimeStepTooLarge { dt_s: dt, limit_s: limit, omega_max_rad_s: omega });
+                return Err(SimError::TimeStepTooLarge {
+                    dt_s: dt,
+                    limit_s: limit,
+                    omega_max_rad_s: omega,
+                });
             }
             dt
         }
@@ -336,25 +379,47 @@ pub fn simulate<O: Observer>(
     let static_track = if sc.rigid_track {
         None
     } else {
-        let mut sys = System::new(model, config_for(sc, false), sc.speed_m_s, x_start, sc.settlement.clone());
+        let mut sys = System::new(
+            model,
+            config_for(sc, false),
+            sc.speed_m_s,
+            x_start,
+            sc.settlement.clone(),
+        );
         let n0 = sys.dofs.n;
         let sol = solve_static(&mut sys, 0.0, vec![0.0; n0])?;
         Some((StaticTrack::from_system(&sys, &sol), sol))
     };
     // 2. The same with the vehicle standing at its start position: the initial state.
-    let mut sys = System::new(model, config_for(sc, true), sc.speed_m_s, x_start, sc.settlement.clone());
+    let mut sys = System::new(
+        model,
+        config_for(sc, true),
+        sc.speed_m_s,
+        x_start,
+        sc.settlement.clone(),
+    );
     let mut x0 = vec![0.0; sys.dofs.n];
     if let Some((_, sol)) = &static_track {
         x0[..sol.x.len()].copy_from_slice(&sol.x);
     }
     let sol = solve_static(&mut sys, 0.0, x0)?;
-    let static_iterations = [static_track.as_ref().map_or(0, |(_, s)| s.iterations), sol.iterations];
+    let static_iterations = [
+        static_track.as_ref().map_or(0, |(_, s)| s.iterations),
+        sol.iterations,
+    ];
 
     // 3. The dynamic run.
     let duration = (x_end - x_start) / sc.speed_m_s;
     let n_steps = (duration / dt).ceil() as u64;
     let n = sys.dofs.n;
-    let mut zhai = Zhai::new(&mut sys, ZhaiParams::default(), dt, 0.0, sol.x.clone(), vec![0.0; n]);
+    let mut zhai = Zhai::new(
+        &mut sys,
+        ZhaiParams::default(),
+        dt,
+        0.0,
+        sol.x.clone(),
+        vec![0.0; n],
+    );
     let o = sys.dofs.vehicle;
     let lc = model.vehicle.half_bogie_spacing_m;
     let settle = model.solver.settle_time_s;
@@ -385,8 +450,11 @@ pub fn simulate<O: Observer>(
             }
             if flexible {
                 let tm = track_maxima(&sys);
-                mx.fastener_compression_max_n = mx.fastener_compression_max_n.max(tm.fastener_compression_max_n);
-                mx.fastener_tension_max_n = mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
+                mx.fastener_compression_max_n = mx
+                    .fastener_compression_max_n
+                    .max(tm.fastener_compression_max_n);
+                mx.fastener_tension_max_n =
+                    mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
                 mx.ca_pressure_max_pa = mx.ca_pressure_max_pa.max(tm.ca_pressure_max_pa);
                 mx.base_gap_max_m = mx.base_gap_max_m.max(tm.base_gap_max_m);
             }

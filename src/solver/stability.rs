@@ -18,7 +18,11 @@ pub fn omega_max(sys: &System) -> f64 {
     let n = k.nrows();
     let inv_sqrt: Vec<f64> = mass.iter().map(|m| 1.0 / m.sqrt()).collect();
     let s = DMatrix::from_fn(n, n, |i, j| k[(i, j)] * inv_sqrt[i] * inv_sqrt[j]);
-    let lmax = s.symmetric_eigenvalues().iter().cloned().fold(0.0f64, f64::max);
+    let lmax = s
+        .symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(0.0f64, f64::max);
     lmax.sqrt()
 }
 

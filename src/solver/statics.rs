@@ -74,7 +74,18 @@ pub fn residual_n(sys: &System, f: &[f64]) -> f64 {
     }
     if sys.config.vehicle {
         let vp = &m.vehicle;
-        let lever = [1.0, vp.half_bogie_spacing_m, 1.0, vp.half_wheelbase_m, 1.0, vp.half_wheelbase_m, 1.0, 1.0, 1.0, 1.0];
+        let lever = [
+            1.0,
+            vp.half_bogie_spacing_m,
+            1.0,
+            vp.half_wheelbase_m,
+            1.0,
+            vp.half_wheelbase_m,
+            1.0,
+            1.0,
+            1.0,
+            1.0,
+        ];
         for k in 0..VEHICLE_DOFS {
             r = r.max(f[d.vehicle + k].abs() / lever[k]);
         }
@@ -149,7 +160,10 @@ pub(crate) fn potential_energy(sys: &mut System, t: f64, x: &[f64], scratch: &mu
                 e += 0.5 * vp.primary_stiffness_n_per_m * dp * dp;
             }
         }
-        e -= g * (vp.car_body_mass_kg * xv[0] + vp.bogie_mass_kg * (xv[2] + xv[4]) + vp.wheelset_mass_kg * (xv[6] + xv[7] + xv[8] + xv[9]));
+        e -= g
+            * (vp.car_body_mass_kg * xv[0]
+                + vp.bogie_mass_kg * (xv[2] + xv[4])
+                + vp.wheelset_mass_kg * (xv[6] + xv[7] + xv[8] + xv[9]));
         let gh = m.hertz.g_m_per_n23;
         for j in 0..4 {
             let dl = sys.delta[j].max(0.0);
@@ -219,7 +233,11 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
         let o = d.vehicle;
         let (lc, lt) = (vp.half_bogie_spacing_m, vp.half_wheelbase_m);
         for (i, s) in [lc, -lc].into_iter().enumerate() {
-            add_rank1(&mut k, vp.secondary_stiffness_n_per_m, &[(o, 1.0), (o + 1, s), (o + 2 + 2 * i, -1.0)]);
+            add_rank1(
+                &mut k,
+                vp.secondary_stiffness_n_per_m,
+                &[(o, 1.0), (o + 1, s), (o + 2 + 2 * i, -1.0)],
+            );
             for (jj, r) in [lt, -lt].into_iter().enumerate() {
                 let w = 2 * i + jj;
                 add_rank1(
@@ -286,7 +304,8 @@ impl super::system::Model {
             let nf = l.n_fasteners();
             let y = DMatrix::from_row_slice(nf, nm, &m.rail_fast);
             let yty = y.transpose() * &y;
-            k.view_mut((0, 0), (nm, nm)).zip_apply(&yty, |a, b| *a += m.kp * b);
+            k.view_mut((0, 0), (nm, nm))
+                .zip_apply(&yty, |a, b| *a += m.kp * b);
             let nfps = l.fastener_local_m.len();
             for i in 0..nf {
                 let (s, p) = (i / nfps, i % nfps);
@@ -323,7 +342,11 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
         // leaves a residual of k·Δ at every spring it got wrong, so a small residual means
         // an equilibrium.
         if res <= tol {
-            return Ok(StaticSolution { x, residual_n: res, iterations: it });
+            return Ok(StaticSolution {
+                x,
+                residual_n: res,
+                iterations: it,
+            });
         }
         let kmat = tangent(sys, ActiveSet::Current { boundary: it == 0 });
         let rhs = DVector::from_column_slice(&f);
@@ -367,7 +390,11 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
         }
     }
     if res <= tol {
-        return Ok(StaticSolution { x, residual_n: res, iterations: max_it });
+        return Ok(StaticSolution {
+            x,
+            residual_n: res,
+            iterations: max_it,
+        });
     }
     Err(SimError::StaticNotConverged {
         iterations: max_it,

@@ -16,11 +16,11 @@ use std::sync::OnceLock;
 use nalgebra::DMatrix;
 
 use super::config::SolverParams;
-use super::railfft::{RailDft, RailDftBuffers};
 use super::contact::Hertz;
 use super::integrator::SecondOrderSystem;
 use super::linalg::{axpy, dot, dot2};
 use super::modes::{FreeFreeBeam, SimplySupportedBeam};
+use super::railfft::{RailDft, RailDftBuffers};
 use crate::error::ParamError;
 use crate::model::{Settlement, TrackLayout, TrackParams, VehicleParams};
 
@@ -96,7 +96,11 @@ pub struct Model {
 
 impl Model {
     /// Validate the parameters and build the mode tables.
-    pub fn new(vehicle: VehicleParams, track: TrackParams, solver: SolverParams) -> Result<Self, ParamError> {
+    pub fn new(
+        vehicle: VehicleParams,
+        track: TrackParams,
+        solver: SolverParams,
+    ) -> Result<Self, ParamError> {
         vehicle.validate()?;
         track.validate()?;
         solver.validate()?;
@@ -124,20 +128,39 @@ impl Model {
             rail_fast.extend((1..=nm).map(|k| rail.shape(k, x)));
         }
         let table = |beam: &FreeFreeBeam, xs: &[f64]| -> Vec<f64> {
-            xs.iter().flat_map(|&x| (0..beam.n_modes()).map(move |k| beam.shape(k, x))).collect()
+            xs.iter()
+                .flat_map(|&x| (0..beam.n_modes()).map(move |k| beam.shape(k, x)))
+                .collect()
         };
         let slab_fast = table(&slab, &layout.fastener_local_m);
         let slab_ca = table(&slab, &layout.ca_local_m);
         let base_ca = table(&base, &layout.ca_base_local_m);
         let base_sg = table(&base, &layout.sg_local_m);
         let mode_major = |beam: &FreeFreeBeam, xs: &[f64]| -> Vec<f64> {
-            (0..beam.n_modes()).flat_map(|k| xs.iter().map(move |&x| beam.shape(k, x))).collect()
+            (0..beam.n_modes())
+                .flat_map(|k| xs.iter().map(move |&x| beam.shape(k, x)))
+                .collect()
         };
-        let slab_points: Vec<f64> = layout.fastener_local_m.iter().chain(&layout.ca_local_m).cloned().collect();
-        let base_points: Vec<f64> = layout.ca_base_local_m.iter().chain(&layout.sg_local_m).cloned().collect();
+        let slab_points: Vec<f64> = layout
+            .fastener_local_m
+            .iter()
+            .chain(&layout.ca_local_m)
+            .cloned()
+            .collect();
+        let base_points: Vec<f64> = layout
+            .ca_base_local_m
+            .iter()
+            .chain(&layout.sg_local_m)
+            .cloned()
+            .collect();
         let slab_pts = mode_major(&slab, &slab_points);
         let base_pts = mode_major(&base, &base_points);
-        let rail_dft = RailDft::plan(layout.rail_length_m, rail.amplitude(), nm, &layout.fastener_x_m);
+        let rail_dft = RailDft::plan(
+            layout.rail_length_m,
+            rail.amplitude(),
+            nm,
+            &layout.fastener_x_m,
+        );
         let slab_omega2 = (0..ns).map(|k| slab.omega_sq(k)).collect();
         let base_omega2 = (0..nb).map(|k| base.omega_sq(k)).collect();
         let ca = &track.ca_mortar;
@@ -181,7 +204,12 @@ impl Model {
 
     /// The default model (half CRH380A on the default CRTS I track).
     pub fn default_model() -> Self {
-        Self::new(VehicleParams::default(), TrackParams::default(), SolverParams::default()).expect("defaults are valid")
+        Self::new(
+            VehicleParams::default(),
+            TrackParams::default(),
+            SolverParams::default(),
+        )
+        .expect("defaults are valid")
     }
 
     /// Number of track degrees of freedom (rail + slabs + bases).
@@ -299,24 +327,53 @@ pub struct System<'m> {
 
 impl<'m> System<'m> {
     /// Build a scenario. Positions and speed are checked by the run driver.
-    pub fn new(model: &'m Model, config: Config, speed_m_s: f64, car_x0_m: f64, settlement: Settlement) -> Self {
+    pub fn new(
+        model: &'m Model,
+        config: Config,
+        speed_m_s: f64,
+        car_x0_m: f64,
+        settlement: Settlement,
+    ) -> Self {
         let l = &model.layout;
-        let (nm, ns, nb) = if config.flexible_track { (model.nm, model.ns, model.nb) } else { (0, 0, 0) };
-        let (n_slabs, n_bases) = if config.flexible_track { (l.n_slabs, l.n_bases) } else { (0, 0) };
+        let (nm, ns, nb) = if config.flexible_track {
+            (model.nm, model.ns, model.nb)
+        } else {
+            (0, 0, 0)
+        };
+        let (n_slabs, n_bases) = if config.flexible_track {
+            (l.n_slabs, l.n_bases)
+        } else {
+            (0, 0)
+        };
         let slab = nm;
         let base = slab + n_slabs * ns;
         let vehicle = base + n_bases * nb;
         let n = vehicle + if config.vehicle { VEHICLE_DOFS } else { 0 };
-        let nf = if config.flexible_track { l.n_fasteners() } else { 0 };
+        let nf = if config.flexible_track {
+            l.n_fasteners()
+        } else {
+            0
+        };
         let nca = n_slabs * l.ca_local_m.len();
         let nsg = n_bases * l.sg_local_m.len();
-        let z_set_sg: Vec<f64> =
-            if config.flexible_track { l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect() } else { vec![] };
-        let sg_one_sided = z_set_sg.iter().map(|&z| config.self_weight || z > 0.0).collect();
+        let z_set_sg: Vec<f64> = if config.flexible_track {
+            l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect()
+        } else {
+            vec![]
+        };
+        let sg_one_sided = z_set_sg
+            .iter()
+            .map(|&z| config.self_weight || z > 0.0)
+            .collect();
         Self {
             model,
             config,
-            dofs: Dofs { slab, base, vehicle, n },
+            dofs: Dofs {
+                slab,
+                base,
+                vehicle,
+                n,
+            },
             speed_m_s,
             car_x0_m,
             settlement,
@@ -338,10 +395,29 @@ impl<'m> System<'m> {
             vb_sg: vec![0.0; nsg],
             f_sg: vec![0.0; nsg],
             yw: vec![0.0; 4 * nm],
-            rail_buf: if config.flexible_track { model.rail_dft.as_ref().map(|d| d.buffers()) } else { None },
-            tmp_z: vec![0.0; 2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())],
-            tmp_v: vec![0.0; 2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())],
-            tmp_f: vec![0.0; 2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())],
+            rail_buf: if config.flexible_track {
+                model.rail_dft.as_ref().map(|d| d.buffers())
+            } else {
+                None
+            },
+            tmp_z: vec![
+                0.0;
+                2 * (l.slabs_per_base * l.ca_local_m.len()
+                    + l.sg_local_m.len()
+                    + l.fastener_local_m.len())
+            ],
+            tmp_v: vec![
+                0.0;
+                2 * (l.slabs_per_base * l.ca_local_m.len()
+                    + l.sg_local_m.len()
+                    + l.fastener_local_m.len())
+            ],
+            tmp_f: vec![
+                0.0;
+                2 * (l.slabs_per_base * l.ca_local_m.len()
+                    + l.sg_local_m.len()
+                    + l.fastener_local_m.len())
+            ],
             xw: [0.0; 4],
             zrw: [0.0; 4],
             z0w: [0.0; 4],
@@ -382,7 +458,9 @@ impl<'m> System<'m> {
     /// Rail displacement at an arbitrary point (m), from the rail coordinates in `x`.
     pub fn rail_displacement_at(&self, x: &[f64], pos_m: f64) -> f64 {
         let r = &self.model.rail;
-        (1..=self.model.nm).map(|k| r.shape(k, pos_m) * x[k - 1]).sum()
+        (1..=self.model.nm)
+            .map(|k| r.shape(k, pos_m) * x[k - 1])
+            .sum()
     }
 
     /// Track forces: fasteners (eq. 7), CA mortar (eq. 7, no tension), subgrade (eq. 8), and
@@ -447,19 +525,32 @@ impl<'m> System<'m> {
         }
         // Eq. (7): fasteners act in tension and compression.
         for i in 0..self.f_f.len() {
-            self.f_f[i] = m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
+            self.f_f[i] =
+                m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
         }
         // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled.
         for c in 0..self.f_ca.len() {
             let gap = self.zs_ca[c] - self.zb_ca[c];
             let f = m.kca * gap + m.cca * (self.vs_ca[c] - self.vb_ca[c]);
-            self.f_ca[c] = if !self.ca_one_sided { f } else if gap > 0.0 { f.max(0.0) } else { 0.0 };
+            self.f_ca[c] = if !self.ca_one_sided {
+                f
+            } else if gap > 0.0 {
+                f.max(0.0)
+            } else {
+                0.0
+            };
         }
         // Eq. (8): zero force when the base is above the settled subgrade.
         for j in 0..self.f_sg.len() {
             let e = self.zb_sg[j] - self.z_set_sg[j];
             let f = m.ksg * e + m.csg * self.vb_sg[j];
-            self.f_sg[j] = if !self.sg_one_sided[j] { f } else if e > 0.0 { f.max(0.0) } else { 0.0 };
+            self.f_sg[j] = if !self.sg_one_sided[j] {
+                f
+            } else if e > 0.0 {
+                f.max(0.0)
+            } else {
+                0.0
+            };
         }
         // Rail modal equations (eq. 2) without the wheel term.
         let ar = &mut a[..nm];
@@ -484,7 +575,8 @@ impl<'m> System<'m> {
                 fp[nfps + c] = -self.f_ca[s * ncps + c];
             }
             for k in 0..ns {
-                a[o + k] = -m.slab_omega2[k] * x[o + k] + dot(&m.slab_pts[k * ps..(k + 1) * ps], fp);
+                a[o + k] =
+                    -m.slab_omega2[k] * x[o + k] + dot(&m.slab_pts[k * ps..(k + 1) * ps], fp);
             }
             a[o] += gs;
         }
@@ -498,7 +590,8 @@ impl<'m> System<'m> {
                 fp[nbc + j] = -self.f_sg[b * nsgp + j];
             }
             for k in 0..nb {
-                a[o + k] = -m.base_omega2[k] * x[o + k] + dot(&m.base_pts[k * pb..(k + 1) * pb], fp);
+                a[o + k] =
+                    -m.base_omega2[k] * x[o + k] + dot(&m.base_pts[k * pb..(k + 1) * pb], fp);
             }
             a[o] += gb;
         }

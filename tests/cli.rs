@@ -1,0 +1,226 @@
+//! End-to-end tests of the `slabsettle` binary: outputs, exit codes and error messages
+//! (acceptance 10).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+}
+
+/// A fresh, empty folder under the target directory.
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run slabsettle")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Bad input: exit code 2, a message containing `needle`, no panic, nothing written.
+fn assert_bad_input(args: &[&str], needle: &str) {
+    let out = tmp("bad");
+    let out_s = out.join("o");
+    let mut all: Vec<&str> = args.to_vec();
+    let o = out_s.to_str().unwrap().to_string();
+    all.extend(["--out", &o]);
+    let r = run(&all);
+    let e = stderr(&r);
+    assert_eq!(r.status.code(), Some(2), "args {args:?}: stderr {e}");
+    assert!(
+        e.contains(needle),
+        "args {args:?}: expected `{needle}` in: {e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out_s.exists(), "nothing may be written on bad input");
+}
+
+#[test]
+fn simulate_writes_all_outputs() {
+    let out = tmp("ok");
+    let r = run(&[
+        "simulate",
+        "--speed",
+        "250",
+        "--wavelength",
+        "10",
+        "--amplitude",
+        "10",
+        "--position",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--record-every",
+        "10",
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("wheel load reduction rate PD"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "car_body_accel_centre_max_m_s2",
+        "car_body_accel_bogie_max_m_s2",
+        "wheel_load_reduction_max",
+        "wheel_force_max_kn",
+        "wheel_force_min_kn",
+        "fastener_compression_max_static_kn",
+        "fastener_tension_max_static_kn",
+        "ca_pressure_max_static_mpa",
+        "base_gap_max_static_mm",
+        "fastener_compression_max_kn",
+        "fastener_tension_max_kn",
+        "ca_pressure_max_mpa",
+        "base_gap_max_mm",
+        "static_residual_n",
+        "dt_s",
+        "run_time_s",
+    ] {
+        assert!(
+            summary[key].is_number(),
+            "summary.json key {key}: {:?}",
+            summary[key]
+        );
+    }
+    assert!(summary["static_residual_n"].as_f64().unwrap() < 1e-3);
+    let wf = summary["wheel_force_max_kn"].as_f64().unwrap();
+    assert!(wf > 68.0 && wf < 250.0, "{wf}");
+    let fast = std::fs::read_to_string(out.join("static_fasteners.csv")).unwrap();
+    assert!(fast.starts_with("x_m,rail_disp_mm,slab_disp_mm,fastener_force_kn\n"));
+    assert_eq!(fast.lines().count(), 1 + 192);
+    let sup = std::fs::read_to_string(out.join("static_supports.csv")).unwrap();
+    assert_eq!(sup.lines().count(), 1 + 24 * 16 + 8 * 48);
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(ts
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("t_s,car_x_m,car_accel_centre_m_s2"));
+    assert!(ts.lines().count() > 100);
+    // no temporary files left behind
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".tmp")));
+}
+
+#[test]
+fn rigid_track_has_no_track_outputs() {
+    let out = tmp("rigid");
+    let r = run(&[
+        "simulate",
+        "--rigid-track",
+        "--amplitude",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["fastener_compression_max_kn"].is_null());
+    assert!(!out.join("static_fasteners.csv").exists());
+}
+
+#[test]
+fn unknown_toml_field_is_rejected() {
+    let d = tmp("toml");
+    let f = d.join("v.toml");
+    std::fs::write(&f, "car_body_mass_kg = 20000.0\nwheel_radius = 0.43\n").unwrap();
+    assert_bad_input(
+        &["simulate", "--vehicle", f.to_str().unwrap()],
+        "unknown field `wheel_radius`",
+    );
+    let f = d.join("t.toml");
+    std::fs::write(&f, "[rail]\nyoungs_modulus_pa = \"steel\"\n").unwrap();
+    assert_bad_input(&["simulate", "--track", f.to_str().unwrap()], "line 2");
+    assert_bad_input(
+        &["simulate", "--track", "/nonexistent/track.toml"],
+        "cannot read track file",
+    );
+}
+
+#[test]
+fn impossible_parameters_are_rejected_with_the_field_name() {
+    let d = tmp("neg");
+    let f = d.join("v.toml");
+    std::fs::write(&f, "wheelset_mass_kg = -925.0\n").unwrap();
+    assert_bad_input(
+        &["simulate", "--vehicle", f.to_str().unwrap()],
+        "vehicle.wheelset_mass_kg",
+    );
+    let f = d.join("s.toml");
+    std::fs::write(&f, "slab_modes = 1\n").unwrap();
+    assert_bad_input(
+        &["simulate", "--solver", f.to_str().unwrap()],
+        "solver.slab_modes",
+    );
+}
+
+#[test]
+fn speed_must_be_positive() {
+    assert_bad_input(&["simulate", "--speed=0"], "--speed");
+    assert_bad_input(&["simulate", "--speed=-300"], "--speed");
+    assert_bad_input(&["simulate", "--speed", "NaN"], "--speed");
+}
+
+#[test]
+fn trough_outside_the_model_is_rejected() {
+    assert_bad_input(
+        &["simulate", "--amplitude", "20", "--x0", "200"],
+        "outside the modelled track",
+    );
+    assert_bad_input(
+        &[
+            "simulate",
+            "--amplitude",
+            "20",
+            "--wavelength",
+            "30",
+            "--position",
+            "8",
+        ],
+        "lengthen the model",
+    );
+    assert_bad_input(
+        &["simulate", "--amplitude", "20", "--position", "9"],
+        "--position",
+    );
+    assert_bad_input(&["simulate", "--amplitude=-5"], "--amplitude");
+}
+
+#[test]
+fn time_step_above_the_stability_limit_is_refused() {
+    assert_bad_input(
+        &["simulate", "--dt", "1e-3"],
+        "above the stability limit 6.06",
+    );
+}
+
+#[test]
+fn params_prints_loadable_toml() {
+    let d = tmp("params");
+    for which in ["vehicle", "track", "solver"] {
+        let r = run(&["params", which]);
+        assert_eq!(r.status.code(), Some(0));
+        let f = d.join(format!("{which}.toml"));
+        std::fs::write(&f, &r.stdout).unwrap();
+        let again = run(&["params", which, &format!("--{which}"), f.to_str().unwrap()]);
+        assert_eq!(again.stdout, r.stdout, "{which} round-trips");
+    }
+    let all = String::from_utf8(run(&["params"]).stdout).unwrap();
+    assert!(
+        all.contains("car_body_mass_kg = 21931.25")
+            && all.contains("[ca_mortar]")
+            && all.contains("rail_modes_per_bay = 2")
+    );
+}
