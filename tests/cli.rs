@@ -224,3 +224,43 @@ fn params_prints_loadable_toml() {
             && all.contains("rail_modes_per_bay = 2")
     );
 }
+
+/// Same inputs → bit-identical outputs (only the measured run time differs).
+#[test]
+fn simulate_is_deterministic() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    for d in [&a, &b] {
+        let r = run(&[
+            "simulate",
+            "--amplitude",
+            "15",
+            "--wavelength",
+            "8",
+            "--position",
+            "5",
+            "--speed",
+            "350",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    }
+    for f in [
+        "timeseries.csv",
+        "static_fasteners.csv",
+        "static_supports.csv",
+    ] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let strip = |d: &PathBuf| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        v.as_object_mut().unwrap().remove("run_time_s");
+        v
+    };
+    assert_eq!(strip(&a), strip(&b));
+}

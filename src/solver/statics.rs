@@ -187,6 +187,104 @@ fn add_rank1(kmat: &mut DMatrix<f64>, k: f64, a: &[(usize, f64)]) {
     }
 }
 
+/// Stiffness of every support and contact spring in the tangent for an active-set rule:
+/// CA springs, subgrade springs (N/m) and the four Hertz springs.
+pub(crate) struct SpringStiffness {
+    pub(crate) ca: Vec<f64>,
+    pub(crate) sg: Vec<f64>,
+    pub(crate) hertz: [f64; 4],
+}
+
+pub(crate) fn spring_stiffness(sys: &System, active: ActiveSet) -> SpringStiffness {
+    let m = sys.model;
+    let is_active = |e: f64| match active {
+        ActiveSet::All => true,
+        ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0) || e > -KINK_M,
+    };
+    let ca = (0..sys.f_ca.len())
+        .map(|c| {
+            if !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]) {
+                m.kca
+            } else {
+                INACTIVE * m.kca
+            }
+        })
+        .collect();
+    let sg = (0..sys.f_sg.len())
+        .map(|j| {
+            if !sys.sg_one_sided[j] || is_active(sys.zb_sg[j] - sys.z_set_sg[j]) {
+                m.ksg
+            } else {
+                INACTIVE * m.ksg
+            }
+        })
+        .collect();
+    // Hertz: a floor at the stiffness of the static wheel load keeps the first Newton
+    // steps (from a state without contact) well posed.
+    let k0 = hertz_reference_stiffness(sys);
+    let mut hertz = [0.0; 4];
+    if sys.config.vehicle {
+        let p0 = m.static_wheel_load_n();
+        for j in 0..4 {
+            hertz[j] = match active {
+                ActiveSet::All => k0,
+                ActiveSet::Current { .. } => {
+                    let kt = m.hertz.stiffness_n_per_m(sys.delta[j]);
+                    if sys.delta[j] < 0.1 * m.hertz.compression_m(p0) {
+                        kt.max(k0)
+                    } else {
+                        kt
+                    }
+                }
+            };
+        }
+    }
+    SpringStiffness { ca, sg, hertz }
+}
+
+/// Hertz stiffness at the static wheel load (N/m).
+fn hertz_reference_stiffness(sys: &System) -> f64 {
+    let m = sys.model;
+    m.hertz
+        .stiffness_n_per_m(m.hertz.compression_m(m.static_wheel_load_n()))
+}
+
+/// Sparse shape vector of CA spring `c`: +slab modes, −base modes.
+fn ca_vector(sys: &System, c: usize, a: &mut Vec<(usize, f64)>) {
+    let m = sys.model;
+    let l = &m.layout;
+    let d = sys.dofs;
+    let (ns, nb) = (m.ns, m.nb);
+    let ncps = l.ca_local_m.len();
+    let spb = l.slabs_per_base;
+    let (s, cl) = (c / ncps, c % ncps);
+    let b = s / spb;
+    let r = (s % spb) * ncps + cl;
+    a.clear();
+    a.extend((0..ns).map(|kk| (d.slab + s * ns + kk, m.slab_ca[cl * ns + kk])));
+    a.extend((0..nb).map(|kk| (d.base + b * nb + kk, -m.base_ca[r * nb + kk])));
+}
+
+/// Sparse shape vector of subgrade spring `jg`: base modes.
+fn sg_vector(sys: &System, jg: usize, a: &mut Vec<(usize, f64)>) {
+    let m = sys.model;
+    let nsgp = m.layout.sg_local_m.len();
+    let nb = m.nb;
+    let (b, j) = (jg / nsgp, jg % nsgp);
+    a.clear();
+    a.extend((0..nb).map(|kk| (sys.dofs.base + b * nb + kk, m.base_sg[j * nb + kk])));
+}
+
+/// Shape vector of Hertz spring `j`: +wheel, −rail modes under the wheel.
+fn hertz_vector(sys: &System, j: usize, a: &mut Vec<(usize, f64)>) {
+    a.clear();
+    a.push((sys.dofs.vehicle + 6 + j, 1.0));
+    if sys.config.flexible_track {
+        let nm = sys.model.nm;
+        a.extend((0..nm).map(|kk| (kk, -sys.yw[j * nm + kk])));
+    }
+}
+
 /// Tangent stiffness K = −∂F/∂x at the state last passed to `accelerations` (its scratch
 /// buffers hold the spring extensions).
 pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
@@ -194,38 +292,18 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
     let d = sys.dofs;
     let n = d.n;
     let mut k = DMatrix::<f64>::zeros(n, n);
-    let is_active = |e: f64| match active {
-        ActiveSet::All => true,
-        ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0) || e > -KINK_M,
-    };
+    let st = spring_stiffness(sys, active);
     let mut a: Vec<(usize, f64)> = Vec::with_capacity(m.nm + 2 * m.nb.max(m.ns) + 2);
     if sys.config.flexible_track {
-        let l = &m.layout;
-        let (ns, nb) = (m.ns, m.nb);
         let nt = m.track_dofs();
-        let kt = m.track_tangent();
-        k.view_mut((0, 0), (nt, nt)).copy_from(kt);
-        let ncps = l.ca_local_m.len();
-        let nsgp = l.sg_local_m.len();
-        let spb = l.slabs_per_base;
+        k.view_mut((0, 0), (nt, nt)).copy_from(m.track_tangent());
         for c in 0..sys.f_ca.len() {
-            let on = !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]);
-            let kc = if on { m.kca } else { INACTIVE * m.kca };
-            let (s, cl) = (c / ncps, c % ncps);
-            let b = s / spb;
-            let r = (s % spb) * ncps + cl;
-            a.clear();
-            a.extend((0..ns).map(|kk| (d.slab + s * ns + kk, m.slab_ca[cl * ns + kk])));
-            a.extend((0..nb).map(|kk| (d.base + b * nb + kk, -m.base_ca[r * nb + kk])));
-            add_rank1(&mut k, kc, &a);
+            ca_vector(sys, c, &mut a);
+            add_rank1(&mut k, st.ca[c], &a);
         }
         for jg in 0..sys.f_sg.len() {
-            let on = !sys.sg_one_sided[jg] || is_active(sys.zb_sg[jg] - sys.z_set_sg[jg]);
-            let ks = if on { m.ksg } else { INACTIVE * m.ksg };
-            let (b, j) = (jg / nsgp, jg % nsgp);
-            a.clear();
-            a.extend((0..nb).map(|kk| (d.base + b * nb + kk, m.base_sg[j * nb + kk])));
-            add_rank1(&mut k, ks, &a);
+            sg_vector(sys, jg, &mut a);
+            add_rank1(&mut k, st.sg[jg], &a);
         }
     }
     if sys.config.vehicle {
@@ -247,35 +325,181 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
                 );
             }
         }
-        // Hertz: a floor at the stiffness of the static wheel load keeps the first Newton
-        // steps (from a state without contact) well posed.
-        let p0 = m.static_wheel_load_n();
-        let k0 = m.hertz.stiffness_n_per_m(m.hertz.compression_m(p0));
         for j in 0..4 {
-            let kh = match active {
-                ActiveSet::All => k0,
-                ActiveSet::Current { .. } => {
-                    let kt = m.hertz.stiffness_n_per_m(sys.delta[j]);
-                    if sys.delta[j] < 0.1 * m.hertz.compression_m(p0) {
-                        kt.max(k0)
-                    } else {
-                        kt
-                    }
-                }
-            };
-            a.clear();
-            a.push((o + 6 + j, 1.0));
-            if sys.config.flexible_track {
-                let nm = m.nm;
-                a.extend((0..nm).map(|kk| (kk, -sys.yw[j * nm + kk])));
-            }
-            add_rank1(&mut k, kh, &a);
+            hertz_vector(sys, j, &mut a);
+            add_rank1(&mut k, st.hertz[j], &a);
         }
     }
     k
 }
 
+/// The reference tangent K0 of a flexible-track configuration (all supports active, Hertz at
+/// the static wheel load, vehicle at `solver.car_start_m`) factorised once per model, with
+/// K0⁻¹ applied to every slab and base coordinate and to the four Hertz vectors. A Newton
+/// step then differs from K0 only by the slack supports (which act on slab and base
+/// coordinates only) and the change of the Hertz stiffnesses, so the step is solved exactly by
+/// the Woodbury identity at a cost of one K0 solve and a small dense system instead of a new
+/// factorisation.
+#[derive(Clone)]
+pub(crate) struct StaticBasis {
+    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    /// First slab coordinate and number of slab + base coordinates.
+    t0: usize,
+    /// K0⁻¹ E_T (n × nt).
+    w: DMatrix<f64>,
+    /// Hertz vectors (n × 4) and K0⁻¹ times them; empty without the vehicle.
+    ah: DMatrix<f64>,
+    wh: DMatrix<f64>,
+    /// Hertz stiffness in K0.
+    kh0: f64,
+    /// Car-body position the Hertz vectors belong to.
+    car_x_m: f64,
+}
+
+impl std::fmt::Debug for StaticBasis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StaticBasis")
+            .field("t0", &self.t0)
+            .field("nt", &self.w.ncols())
+            .finish()
+    }
+}
+
+impl StaticBasis {
+    pub(crate) fn new(model: &super::system::Model, vehicle: bool) -> Option<Self> {
+        let cfg = super::system::Config {
+            flexible_track: true,
+            vehicle,
+            self_weight: true,
+        };
+        let car = model.solver.car_start_m;
+        let mut sys = System::new(model, cfg, 1.0, car, crate::model::Settlement::None);
+        let n = sys.dofs.n;
+        let x = vec![0.0; n];
+        let mut acc = vec![0.0; n];
+        sys.accelerations(0.0, &x, &x.clone(), &mut acc);
+        let k0 = tangent(&sys, ActiveSet::All);
+        let chol = k0.cholesky()?;
+        let t0 = sys.dofs.slab;
+        let nt = sys.dofs.vehicle - t0;
+        let mut e = DMatrix::<f64>::zeros(n, nt);
+        for j in 0..nt {
+            e[(t0 + j, j)] = 1.0;
+        }
+        let w = chol.solve(&e);
+        let nh = if vehicle { 4 } else { 0 };
+        let mut ah = DMatrix::<f64>::zeros(n, nh);
+        let mut a = Vec::new();
+        for j in 0..nh {
+            hertz_vector(&sys, j, &mut a);
+            for &(i, v) in &a {
+                ah[(i, j)] += v;
+            }
+        }
+        let wh = chol.solve(&ah);
+        Some(Self {
+            chol,
+            t0,
+            w,
+            ah,
+            wh,
+            kh0: hertz_reference_stiffness(&sys),
+            car_x_m: car,
+        })
+    }
+
+    /// The Newton step K⁻¹ f for the current active set of `sys`, or `None` if the small
+    /// system is singular (the caller then factorises K directly).
+    fn step(&self, sys: &System, active: ActiveSet, f: &[f64]) -> Option<DVector<f64>> {
+        let m = sys.model;
+        let st = spring_stiffness(sys, active);
+        // Coordinates touched by slack supports, and C_S = ΔK on them.
+        let mut pos = vec![usize::MAX; sys.dofs.n];
+        let mut sdofs: Vec<usize> = Vec::new();
+        let mut terms: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
+        let mut a = Vec::new();
+        for c in 0..st.ca.len() {
+            if st.ca[c] != m.kca {
+                ca_vector(sys, c, &mut a);
+                terms.push((st.ca[c] - m.kca, a.clone()));
+            }
+        }
+        for j in 0..st.sg.len() {
+            if st.sg[j] != m.ksg {
+                sg_vector(sys, j, &mut a);
+                terms.push((st.sg[j] - m.ksg, a.clone()));
+            }
+        }
+        for (_, v) in &terms {
+            for &(i, _) in v {
+                if pos[i] == usize::MAX {
+                    pos[i] = sdofs.len();
+                    sdofs.push(i);
+                }
+            }
+        }
+        let rs = sdofs.len();
+        let nh = self.ah.ncols();
+        let r = rs + nh;
+        let y = self.chol.solve(&DVector::from_column_slice(f));
+        if r == 0 {
+            return Some(y);
+        }
+        let mut c = DMatrix::<f64>::zeros(r, r);
+        for (dk, v) in &terms {
+            for &(i, vi) in v {
+                for &(j, vj) in v {
+                    c[(pos[i], pos[j])] += dk * vi * vj;
+                }
+            }
+        }
+        for j in 0..nh {
+            c[(rs + j, rs + j)] = st.hertz[j] - self.kh0;
+        }
+        // W_U = K0⁻¹ U with U = [E_S, A_H]; G = Uᵀ W_U; z = Uᵀ y.
+        let wu = DMatrix::from_fn(self.w.nrows(), r, |i, j| {
+            if j < rs {
+                self.w[(i, sdofs[j] - self.t0)]
+            } else {
+                self.wh[(i, j - rs)]
+            }
+        });
+        let mut g = DMatrix::<f64>::zeros(r, r);
+        let mut z = DVector::<f64>::zeros(r);
+        for i in 0..r {
+            if i < rs {
+                z[i] = y[sdofs[i]];
+                for j in 0..r {
+                    g[(i, j)] = wu[(sdofs[i], j)];
+                }
+            } else {
+                let col = self.ah.column(i - rs);
+                z[i] = col.dot(&y);
+                for j in 0..r {
+                    g[(i, j)] = col.dot(&wu.column(j));
+                }
+            }
+        }
+        let mut mat = &c * &g;
+        for i in 0..r {
+            mat[(i, i)] += 1.0;
+        }
+        let rhs = &c * &z;
+        let w = mat.lu().solve(&rhs)?;
+        let dx = y - wu * w;
+        dx.iter().all(|v| v.is_finite()).then_some(dx)
+    }
+}
+
 impl super::system::Model {
+    /// The factorised reference tangent of the configuration with or without the vehicle
+    /// (built on first use, shared by every run of the model).
+    pub(crate) fn static_basis(&self, vehicle: bool) -> Option<&StaticBasis> {
+        self.static_basis[usize::from(vehicle)]
+            .get_or_init(|| StaticBasis::new(self, vehicle))
+            .as_ref()
+    }
+
     /// The constant part of the track tangent stiffness: modal stiffnesses of rail, slabs and
     /// bases, and the bilateral fasteners. Built once per model.
     pub(crate) fn track_tangent(&self) -> &DMatrix<f64> {
@@ -329,6 +553,17 @@ impl super::system::Model {
 
 /// Solve F(x) = 0 at time `t` from the initial guess `x0`.
 pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolution, SimError> {
+    solve_static_with(sys, t, x0, true)
+}
+
+/// [`solve_static`] with the choice of the low-rank Newton step (`false`: factorise the full
+/// tangent at every iteration; the tests compare both).
+pub fn solve_static_with(
+    sys: &mut System,
+    t: f64,
+    x0: Vec<f64>,
+    low_rank: bool,
+) -> Result<StaticSolution, SimError> {
     let n = sys.dofs.n;
     let mass = sys.mass_diag();
     let tol = sys.model.solver.static_tolerance_n;
@@ -337,6 +572,13 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
     let mut f = vec![0.0; n];
     forces(sys, t, &x, &mass, &mut f);
     let mut res = residual_n(sys, &f);
+    let basis = if low_rank && sys.config.flexible_track && t == 0.0 {
+        sys.model
+            .static_basis(sys.config.vehicle)
+            .filter(|b| !sys.config.vehicle || b.car_x_m == sys.car_x0_m)
+    } else {
+        None
+    };
     for it in 0..max_it {
         // The residual uses the true one-sided forces: a wrong active set in the last step
         // leaves a residual of k·Δ at every spring it got wrong, so a small residual means
@@ -348,9 +590,14 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
                 iterations: it,
             });
         }
-        let kmat = tangent(sys, ActiveSet::Current { boundary: it == 0 });
-        let rhs = DVector::from_column_slice(&f);
-        let dx = match kmat.clone().cholesky() {
+        let active = ActiveSet::Current { boundary: it == 0 };
+        let low_rank = basis.and_then(|b| b.step(sys, active, &f));
+        let dx = if let Some(dx) = low_rank {
+            dx
+        } else {
+            let kmat = tangent(sys, active);
+            let rhs = DVector::from_column_slice(&f);
+            match kmat.clone().cholesky() {
             Some(ch) => ch.solve(&rhs),
             None => kmat.lu().solve(&rhs).ok_or_else(|| SimError::StaticNotConverged {
                 iterations: it,
@@ -359,6 +606,7 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
                          has no support"
                     .into(),
             })?,
+            }
         };
         // Damped Newton on the potential energy Π (convex: linear springs, max(0,Δ)² for the
         // one-sided supports, δ^{5/2} for Hertz, F = −∇Π): the Newton direction descends Π
@@ -403,4 +651,48 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
                  solver.static_tolerance_n"
             .into(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{CosineTrough, Settlement};
+    use crate::solver::system::{Config, Model};
+
+    /// The Woodbury Newton step gives the same static state as factorising the full tangent.
+    #[test]
+    fn low_rank_step_matches_full_factorisation() {
+        let model = Model::default_model();
+        let x0 = model.layout.trough_start_for_position(3).unwrap();
+        let c = CosineTrough {
+            start_m: x0,
+            wavelength_m: 8.0,
+            amplitude_m: 0.03,
+        };
+        for vehicle in [false, true] {
+            let cfg = Config {
+                flexible_track: true,
+                vehicle,
+                self_weight: true,
+            };
+            let mut a = System::new(
+                &model,
+                cfg,
+                1.0,
+                model.solver.car_start_m,
+                Settlement::Cosine(c),
+            );
+            let mut b = a.clone();
+            let n = a.dofs.n;
+            let sa = solve_static_with(&mut a, 0.0, vec![0.0; n], true).unwrap();
+            let sb = solve_static_with(&mut b, 0.0, vec![0.0; n], false).unwrap();
+            let scale = sb.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (xa, xb) in sa.x.iter().zip(&sb.x) {
+                assert!((xa - xb).abs() < 1e-9 * scale, "{xa} vs {xb}");
+            }
+            for (fa, fb) in a.f_f.iter().zip(&b.f_f) {
+                assert!((fa - fb).abs() < 1e-3, "fastener {fa} vs {fb}");
+            }
+        }
+    }
 }

@@ -74,6 +74,8 @@ pub struct Model {
     pub(crate) rail_dft: Option<RailDft>,
     /// Constant part of the track tangent stiffness (beam modes and fasteners), built on demand.
     pub(crate) track_tangent: OnceLock<DMatrix<f64>>,
+    /// Factorised reference tangents for the static solves without / with the vehicle.
+    pub(crate) static_basis: [OnceLock<Option<super::statics::StaticBasis>>; 2],
     /// ω_k² of the slab modes.
     pub(crate) slab_omega2: Vec<f64>,
     /// ω_k² of the base modes.
@@ -197,6 +199,7 @@ impl Model {
             base_pts,
             rail_dft,
             track_tangent: OnceLock::new(),
+            static_basis: [OnceLock::new(), OnceLock::new()],
             slab_omega2,
             base_omega2,
         })
