@@ -6,14 +6,18 @@
 //!
 //! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
+//! * [`criteria`]: design standards as data and their evaluation;
+//! * [`search`]: bisection and the allowable-settlement envelope;
 //! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
 #![warn(missing_docs)]
 
+pub mod criteria;
 pub mod error;
 pub mod model;
 pub mod output;
+pub mod search;
 pub mod solver;
 
 pub use error::{ParamError, SimError};

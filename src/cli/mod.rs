@@ -11,9 +11,11 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::solver::{Model, SolverParams};
 use slabsettle::{ParamError, SimError};
 
+mod envelope;
 mod io;
 mod params;
 mod simulate;
+mod standards;
 
 pub use io::InputError;
 
@@ -30,6 +32,10 @@ struct Cli {
 enum Command {
     /// Simulate one train passage over a settlement trough.
     Simulate(simulate::SimulateArgs),
+    /// Allowable settlement envelope over speeds × wavelengths × trough positions.
+    Envelope(envelope::EnvelopeArgs),
+    /// List the built-in design standard packs, or show one.
+    Standards(standards::StandardsArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
     Params(params::ParamsArgs),
 }
@@ -86,6 +92,8 @@ pub fn run() -> Result<ExitCode> {
     match cli.command {
         Command::Simulate(a) => simulate::run(a),
         Command::Params(a) => params::run(a),
+        Command::Envelope(a) => envelope::run(a),
+        Command::Standards(a) => standards::run(a),
     }
 }
 

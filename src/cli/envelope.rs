@@ -1,0 +1,556 @@
+//! `slabsettle envelope`: the allowable-settlement envelope with journal, resume, progress
+//! bar and the final tables.
+
+use std::fmt::Write as _;
+use std::fs::{File, OpenOptions};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use slabsettle::criteria::Standard;
+use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
+use slabsettle::solver::Model;
+
+use super::io::{csv_bytes, write_atomic, InputError};
+use super::standards::load_standard;
+use super::ModelArgs;
+
+/// Arguments of `envelope`.
+#[derive(Debug, clap::Args)]
+pub struct EnvelopeArgs {
+    /// Standard pack: a built-in name (`slabsettle standards` lists them) or a TOML file.
+    #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
+    pub standard: String,
+    /// Speeds (km/h), comma separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "200,250,300,350",
+        value_name = "KMH,.."
+    )]
+    pub speeds: Vec<f64>,
+    /// Settlement wavelengths (m), comma separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "5,6,7,8,10,15,20,30",
+        value_name = "M,.."
+    )]
+    pub wavelengths: Vec<f64>,
+    /// Trough positions 1..8, comma separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1,2,3,4,5,6,7,8",
+        value_name = "P,.."
+    )]
+    pub positions: Vec<u32>,
+    /// Smallest amplitude of the search bracket (mm).
+    #[arg(long, default_value_t = 0.0, value_name = "MM")]
+    pub amp_min: f64,
+    /// Largest amplitude of the search bracket (mm).
+    #[arg(long, default_value_t = 60.0, value_name = "MM")]
+    pub amp_max: f64,
+    /// Bisection tolerance on the amplitude (mm).
+    #[arg(long, default_value_t = 0.25, value_name = "MM")]
+    pub tol: f64,
+    /// Also sample N amplitudes per point and flag points where pass/fail is not monotone.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub check_monotone: usize,
+    /// Output folder (default `reports/<standard name>`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue an interrupted run from the journal in the output folder.
+    #[arg(long)]
+    pub resume: bool,
+    #[command(flatten)]
+    pub files: ModelArgs,
+}
+
+/// Journal header: identifies the run configuration the recorded points belong to.
+#[derive(Serialize, serde::Deserialize, PartialEq, Debug)]
+struct JournalHeader {
+    journal: String,
+    version: u32,
+    config_hash: String,
+}
+
+/// FNV-1a 64-bit hash (stable across runs and platforms).
+fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Read the finished points of a journal, dropping an incomplete last line (a run killed
+/// while writing it) and rewriting the file without it.
+fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError(format!(
+            "--resume: cannot read journal {}: {e}",
+            path.display()
+        ))
+    })?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    let mut lines = complete.lines();
+    let header: JournalHeader = match lines.next() {
+        Some(l) => serde_json::from_str(l)
+            .map_err(|e| InputError(format!("journal {}: bad header: {e}", path.display())))?,
+        None => return Ok(Vec::new()),
+    };
+    if header.config_hash != hash {
+        return Err(InputError(format!(
+            "journal {} belongs to a different run (configuration {} vs {}): use another --out folder or run without --resume",
+            path.display(),
+            header.config_hash,
+            hash
+        ))
+        .into());
+    }
+    let mut points = Vec::new();
+    for (n, l) in lines.enumerate() {
+        let p: PointResult = serde_json::from_str(l)
+            .map_err(|e| InputError(format!("journal {} line {}: {e}", path.display(), n + 2)))?;
+        points.push(p);
+    }
+    if complete.len() != text.len() {
+        std::fs::write(path, complete)
+            .with_context(|| format!("cannot repair journal {}", path.display()))?;
+    }
+    Ok(points)
+}
+
+#[derive(Serialize)]
+struct Row<'a> {
+    speed_km_h: f64,
+    wavelength_m: f64,
+    position: u32,
+    allowable_amplitude_mm: f64,
+    governing: &'a str,
+    runs: u32,
+    status: &'a str,
+    bracket_lo_mm: f64,
+    bracket_hi_mm: f64,
+    trough_start_m: f64,
+    monotone: &'a str,
+    car_body_accel_centre_m_s2: Option<f64>,
+    car_body_accel_bogie_m_s2: Option<f64>,
+    wheel_load_reduction: Option<f64>,
+    wheel_force_max_kn: Option<f64>,
+    wheel_force_min_kn: Option<f64>,
+    fastener_compression_max_kn: Option<f64>,
+    fastener_tension_max_kn: Option<f64>,
+    ca_pressure_max_mpa: Option<f64>,
+    base_gap_max_mm: Option<f64>,
+    fastener_compression_max_static_kn: Option<f64>,
+    fastener_tension_max_static_kn: Option<f64>,
+}
+
+fn status_name(s: BisectStatus) -> &'static str {
+    match s {
+        BisectStatus::Converged => "converged",
+        BisectStatus::FailsAtMin => "fails_at_min",
+        BisectStatus::PassesAtMax => "passes_at_max",
+    }
+}
+
+#[derive(Serialize)]
+struct ModelInfo {
+    base_sections: usize,
+    base_sections_added: usize,
+    rail_length_m: f64,
+    rail_modes: usize,
+    slab_modes: usize,
+    base_modes: usize,
+}
+
+#[derive(Serialize)]
+struct EnvelopeJson<'a> {
+    standard: &'a Standard,
+    grid: &'a EnvelopeConfig,
+    model: ModelInfo,
+    solver_runs: u64,
+    points: &'a [PointResult],
+}
+
+/// Run `envelope`.
+pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
+    let standard = load_standard(&a.standard)?;
+    let cfg = EnvelopeConfig {
+        speeds_km_h: a.speeds.clone(),
+        wavelengths_m: a.wavelengths.clone(),
+        positions: a.positions.clone(),
+        amp_min_mm: a.amp_min,
+        amp_max_mm: a.amp_max,
+        tol_mm: a.tol,
+        check_monotone: a.check_monotone,
+    };
+    cfg.validate()?;
+    let base = a.files.model()?;
+    let (model, added) = model_for_grid(&base, &cfg)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let hash = fnv1a(
+        serde_json::to_string(&(
+            &standard,
+            &cfg,
+            &model.vehicle,
+            &model.track,
+            &model.solver,
+            env!("CARGO_PKG_VERSION"),
+        ))?
+        .as_bytes(),
+    );
+    let journal_path = out.join("journal.jsonl");
+    let done = if a.resume && journal_path.exists() {
+        read_journal(&journal_path, &hash)?
+    } else {
+        Vec::new()
+    };
+    let journal = if a.resume && journal_path.exists() {
+        OpenOptions::new().append(true).open(&journal_path)?
+    } else {
+        let mut f = File::create(&journal_path)
+            .with_context(|| format!("cannot create {}", journal_path.display()))?;
+        let h = JournalHeader {
+            journal: "slabsettle-envelope".into(),
+            version: 1,
+            config_hash: hash.clone(),
+        };
+        writeln!(f, "{}", serde_json::to_string(&h)?)?;
+        f.sync_data().ok();
+        f
+    };
+    let journal = Mutex::new(journal);
+    let total = cfg.points().len();
+    let pending = total - done.len().min(total);
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    if added > 0 {
+        eprintln!(
+            "note: the model was extended by {added} base section(s) to {} so that every trough of the grid, with the run-out behind it, fits on the rail",
+            model.layout.n_bases
+        );
+    }
+    if !done.is_empty() {
+        eprintln!(
+            "resuming: {} of {total} points already in {}",
+            done.len(),
+            journal_path.display()
+        );
+    }
+    let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    let clock = Instant::now();
+    let on_point = |p: &PointResult| {
+        let line = serde_json::to_string(p).expect("serialisable") + "\n";
+        let mut f = journal.lock().expect("journal lock");
+        if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
+            write_err.lock().expect("lock").get_or_insert(e);
+        }
+        bar.inc(1);
+    };
+    let points = run_envelope(&model, &standard, &cfg, done, &on_point)?;
+    bar.finish_and_clear();
+    if let Some(e) = write_err.into_inner().expect("lock") {
+        return Err(anyhow::Error::new(e).context("writing the journal"));
+    }
+    let elapsed = clock.elapsed().as_secs_f64();
+    write_outputs(&out, &standard, &cfg, &model, added, &points)?;
+    let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
+    println!("{}", design_table(&standard, &cfg, &points));
+    println!(
+        "{} points, {} solver runs ({:.1} per point), {elapsed:.1} s wall time; wrote {}",
+        points.len(),
+        runs,
+        runs as f64 / points.len() as f64,
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_outputs(
+    out: &Path,
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    model: &Model,
+    added: usize,
+    points: &[PointResult],
+) -> Result<()> {
+    let rows = points.iter().map(|p| {
+        let m = p.at_allowable;
+        Row {
+            speed_km_h: p.speed_km_h,
+            wavelength_m: p.wavelength_m,
+            position: p.position,
+            allowable_amplitude_mm: p.allowable_amplitude_mm,
+            governing: &p.governing,
+            runs: p.runs,
+            status: status_name(p.status),
+            bracket_lo_mm: p.bracket_lo_mm,
+            bracket_hi_mm: p.bracket_hi_mm,
+            trough_start_m: p.trough_start_m,
+            monotone: match p.monotone {
+                None => "",
+                Some(true) => "yes",
+                Some(false) => "NO",
+            },
+            car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
+            car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
+            wheel_load_reduction: m.map(|m| m.wheel_load_reduction),
+            wheel_force_max_kn: m.map(|m| m.wheel_force_max_kn),
+            wheel_force_min_kn: m.map(|m| m.wheel_force_min_kn),
+            fastener_compression_max_kn: m.map(|m| m.fastener_compression_max_kn),
+            fastener_tension_max_kn: m.map(|m| m.fastener_tension_max_kn),
+            ca_pressure_max_mpa: m.map(|m| m.ca_pressure_max_mpa),
+            base_gap_max_mm: m.map(|m| m.base_gap_max_mm),
+            fastener_compression_max_static_kn: m.map(|m| m.fastener_compression_max_static_kn),
+            fastener_tension_max_static_kn: m.map(|m| m.fastener_tension_max_static_kn),
+        }
+    });
+    write_atomic(&out.join("envelope.csv"), &csv_bytes(rows)?)?;
+    let info = ModelInfo {
+        base_sections: model.layout.n_bases,
+        base_sections_added: added,
+        rail_length_m: model.layout.rail_length_m,
+        rail_modes: model.nm,
+        slab_modes: model.ns,
+        base_modes: model.nb,
+    };
+    let runs = points.iter().map(|p| u64::from(p.runs)).sum();
+    let json = EnvelopeJson {
+        standard,
+        grid: cfg,
+        model: info,
+        solver_runs: runs,
+        points,
+    };
+    write_atomic(
+        &out.join("envelope.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("envelope.md"),
+        markdown(standard, cfg, model, added, points).as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// Cell text: A* with the governing criterion's letter, or the out-of-bracket statement.
+fn cell(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
+    let mark = letter(standard, &p.governing);
+    let flag = if p.monotone == Some(false) {
+        " (non-monotone)"
+    } else {
+        ""
+    };
+    match p.status {
+        BisectStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
+        BisectStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
+        BisectStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
+    }
+}
+
+fn letter(standard: &Standard, id: &str) -> String {
+    standard
+        .criteria
+        .iter()
+        .position(|c| c.id == id)
+        .map(|i| format!("[{}]", (b'a' + i as u8) as char))
+        .unwrap_or_default()
+}
+
+fn legend(standard: &Standard) -> String {
+    standard
+        .criteria
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            format!(
+                "[{}] {} ({} ≤ {} {})",
+                (b'a' + i as u8) as char,
+                c.id,
+                c.metric.name(),
+                c.limit,
+                c.unit.symbol()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Per speed and wavelength, the minimum of A* over the positions (the design value).
+fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Design value: allowable amplitude A* (mm), minimum over positions {:?} — standard {}",
+        cfg.positions, standard.name
+    );
+    let _ = write!(s, "{:>12}", "λ (m)");
+    for v in &cfg.speeds_km_h {
+        let _ = write!(s, " {:>16}", format!("{v} km/h"));
+    }
+    let _ = writeln!(s);
+    for &l in &cfg.wavelengths_m {
+        let _ = write!(s, "{l:>12}");
+        for &v in &cfg.speeds_km_h {
+            let _ = write!(s, " {:>16}", minimum_cell(standard, cfg, points, v, l).0);
+        }
+        let _ = writeln!(s);
+    }
+    let _ = write!(s, "criteria: {}", legend(standard));
+    s
+}
+
+fn minimum_cell(
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    points: &[PointResult],
+    speed: f64,
+    wavelength: f64,
+) -> (String, u32) {
+    let pts = points
+        .iter()
+        .filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
+    match pts.min_by(|a, b| {
+        a.allowable_amplitude_mm
+            .total_cmp(&b.allowable_amplitude_mm)
+            .then(a.position.cmp(&b.position))
+    }) {
+        Some(p) => (cell(standard, cfg, p), p.position),
+        None => ("-".into(), 0),
+    }
+}
+
+fn markdown(
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    model: &Model,
+    added: usize,
+    points: &[PointResult],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Allowable subgrade settlement envelope — {}\n",
+        standard.name
+    );
+    let _ = writeln!(
+        s,
+        "Standard: **{}** — {}; edition: {}; source: {}.\n",
+        standard.name, standard.title, standard.edition, standard.source
+    );
+    let _ = writeln!(s, "Criteria (all must hold):\n");
+    for (i, c) in standard.criteria.iter().enumerate() {
+        let caps = if c.speed_caps.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", capped at {}",
+                c.speed_caps
+                    .iter()
+                    .map(|k| match k.up_to_km_h {
+                        Some(v) => format!("{} {} up to {v} km/h", k.limit, c.unit.symbol()),
+                        None => format!("{} {} above", k.limit, c.unit.symbol()),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        let q0 = if c.plus_static_wheel_load {
+            " + Q0"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "- [{}] `{}`: {} ≤ {} {}{q0}{caps}; measured at {}; {} — {}",
+            (b'a' + i as u8) as char,
+            c.id,
+            c.metric.name(),
+            c.limit,
+            c.unit.symbol(),
+            c.measured_at,
+            c.status,
+            c.source
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nSearch: bisection of the amplitude A of a cosine trough in [{}, {}] mm to {} mm, keeping pass(lo) and fail(hi); \
+         A* is the largest amplitude found to pass. The letter marks the criterion that fails just above A*. \
+         Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
+         (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
+        cfg.amp_min_mm,
+        cfg.amp_max_mm,
+        cfg.tol_mm,
+        model.layout.n_bases,
+        model.layout.rail_length_m,
+        if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },
+        model.nm,
+        model.ns,
+        model.nb,
+        model.layout.settlement_section + 1,
+        model.layout.base_start_m[model.layout.settlement_section],
+    );
+    for &v in &cfg.speeds_km_h {
+        let _ = writeln!(s, "## {v} km/h\n");
+        let _ = write!(s, "| λ (m) |");
+        for p in &cfg.positions {
+            let _ = write!(s, " pos {p} |");
+        }
+        let _ = writeln!(s, " **design value** (min) |");
+        let _ = write!(s, "|---:|");
+        for _ in &cfg.positions {
+            let _ = write!(s, "---:|");
+        }
+        let _ = writeln!(s, "---:|");
+        for &l in &cfg.wavelengths_m {
+            let _ = write!(s, "| {l} |");
+            for &p in &cfg.positions {
+                let c = points
+                    .iter()
+                    .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
+                    .map_or("-".to_string(), |q| cell(standard, cfg, q));
+                let _ = write!(s, " {c} |");
+            }
+            let (c, pos) = minimum_cell(standard, cfg, points, v, l);
+            let _ = writeln!(s, " **{c}** (pos {pos}) |");
+        }
+        let _ = writeln!(s);
+    }
+    let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
+    let _ = writeln!(
+        s,
+        "Criteria: {}.\n\n{} grid points, {} solver runs.",
+        legend(standard),
+        points.len(),
+        runs
+    );
+    s
+}

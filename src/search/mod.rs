@@ -1,0 +1,436 @@
+//! The allowable-settlement envelope: for every speed × wavelength × trough position, bisect
+//! the largest settlement amplitude for which every criterion of a standard holds.
+//!
+//! Pure computation: progress and the journal are the caller's (through `on_point`).
+
+pub mod bisect;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::criteria::{evaluate, LimitWatch, Standard};
+use crate::error::{ParamError, SimError};
+use crate::model::{CosineTrough, Settlement, TrackParams};
+use crate::output::{kmh_to_m_s, kn, mm, mpa};
+use crate::solver::run::car_path;
+use crate::solver::{simulate, Model, RunResult, Scenario};
+use bisect::{bisect, BisectStatus};
+
+/// The grid and the search bracket.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvelopeConfig {
+    /// Train speeds (km/h). Default 200, 250, 300, 350.
+    pub speeds_km_h: Vec<f64>,
+    /// Settlement wavelengths (m). Default 5, 6, 7, 8, 10, 15, 20, 30.
+    pub wavelengths_m: Vec<f64>,
+    /// Trough positions 1..8 across the settlement base section. Default all 8.
+    pub positions: Vec<u32>,
+    /// Smallest amplitude of the bracket (mm). Default 0.
+    pub amp_min_mm: f64,
+    /// Largest amplitude of the bracket (mm). Default 60.
+    pub amp_max_mm: f64,
+    /// Bisection tolerance on the amplitude (mm). Default 0.25.
+    pub tol_mm: f64,
+    /// Sample this many amplitudes per point to check that pass/fail is monotone (0 = off).
+    pub check_monotone: usize,
+}
+
+impl Default for EnvelopeConfig {
+    fn default() -> Self {
+        Self {
+            speeds_km_h: vec![200.0, 250.0, 300.0, 350.0],
+            wavelengths_m: vec![5.0, 6.0, 7.0, 8.0, 10.0, 15.0, 20.0, 30.0],
+            positions: (1..=8).collect(),
+            amp_min_mm: 0.0,
+            amp_max_mm: 60.0,
+            tol_mm: 0.25,
+            check_monotone: 0,
+        }
+    }
+}
+
+impl EnvelopeConfig {
+    /// Reject an impossible grid or bracket, naming the flag.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let list = |name: &str, v: &[f64]| -> Result<(), ParamError> {
+            if v.is_empty() {
+                return Err(ParamError::new(name, "needs at least one value"));
+            }
+            if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+                return Err(ParamError::new(
+                    name,
+                    format!("values must be finite and > 0, got {x}"),
+                ));
+            }
+            Ok(())
+        };
+        list("--speeds", &self.speeds_km_h)?;
+        list("--wavelengths", &self.wavelengths_m)?;
+        if self.positions.is_empty() || self.positions.iter().any(|p| !(1..=8).contains(p)) {
+            return Err(ParamError::new(
+                "--positions",
+                format!("values must be integers 1..8, got {:?}", self.positions),
+            ));
+        }
+        if !(self.amp_min_mm.is_finite() && self.amp_min_mm >= 0.0) {
+            return Err(ParamError::new(
+                "--amp-min",
+                format!("must be >= 0 mm, got {}", self.amp_min_mm),
+            ));
+        }
+        if !(self.amp_max_mm.is_finite() && self.amp_max_mm > self.amp_min_mm) {
+            return Err(ParamError::new(
+                "--amp-max",
+                format!(
+                    "must be finite and above the minimum {} mm, got {}",
+                    self.amp_min_mm, self.amp_max_mm
+                ),
+            ));
+        }
+        if !(self.tol_mm.is_finite()
+            && self.tol_mm > 0.0
+            && self.tol_mm < self.amp_max_mm - self.amp_min_mm)
+        {
+            return Err(ParamError::new(
+                "--tol",
+                format!(
+                    "must be > 0 and smaller than the bracket, got {} mm",
+                    self.tol_mm
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The grid points in output order: speed, then wavelength, then position.
+    pub fn points(&self) -> Vec<(f64, f64, u32)> {
+        let mut v = Vec::new();
+        for &s in &self.speeds_km_h {
+            for &l in &self.wavelengths_m {
+                for &p in &self.positions {
+                    v.push((s, l, p));
+                }
+            }
+        }
+        v
+    }
+}
+
+/// Metric values of one run, in the units of the outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// max |car body acceleration| at the centre (m/s²).
+    pub car_body_accel_centre_m_s2: f64,
+    /// max |car body acceleration| above the bogie centres (m/s²).
+    pub car_body_accel_bogie_m_s2: f64,
+    /// PD (-).
+    pub wheel_load_reduction: f64,
+    /// Largest wheel–rail force (kN).
+    pub wheel_force_max_kn: f64,
+    /// Smallest wheel–rail force (kN).
+    pub wheel_force_min_kn: f64,
+    /// Largest fastener compression during the passage (kN).
+    pub fastener_compression_max_kn: f64,
+    /// Largest fastener tension during the passage (kN).
+    pub fastener_tension_max_kn: f64,
+    /// Largest CA mortar pressure during the passage (MPa).
+    pub ca_pressure_max_mpa: f64,
+    /// Largest base–subgrade gap during the passage (mm).
+    pub base_gap_max_mm: f64,
+    /// Largest fastener compression without the train (kN).
+    pub fastener_compression_max_static_kn: f64,
+    /// Largest fastener tension without the train (kN).
+    pub fastener_tension_max_static_kn: f64,
+}
+
+impl Metrics {
+    /// From a complete run.
+    pub fn of(r: &RunResult) -> Self {
+        let m = &r.maxima;
+        let st = r.static_track.as_ref().map(|s| s.maxima);
+        Self {
+            car_body_accel_centre_m_s2: m.car_accel_centre_m_s2,
+            car_body_accel_bogie_m_s2: m.car_accel_bogie_m_s2,
+            wheel_load_reduction: m.wheel_load_reduction(r.static_wheel_load_n),
+            wheel_force_max_kn: kn(m.wheel_force_max_n),
+            wheel_force_min_kn: kn(m.wheel_force_min_n),
+            fastener_compression_max_kn: kn(m.fastener_compression_max_n),
+            fastener_tension_max_kn: kn(m.fastener_tension_max_n),
+            ca_pressure_max_mpa: mpa(m.ca_pressure_max_pa),
+            base_gap_max_mm: mm(m.base_gap_max_m),
+            fastener_compression_max_static_kn: st
+                .map_or(f64::NAN, |s| kn(s.fastener_compression_max_n)),
+            fastener_tension_max_static_kn: st.map_or(f64::NAN, |s| kn(s.fastener_tension_max_n)),
+        }
+    }
+}
+
+/// What one simulation at one amplitude says.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trial {
+    /// Amplitude (mm).
+    pub amplitude_mm: f64,
+    /// Every criterion holds.
+    pub pass: bool,
+    /// The criterion that failed (the first exceeded during the run, or the most exceeded at
+    /// its end); `None` on a pass.
+    pub failed: Option<String>,
+    /// Metrics of a complete run (`None` when the run stopped early at a failure).
+    pub metrics: Option<Metrics>,
+}
+
+/// The result at one grid point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointResult {
+    /// Position in the grid (output order).
+    pub index: usize,
+    /// Speed (km/h).
+    pub speed_km_h: f64,
+    /// Wavelength (m).
+    pub wavelength_m: f64,
+    /// Trough position 1..8.
+    pub position: u32,
+    /// Trough start x0 (m).
+    pub trough_start_m: f64,
+    /// How the search ended.
+    pub status: BisectStatus,
+    /// Allowable amplitude A* (mm): the largest amplitude found to pass (the bracket minimum
+    /// if none passes, its maximum if all pass).
+    pub allowable_amplitude_mm: f64,
+    /// Bracket: A* passes, `bracket_hi_mm` fails (equal to A* when the search did not
+    /// converge).
+    pub bracket_lo_mm: f64,
+    /// Smallest amplitude found to fail (mm).
+    pub bracket_hi_mm: f64,
+    /// Criterion that fails just above A* ("none" if everything passes up to the maximum).
+    pub governing: String,
+    /// Solver runs for this point (the shared zero-amplitude run counts for every point).
+    pub runs: u32,
+    /// Metric values at A* (at the bracket minimum when even that fails).
+    pub at_allowable: Option<Metrics>,
+    /// Monotonicity samples (amplitude mm, pass), if requested.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub monotone_samples: Vec<(f64, bool)>,
+    /// `Some(false)` when the samples show pass after fail (bisection unreliable here).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub monotone: Option<bool>,
+}
+
+/// The model extended, if needed, so that every trough of the grid fits with the run-out
+/// behind it; returns the model and how many base sections were added.
+pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usize), ParamError> {
+    let mut track: TrackParams = model.track.clone();
+    let mut added = 0;
+    loop {
+        let m = if added == 0 {
+            model.clone()
+        } else {
+            Model::new(model.vehicle.clone(), track.clone(), model.solver.clone())?
+        };
+        let mut fits = true;
+        for &l in &cfg.wavelengths_m {
+            for &p in &cfg.positions {
+                let x0 = m.layout.trough_start_for_position(p)?;
+                let sc = Scenario::new(
+                    1.0,
+                    Settlement::Cosine(CosineTrough {
+                        start_m: x0,
+                        wavelength_m: l,
+                        amplitude_m: 0.01,
+                    }),
+                );
+                if car_path(&m, &sc).is_err() {
+                    fits = false;
+                }
+            }
+        }
+        if fits {
+            return Ok((m, added));
+        }
+        if added >= 20 {
+            return Err(ParamError::new(
+                "--wavelengths",
+                "the longest trough does not fit even with 20 extra base sections",
+            ));
+        }
+        added += 1;
+        track.layout.base_sections += 1;
+    }
+}
+
+fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {
+    Scenario::new(kmh_to_m_s(speed_km_h), settlement)
+}
+
+/// Simulate one amplitude and judge it, stopping the run at the first exceeded limit.
+pub fn trial(
+    model: &Model,
+    omega: f64,
+    standard: &Standard,
+    speed_km_h: f64,
+    settlement: Settlement,
+    amplitude_mm: f64,
+) -> Result<Trial, SimError> {
+    let sc = scenario(speed_km_h, settlement);
+    let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
+    let r = simulate(model, &sc, Some(omega), &mut watch)?;
+    if let Some(i) = watch.exceeded {
+        return Ok(Trial {
+            amplitude_mm,
+            pass: false,
+            failed: Some(standard.criteria[i].id.clone()),
+            metrics: None,
+        });
+    }
+    let verdicts = evaluate(standard, &r, speed_km_h);
+    let worst = verdicts.iter().filter(|v| !v.pass).min_by(|a, b| {
+        a.margin
+            .unwrap_or(f64::NEG_INFINITY)
+            .total_cmp(&b.margin.unwrap_or(f64::NEG_INFINITY))
+    });
+    Ok(Trial {
+        amplitude_mm,
+        pass: worst.is_none(),
+        failed: worst.map(|v| v.id.clone()),
+        metrics: Some(Metrics::of(&r)),
+    })
+}
+
+fn trough(
+    model: &Model,
+    wavelength_m: f64,
+    position: u32,
+    amplitude_mm: f64,
+) -> Result<Settlement, SimError> {
+    if amplitude_mm == 0.0 {
+        return Ok(Settlement::None);
+    }
+    let x0 = model.layout.trough_start_for_position(position)?;
+    Ok(Settlement::Cosine(CosineTrough {
+        start_m: x0,
+        wavelength_m,
+        amplitude_m: amplitude_mm / 1e3,
+    }))
+}
+
+/// Search one grid point. `baseline` is the trial at the bracket minimum when it is shared
+/// (zero amplitude: the same for every wavelength and position at a speed).
+pub fn search_point(
+    model: &Model,
+    omega: f64,
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    index: usize,
+    (speed, wavelength, position): (f64, f64, u32),
+    baseline: Option<&Trial>,
+) -> Result<PointResult, SimError> {
+    let eval = |a: f64| -> Result<(bool, Trial), SimError> {
+        let t = trial(
+            model,
+            omega,
+            standard,
+            speed,
+            trough(model, wavelength, position, a)?,
+            a,
+        )?;
+        Ok((t.pass, t))
+    };
+    let b = bisect(
+        cfg.amp_min_mm,
+        cfg.amp_max_mm,
+        cfg.tol_mm,
+        baseline.map(|t| (t.pass, t.clone())),
+        eval,
+    )?;
+    let runs = b.evaluations + u32::from(baseline.is_some());
+    let (governing, at_allowable) = match b.status {
+        BisectStatus::FailsAtMin => {
+            let t = b.at_hi.as_ref().expect("failed trial");
+            (t.failed.clone().unwrap_or_default(), t.metrics)
+        }
+        BisectStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref().and_then(|t| t.metrics)),
+        BisectStatus::Converged => (
+            b.at_hi
+                .as_ref()
+                .and_then(|t| t.failed.clone())
+                .unwrap_or_default(),
+            b.at_lo.as_ref().and_then(|t| t.metrics),
+        ),
+    };
+    let mut monotone_samples = Vec::new();
+    let mut monotone = None;
+    if cfg.check_monotone > 0 {
+        let n = cfg.check_monotone;
+        for i in 0..n {
+            let a = cfg.amp_min_mm + (i + 1) as f64 / n as f64 * (cfg.amp_max_mm - cfg.amp_min_mm);
+            monotone_samples.push((a, eval(a)?.0));
+        }
+        monotone = Some(monotone_samples.windows(2).all(|w| w[0].1 || !w[1].1));
+    }
+    Ok(PointResult {
+        index,
+        speed_km_h: speed,
+        wavelength_m: wavelength,
+        position,
+        trough_start_m: model.layout.trough_start_for_position(position)?,
+        status: b.status,
+        allowable_amplitude_mm: b.lo,
+        bracket_lo_mm: b.lo,
+        bracket_hi_mm: b.hi,
+        governing,
+        runs: runs + monotone_samples.len() as u32,
+        at_allowable,
+        monotone_samples,
+        monotone,
+    })
+}
+
+/// Compute every grid point not in `done`, in parallel; `on_point` is called (from worker
+/// threads) as each point finishes. Returns all points in grid order.
+pub fn run_envelope(
+    model: &Model,
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    done: Vec<PointResult>,
+    on_point: &(dyn Fn(&PointResult) + Sync),
+) -> Result<Vec<PointResult>, SimError> {
+    cfg.validate()?;
+    let omega = model.omega_max_rad_s(true);
+    let points = cfg.points();
+    let mut have = vec![false; points.len()];
+    for p in &done {
+        if p.index < have.len() {
+            have[p.index] = true;
+        }
+    }
+    let pending: Vec<usize> = (0..points.len()).filter(|&i| !have[i]).collect();
+    // The zero-amplitude run is the same for every wavelength and position at a speed.
+    let baselines: Vec<Option<Trial>> = if cfg.amp_min_mm == 0.0 && !pending.is_empty() {
+        cfg.speeds_km_h
+            .par_iter()
+            .map(|&s| trial(model, omega, standard, s, Settlement::None, 0.0).map(Some))
+            .collect::<Result<_, _>>()?
+    } else {
+        vec![None; cfg.speeds_km_h.len()]
+    };
+    let per_speed = cfg.wavelengths_m.len() * cfg.positions.len();
+    let mut fresh: Vec<PointResult> = pending
+        .par_iter()
+        .map(|&i| {
+            let r = search_point(
+                model,
+                omega,
+                standard,
+                cfg,
+                i,
+                points[i],
+                baselines[i / per_speed].as_ref(),
+            )?;
+            on_point(&r);
+            Ok(r)
+        })
+        .collect::<Result<_, SimError>>()?;
+    fresh.extend(done.into_iter().filter(|p| p.index < points.len()));
+    fresh.sort_by_key(|p| p.index);
+    Ok(fresh)
+}

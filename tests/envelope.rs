@@ -1,0 +1,73 @@
+//! The envelope's answers re-checked by direct simulation (issue "Design standards as data,
+//! and the allowable-settlement envelope", acceptance 1): at A* every criterion passes, at
+//! A* + tolerance the governing one fails.
+
+use slabsettle::criteria::{evaluate, Standard};
+use slabsettle::model::{CosineTrough, Settlement};
+use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig};
+use slabsettle::solver::{simulate, Model, Scenario};
+
+#[test]
+fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
+    let standard = Standard::builtin("china-hsr").unwrap().unwrap();
+    let cfg = EnvelopeConfig {
+        speeds_km_h: vec![250.0, 350.0],
+        wavelengths_m: vec![8.0, 20.0],
+        positions: vec![1, 6],
+        amp_min_mm: 0.0,
+        amp_max_mm: 40.0,
+        tol_mm: 0.5,
+        check_monotone: 0,
+    };
+    let (model, added) = model_for_grid(&Model::default_model(), &cfg).unwrap();
+    assert_eq!(added, 0);
+    let points = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap();
+    assert_eq!(points.len(), 8);
+    let mut converged = 0;
+    for p in &points {
+        let x0 = model.layout.trough_start_for_position(p.position).unwrap();
+        let judge = |a_mm: f64| {
+            let sc = Scenario::new(
+                p.speed_km_h / 3.6,
+                Settlement::Cosine(CosineTrough {
+                    start_m: x0,
+                    wavelength_m: p.wavelength_m,
+                    amplitude_m: a_mm / 1e3,
+                }),
+            );
+            let r = simulate(&model, &sc, None, &mut ()).unwrap();
+            evaluate(&standard, &r, p.speed_km_h)
+        };
+        if p.status != BisectStatus::Converged {
+            continue;
+        }
+        converged += 1;
+        assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm);
+        let at = judge(p.allowable_amplitude_mm);
+        assert!(at.iter().all(|c| c.pass), "{p:?}: at A* {at:?}");
+        let above = judge(p.allowable_amplitude_mm + cfg.tol_mm);
+        let gov = above
+            .iter()
+            .find(|c| c.id == p.governing)
+            .expect("governing criterion");
+        assert!(
+            !gov.pass,
+            "{p:?}: at A* + tol the governing criterion passes: {gov:?}"
+        );
+        // The metrics recorded at A* are those of the run at A*.
+        let m = p.at_allowable.unwrap();
+        let acc = at
+            .iter()
+            .find(|c| c.metric == "car_body_accel_bogie")
+            .unwrap()
+            .value
+            .unwrap()
+            * 9.80665;
+        assert!((m.car_body_accel_bogie_m_s2 - acc).abs() < 1e-12);
+    }
+    assert!(
+        converged >= 6,
+        "most points should converge inside 0–40 mm: {points:#?}"
+    );
+}
