@@ -1,0 +1,136 @@
+//! End-to-end tests of `slabsettle envelope` and `slabsettle standards`: the golden envelope,
+//! determinism across thread counts, journal resume (also after kill -9), bad standards.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The golden grid (also in tests/golden/README.md).
+const GRID: &[&str] = &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1,8", "--amp-max", "40", "--tol", "1"];
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("env-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn envelope(out: &Path, threads: &str, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(GRID)
+        .args(["--out", out.to_str().unwrap()])
+        .args(extra)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Golden envelope: produced by `slabsettle envelope --speeds 300 --wavelengths 8,20
+/// --positions 1,8 --amp-max 40 --tol 1` (tests/golden/README.md). Checked within the
+/// bisection tolerance, and the governing criterion must agree.
+fn check_golden(csv: &[u8]) {
+    let parse = |b: &[u8]| -> Vec<Vec<String>> {
+        String::from_utf8(b.to_vec()).unwrap().lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect()
+    };
+    let golden = parse(&read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/envelope_small.csv"))));
+    let now = parse(csv);
+    assert_eq!(golden.len(), now.len());
+    for (g, n) in golden.iter().zip(&now) {
+        assert_eq!(g[..3], n[..3], "grid point order");
+        let (ag, an): (f64, f64) = (g[3].parse().unwrap(), n[3].parse().unwrap());
+        assert!((ag - an).abs() <= 1.0, "A* at {:?}: golden {ag} mm, now {an} mm", &g[..3]);
+        assert_eq!(g[4], n[4], "governing criterion at {:?}", &g[..3]);
+    }
+}
+
+#[test]
+fn envelope_is_golden_deterministic_and_resumable() {
+    // Uninterrupted, 2 threads.
+    let a = tmp("full");
+    ok(&envelope(&a, "2", &[]));
+    let full = read(&a.join("envelope.csv"));
+    assert!(full.starts_with(b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,governing,runs"));
+    check_golden(&full);
+    let md = String::from_utf8(read(&a.join("envelope.md"))).unwrap();
+    assert!(md.contains("## 300 km/h") && md.contains("design value"), "{md}");
+    let json: serde_json::Value = serde_json::from_slice(&read(&a.join("envelope.json"))).unwrap();
+    assert_eq!(json["points"].as_array().unwrap().len(), 4);
+
+    // One thread: identical bytes.
+    let b = tmp("one-thread");
+    ok(&envelope(&b, "1", &[]));
+    assert!(read(&b.join("envelope.csv")) == full, "1 vs 2 threads differ");
+    assert!(read(&b.join("envelope.json")) == read(&a.join("envelope.json")));
+
+    // A journal cut after two points, with half a third line (as a crash leaves it).
+    let c = tmp("cut");
+    let journal = String::from_utf8(read(&a.join("journal.jsonl"))).unwrap();
+    let lines: Vec<&str> = journal.lines().collect();
+    assert_eq!(lines.len(), 5, "header + 4 points");
+    let cut = format!("{}\n{}\n{}\n{}", lines[0], lines[1], lines[2], &lines[3][..lines[3].len() / 2]);
+    std::fs::write(c.join("journal.jsonl"), cut).unwrap();
+    let r = envelope(&c, "2", &["--resume"]);
+    ok(&r);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 2 of 4"), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(read(&c.join("envelope.csv")) == full, "resumed result differs");
+
+    // kill -9 during a real run, then resume.
+    let d = tmp("kill");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(GRID)
+        .args(["--out", d.to_str().unwrap()])
+        .env("RAYON_NUM_THREADS", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(d.join("journal.jsonl")).map(|s| s.lines().count()).unwrap_or(0);
+        if n >= 2 || t0.elapsed() > Duration::from_secs(120) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(!d.join("envelope.csv").exists(), "the run was killed before its end");
+    ok(&envelope(&d, "2", &["--resume"]));
+    assert!(read(&d.join("envelope.csv")) == full, "result after kill -9 and resume differs");
+}
+
+#[test]
+fn resume_refuses_a_journal_of_another_configuration() {
+    let d = tmp("other");
+    std::fs::write(d.join("journal.jsonl"), "{\"journal\":\"slabsettle-envelope\",\"version\":1,\"config_hash\":\"0000\"}\n").unwrap();
+    let o = envelope(&d, "2", &["--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
+}
+
+#[test]
+fn standard_with_unknown_metric_is_rejected() {
+    let d = tmp("std");
+    let f = d.join("mine.toml");
+    std::fs::write(&f, "name = \"mine\"\n[[criteria]]\nid = \"x\"\nmetric = \"car_body_jerk\"\nlimit = 1.0\nunit = \"m/s2\"\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["standards", f.to_str().unwrap()]).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("car_body_jerk") && e.contains("line 4") && e.contains("car_body_accel_bogie"), "{e}");
+    std::fs::write(&f, "name = \"mine\"\n[[criteria]]\nid = \"x\"\nmetric = \"wheel_force_max\"\nlimit = 1.0\nunit = \"kN\"\ncolour = \"red\"\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["envelope", "--standard", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()]).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("unknown field `colour`"), "{e}");
+    assert!(!d.join("o").exists(), "nothing written on bad input");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["standards"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("china-hsr") && String::from_utf8_lossy(&o.stdout).contains("en14363"));
+}
