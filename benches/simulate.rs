@@ -10,47 +10,26 @@ use slabsettle::solver::{simulate, Config, Model, Scenario, System};
 
 fn reference(model: &Model) -> Scenario {
     let x0 = model.layout.trough_start_for_position(1).unwrap();
-    Scenario::new(
-        300.0 / 3.6,
-        Settlement::Cosine(CosineTrough {
-            start_m: x0,
-            wavelength_m: 20.0,
-            amplitude_m: 0.02,
-        }),
-    )
+    Scenario::new(300.0 / 3.6, Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 20.0, amplitude_m: 0.02 }))
 }
 
 fn bench(c: &mut Criterion) {
     let model = Model::default_model();
-    let om = model.omega_max_rad_s(true);
     let sc = reference(&model);
     let mut g = c.benchmark_group("reference");
     g.sample_size(10);
-    g.bench_function("simulate_300kmh_20m_20mm", |b| {
-        b.iter(|| simulate(&model, &sc, Some(om), &mut ()).unwrap())
-    });
+    g.bench_function("simulate_300kmh_20m_20mm", |b| b.iter(|| simulate(&model, &sc, &mut ()).unwrap()));
     g.bench_function("model_setup_and_stability_limit", |b| {
         b.iter(|| {
             let m = Model::default_model();
-            m.omega_max_rad_s(true)
+            m.stability(true)
         })
     });
     g.finish();
-    let cfg = Config {
-        flexible_track: true,
-        vehicle: true,
-        self_weight: true,
-    };
+    let cfg = Config { flexible_track: true, vehicle: true, self_weight: true };
     let mut sys = System::new(&model, cfg, 300.0 / 3.6, 25.0, sc.settlement.clone());
     let n = sys.dofs();
-    let mut z = Zhai::new(
-        &mut sys,
-        ZhaiParams::default(),
-        4.8e-5,
-        0.0,
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    let mut z = Zhai::new(&mut sys, ZhaiParams::default(), 4.8e-5, 0.0, vec![0.0; n], vec![0.0; n]);
     c.bench_function("time_step", |b| b.iter(|| z.step(&mut sys)));
 }
 

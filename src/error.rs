@@ -15,10 +15,7 @@ pub struct ParamError {
 impl ParamError {
     /// Build an error for `field` with a message.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
+        Self { field: field.into(), message: message.into() }
     }
 }
 
@@ -31,14 +28,15 @@ pub enum SimError {
     Param(#[from] ParamError),
     /// The requested time step is above the explicit integrator's stability limit.
     #[error(
-        "time step dt = {dt_s:.3e} s is above the stability limit {limit_s:.3e} s of the \
-         highest retained mode ({omega_max_rad_s:.4e} rad/s, i.e. omega*dt must stay below 2); \
-         use --dt {limit_s:.3e} or less, or omit --dt to choose it automatically"
+        "time step dt = {dt_s:.3e} s is above the stability limit {limit_s:.3e} s of Zhai's \
+         explicit method for the retained modes (highest frequency {omega_max_rad_s:.4e} rad/s; \
+         the limit 2/omega is lowered by each mode's damping); use a --dt below {limit_s:.3e} s, \
+         or omit --dt to choose it automatically"
     )]
     TimeStepTooLarge {
         /// Requested time step (s).
         dt_s: f64,
-        /// Stability limit 2/omega_max (s).
+        /// Damped stability limit min_i Ω_crit(ξ_i)/ω_i (s).
         limit_s: f64,
         /// Highest circular frequency of the linearised system (rad/s).
         omega_max_rad_s: f64,

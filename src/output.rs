@@ -107,11 +107,7 @@ impl Summary {
         let tr = |v: f64| if flex { Some(v) } else { None };
         let st = r.static_track.as_ref();
         let (wl, amp, x0) = match &sc.settlement {
-            Settlement::Cosine(c) => (
-                Some(c.wavelength_m),
-                Some(mm(c.amplitude_m)),
-                Some(c.start_m),
-            ),
+            Settlement::Cosine(c) => (Some(c.wavelength_m), Some(mm(c.amplitude_m)), Some(c.start_m)),
             _ => (None, None, None),
         };
         Self {

@@ -10,8 +10,7 @@ fn bin() -> Command {
 
 /// A fresh, empty folder under the target directory.
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("cli-{name}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -35,10 +34,7 @@ fn assert_bad_input(args: &[&str], needle: &str) {
     let r = run(&all);
     let e = stderr(&r);
     assert_eq!(r.status.code(), Some(2), "args {args:?}: stderr {e}");
-    assert!(
-        e.contains(needle),
-        "args {args:?}: expected `{needle}` in: {e}"
-    );
+    assert!(e.contains(needle), "args {args:?}: expected `{needle}` in: {e}");
     assert!(!e.contains("panicked"), "{e}");
     assert!(!out_s.exists(), "nothing may be written on bad input");
 }
@@ -84,11 +80,7 @@ fn simulate_writes_all_outputs() {
         "dt_s",
         "run_time_s",
     ] {
-        assert!(
-            summary[key].is_number(),
-            "summary.json key {key}: {:?}",
-            summary[key]
-        );
+        assert!(summary[key].is_number(), "summary.json key {key}: {:?}", summary[key]);
     }
     assert!(summary["static_residual_n"].as_f64().unwrap() < 1e-3);
     let wf = summary["wheel_force_max_kn"].as_f64().unwrap();
@@ -99,31 +91,16 @@ fn simulate_writes_all_outputs() {
     let sup = std::fs::read_to_string(out.join("static_supports.csv")).unwrap();
     assert_eq!(sup.lines().count(), 1 + 24 * 16 + 8 * 48);
     let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
-    assert!(ts
-        .lines()
-        .next()
-        .unwrap()
-        .starts_with("t_s,car_x_m,car_accel_centre_m_s2"));
+    assert!(ts.lines().next().unwrap().starts_with("t_s,car_x_m,car_accel_centre_m_s2"));
     assert!(ts.lines().count() > 100);
     // no temporary files left behind
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .ends_with(".tmp")));
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
 }
 
 #[test]
 fn rigid_track_has_no_track_outputs() {
     let out = tmp("rigid");
-    let r = run(&[
-        "simulate",
-        "--rigid-track",
-        "--amplitude",
-        "20",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let r = run(&["simulate", "--rigid-track", "--amplitude", "20", "--out", out.to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -136,17 +113,11 @@ fn unknown_toml_field_is_rejected() {
     let d = tmp("toml");
     let f = d.join("v.toml");
     std::fs::write(&f, "car_body_mass_kg = 20000.0\nwheel_radius = 0.43\n").unwrap();
-    assert_bad_input(
-        &["simulate", "--vehicle", f.to_str().unwrap()],
-        "unknown field `wheel_radius`",
-    );
+    assert_bad_input(&["simulate", "--vehicle", f.to_str().unwrap()], "unknown field `wheel_radius`");
     let f = d.join("t.toml");
     std::fs::write(&f, "[rail]\nyoungs_modulus_pa = \"steel\"\n").unwrap();
     assert_bad_input(&["simulate", "--track", f.to_str().unwrap()], "line 2");
-    assert_bad_input(
-        &["simulate", "--track", "/nonexistent/track.toml"],
-        "cannot read track file",
-    );
+    assert_bad_input(&["simulate", "--track", "/nonexistent/track.toml"], "cannot read track file");
 }
 
 #[test]
@@ -154,16 +125,10 @@ fn impossible_parameters_are_rejected_with_the_field_name() {
     let d = tmp("neg");
     let f = d.join("v.toml");
     std::fs::write(&f, "wheelset_mass_kg = -925.0\n").unwrap();
-    assert_bad_input(
-        &["simulate", "--vehicle", f.to_str().unwrap()],
-        "vehicle.wheelset_mass_kg",
-    );
+    assert_bad_input(&["simulate", "--vehicle", f.to_str().unwrap()], "vehicle.wheelset_mass_kg");
     let f = d.join("s.toml");
     std::fs::write(&f, "slab_modes = 1\n").unwrap();
-    assert_bad_input(
-        &["simulate", "--solver", f.to_str().unwrap()],
-        "solver.slab_modes",
-    );
+    assert_bad_input(&["simulate", "--solver", f.to_str().unwrap()], "solver.slab_modes");
 }
 
 #[test]
@@ -175,35 +140,24 @@ fn speed_must_be_positive() {
 
 #[test]
 fn trough_outside_the_model_is_rejected() {
-    assert_bad_input(
-        &["simulate", "--amplitude", "20", "--x0", "200"],
-        "outside the modelled track",
-    );
-    assert_bad_input(
-        &[
-            "simulate",
-            "--amplitude",
-            "20",
-            "--wavelength",
-            "30",
-            "--position",
-            "8",
-        ],
-        "lengthen the model",
-    );
-    assert_bad_input(
-        &["simulate", "--amplitude", "20", "--position", "9"],
-        "--position",
-    );
+    assert_bad_input(&["simulate", "--amplitude", "20", "--x0", "200"], "outside the modelled track");
+    assert_bad_input(&["simulate", "--amplitude", "20", "--wavelength", "30", "--position", "8"], "lengthen the model");
+    assert_bad_input(&["simulate", "--amplitude", "20", "--position", "9"], "--position");
     assert_bad_input(&["simulate", "--amplitude=-5"], "--amplitude");
 }
 
 #[test]
 fn time_step_above_the_stability_limit_is_refused() {
-    assert_bad_input(
-        &["simulate", "--dt", "1e-3"],
-        "above the stability limit 6.06",
-    );
+    assert_bad_input(&["simulate", "--dt", "1e-3"], "above the stability limit 5.746e-5 s");
+    // Between the damped limit and the undamped 2/ω_max = 6.06e-5 s: refused too (a run at
+    // 5.8e-5 s diverges; 5.745e-5 s is stable).
+    assert_bad_input(&["simulate", "--dt", "5.9e-5"], "above the stability limit");
+}
+
+#[test]
+fn trough_behind_the_train_is_rejected() {
+    assert_bad_input(&["simulate", "--amplitude", "20", "--x0", "0.5", "--wavelength", "5"], "behind or under the train");
+    assert_bad_input(&["simulate", "--x0", "50"], "no --amplitude");
 }
 
 #[test]
@@ -245,20 +199,12 @@ fn simulate_is_deterministic() {
         ]);
         assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
     }
-    for f in [
-        "timeseries.csv",
-        "static_fasteners.csv",
-        "static_supports.csv",
-    ] {
-        assert!(
-            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs"
-        );
+    for f in ["timeseries.csv", "static_fasteners.csv", "static_supports.csv"] {
+        assert!(std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(), "{f} differs");
     }
     let strip = |d: &PathBuf| {
         let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                .unwrap();
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
         v.as_object_mut().unwrap().remove("run_time_s");
         v
     };

@@ -52,10 +52,7 @@ fn zhai_second_order_convergence() {
     let e2 = (oscillate(w, 0.005, t).0 - exact).abs();
     let e3 = (oscillate(w, 0.0025, t).0 - exact).abs();
     let (r1, r2) = (e1 / e2, e2 / e3);
-    assert!(
-        (3.6..4.4).contains(&r1) && (3.6..4.4).contains(&r2),
-        "ratios {r1} {r2} ({e1:e} {e2:e} {e3:e})"
-    );
+    assert!((3.6..4.4).contains(&r1) && (3.6..4.4).contains(&r2), "ratios {r1} {r2} ({e1:e} {e2:e} {e3:e})");
 }
 
 /// Stability limit ωΔt = 2 for ψ = φ = ½ (physics reference §4, computed): bounded just
@@ -64,10 +61,7 @@ fn zhai_second_order_convergence() {
 fn zhai_stability_limit() {
     let w = 1.0;
     let (_, below) = oscillate(w, 1.98, 1.98 * 2000.0);
-    assert!(
-        below < 20.0,
-        "ωΔt = 1.98 must stay bounded, max |x| = {below}"
-    );
+    assert!(below < 20.0, "ωΔt = 1.98 must stay bounded, max |x| = {below}");
     let (_, above) = oscillate(w, 2.05, 2.05 * 400.0);
     assert!(above > 1e6, "ωΔt = 2.05 must grow, max |x| = {above}");
 }
@@ -77,20 +71,12 @@ fn zhai_stability_limit() {
 #[test]
 fn hertz_constants() {
     let h = Hertz::conical(0.43);
-    assert!(
-        (h.g_m_per_n23 - 5.1824e-8).abs() < 5e-13,
-        "G = {:e}",
-        h.g_m_per_n23
-    );
+    assert!((h.g_m_per_n23 - 5.1824e-8).abs() < 5e-13, "G = {:e}", h.g_m_per_n23);
     let d0 = h.compression_m(68.75e3);
     assert!((d0 * 1e6 - 86.97).abs() < 0.01, "δ0 = {} µm", d0 * 1e6);
     assert!((h.force_n(d0) - 68.75e3).abs() < 1e-6 * 68.75e3);
     assert!((h.stiffness_n_per_m(d0) - 1.185e9).abs() < 0.002e9);
-    assert_eq!(
-        h.force_n(-1e-6),
-        0.0,
-        "no tension: the wheel leaves the rail"
-    );
+    assert_eq!(h.force_n(-1e-6), 0.0, "no tension: the wheel leaves the rail");
 }
 
 /// Rail on discrete rigid supports (modal rail of eq. 2 with kp = 60 MN/m under each
@@ -103,11 +89,7 @@ fn rail_on_discrete_supports_matches_beam_on_elastic_foundation() {
     let (kp, p, a, ei, mr) = (60e6, 70e3, 0.629, 2.059e11 * 3.217e-5, 60.64);
     let n_f = 192;
     let l = n_f as f64 * a;
-    let rail = SimplySupportedBeam {
-        length_m: l,
-        mass_per_length_kg_per_m: mr,
-        bending_stiffness_n_m2: ei,
-    };
+    let rail = SimplySupportedBeam { length_m: l, mass_per_length_kg_per_m: mr, bending_stiffness_n_m2: ei };
     let nm = 2 * n_f;
     let xf: Vec<f64> = (0..n_f).map(|i| 0.2795 + i as f64 * a).collect();
     let i_load = 96;
@@ -126,22 +108,9 @@ fn rail_on_discrete_supports_matches_beam_on_elastic_foundation() {
     let k = kp / a;
     let beta = (k / (4.0 * ei)).powf(0.25);
     let w_boef = p * beta / (2.0 * k);
-    assert!(
-        (w0 - w_boef).abs() / w_boef < 0.015,
-        "w0 = {} mm vs BOEF {} mm",
-        w0 * 1e3,
-        w_boef * 1e3
-    );
-    assert!(
-        (w0 * 1e3 - 0.500).abs() / 0.500 < 0.015,
-        "w0 = {} mm",
-        w0 * 1e3
-    );
-    assert!(
-        (fmax - 30.0e3).abs() / 30.0e3 < 0.015,
-        "F_max = {} kN",
-        fmax / 1e3
-    );
+    assert!((w0 - w_boef).abs() / w_boef < 0.015, "w0 = {} mm vs BOEF {} mm", w0 * 1e3, w_boef * 1e3);
+    assert!((w0 * 1e3 - 0.500).abs() / 0.500 < 0.015, "w0 = {} mm", w0 * 1e3);
+    assert!((fmax - 30.0e3).abs() / 30.0e3 < 0.015, "F_max = {} kN", fmax / 1e3);
     assert!((fmax - kp * w_boef).abs() / (kp * w_boef) < 0.015);
     assert!((sum - p).abs() / p < 1e-6, "Σ fastener forces = {sum} N");
 }
@@ -150,21 +119,11 @@ fn rail_on_discrete_supports_matches_beam_on_elastic_foundation() {
 /// elastic free–free modes.
 #[test]
 fn free_free_roots_and_coefficients() {
-    let want = [
-        (4.730041, 0.98250221),
-        (7.853205, 1.00077731),
-        (10.995608, 0.99996645),
-        (14.137165, 1.00000145),
-    ];
+    let want = [(4.730041, 0.98250221), (7.853205, 1.00077731), (10.995608, 0.99996645), (14.137165, 1.00000145)];
     for (n, &(bl, c)) in want.iter().enumerate() {
         let r = free_free_root(n + 1);
         assert!((r - bl).abs() < 1e-6, "β{}L = {r}", n + 1);
-        assert!(
-            (free_free_c(r) - c).abs() < 1e-8,
-            "C{} = {}",
-            n + 1,
-            free_free_c(r)
-        );
+        assert!((free_free_c(r) - c).abs() < 1e-8, "C{} = {}", n + 1, free_free_c(r));
     }
 }
 
@@ -194,18 +153,10 @@ fn free_free_modes_are_mass_orthonormal_and_gravity_loads_translation_only() {
             assert!((v - want).abs() < 1e-6, "∫mX{j}X{k} = {v}");
         }
         let g = simpson(|x| m * 9.81 * b.shape(j, x), l, 4000);
-        assert!(
-            (g - b.gravity_load(j, 9.81)).abs() < 1e-6 * (m * l).sqrt() * 9.81,
-            "mode {j}: {g}"
-        );
+        assert!((g - b.gravity_load(j, 9.81)).abs() < 1e-6 * (m * l).sqrt() * 9.81, "mode {j}: {g}");
     }
     assert!(b.gravity_load(0, 9.81) > 0.0);
-    let slab = FreeFreeBeam::new(
-        4.93,
-        2500.0 * 2.4 * 0.19,
-        3.6e10 * 2.4 * 0.19f64.powi(3) / 12.0,
-        3,
-    );
+    let slab = FreeFreeBeam::new(4.93, 2500.0 * 2.4 * 0.19, 3.6e10 * 2.4 * 0.19f64.powi(3) / 12.0, 3);
     let f1 = slab.omega_sq(2).sqrt() / std::f64::consts::TAU;
     assert!((f1 - 30.5).abs() < 0.1, "f1 = {f1} Hz");
 }

@@ -9,39 +9,23 @@ fn case(model: &Model, dt: Option<f64>) -> RunResult {
     let x0 = model.layout.trough_start_for_position(1).unwrap();
     let mut sc = Scenario::new(
         300.0 / 3.6,
-        Settlement::Cosine(CosineTrough {
-            start_m: x0,
-            wavelength_m: 20.0,
-            amplitude_m: 0.02,
-        }),
+        Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 20.0, amplitude_m: 0.02 }),
     );
     sc.dt_s = dt;
-    simulate(model, &sc, None, &mut ()).unwrap()
+    simulate(model, &sc, &mut ()).unwrap()
 }
 
 fn compare(label: &str, a: &Maxima, b: &Maxima, p0: f64) {
     let pairs = [
         ("max wheel force", a.wheel_force_max_n, b.wheel_force_max_n),
         ("PD", a.wheel_load_reduction(p0), b.wheel_load_reduction(p0)),
-        (
-            "car body accel centre",
-            a.car_accel_centre_m_s2,
-            b.car_accel_centre_m_s2,
-        ),
-        (
-            "car body accel above bogies",
-            a.car_accel_bogie_m_s2,
-            b.car_accel_bogie_m_s2,
-        ),
+        ("car body accel centre", a.car_accel_centre_m_s2, b.car_accel_centre_m_s2),
+        ("car body accel above bogies", a.car_accel_bogie_m_s2, b.car_accel_bogie_m_s2),
     ];
     for (name, x, y) in pairs {
         let rel = (x - y).abs() / y.abs();
         println!("{label}: {name} {x:.6} vs {y:.6} ({:.4} %)", 100.0 * rel);
-        assert!(
-            rel < 0.01,
-            "{label}: {name} changes by {:.3} %",
-            100.0 * rel
-        );
+        assert!(rel < 0.01, "{label}: {name} changes by {:.3} %", 100.0 * rel);
     }
 }
 
@@ -52,12 +36,7 @@ fn reference_case_converges_in_time_step_and_modes() {
     let p0 = base.static_wheel_load_n();
     let r_dt = case(&base, Some(r0.dt_s / 2.0));
     compare("dt/2", &r_dt.maxima, &r0.maxima, p0);
-    let solver = SolverParams {
-        rail_modes_per_bay: 3,
-        slab_modes: 12,
-        base_modes: 20,
-        ..SolverParams::default()
-    };
+    let solver = SolverParams { rail_modes_per_bay: 3, slab_modes: 12, base_modes: 20, ..SolverParams::default() };
     let fine = Model::new(VehicleParams::default(), TrackParams::default(), solver).unwrap();
     let r_modes = case(&fine, None);
     compare("more modes", &r_modes.maxima, &r0.maxima, p0);

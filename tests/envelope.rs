@@ -30,13 +30,9 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         let judge = |a_mm: f64| {
             let sc = Scenario::new(
                 p.speed_km_h / 3.6,
-                Settlement::Cosine(CosineTrough {
-                    start_m: x0,
-                    wavelength_m: p.wavelength_m,
-                    amplitude_m: a_mm / 1e3,
-                }),
+                Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: p.wavelength_m, amplitude_m: a_mm / 1e3 }),
             );
-            let r = simulate(&model, &sc, None, &mut ()).unwrap();
+            let r = simulate(&model, &sc, &mut ()).unwrap();
             evaluate(&standard, &r, p.speed_km_h)
         };
         if p.status != BisectStatus::Converged {
@@ -47,27 +43,12 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         let at = judge(p.allowable_amplitude_mm);
         assert!(at.iter().all(|c| c.pass), "{p:?}: at A* {at:?}");
         let above = judge(p.allowable_amplitude_mm + cfg.tol_mm);
-        let gov = above
-            .iter()
-            .find(|c| c.id == p.governing)
-            .expect("governing criterion");
-        assert!(
-            !gov.pass,
-            "{p:?}: at A* + tol the governing criterion passes: {gov:?}"
-        );
+        let gov = above.iter().find(|c| c.id == p.governing).expect("governing criterion");
+        assert!(!gov.pass, "{p:?}: at A* + tol the governing criterion passes: {gov:?}");
         // The metrics recorded at A* are those of the run at A*.
         let m = p.at_allowable.unwrap();
-        let acc = at
-            .iter()
-            .find(|c| c.metric == "car_body_accel_bogie")
-            .unwrap()
-            .value
-            .unwrap()
-            * 9.80665;
+        let acc = at.iter().find(|c| c.metric == "car_body_accel_bogie").unwrap().value.unwrap() * 9.80665;
         assert!((m.car_body_accel_bogie_m_s2 - acc).abs() < 1e-12);
     }
-    assert!(
-        converged >= 6,
-        "most points should converge inside 0–40 mm: {points:#?}"
-    );
+    assert!(converged >= 6, "most points should converge inside 0–40 mm: {points:#?}");
 }

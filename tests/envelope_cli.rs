@@ -6,7 +6,8 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// The golden grid (also in tests/golden/README.md).
-const GRID: &[&str] = &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1,8", "--amp-max", "40", "--tol", "1"];
+const GRID: &[&str] =
+    &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1,8", "--amp-max", "40", "--tol", "1"];
 
 fn tmp(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("env-{name}-{}", std::process::id()));
@@ -38,7 +39,12 @@ fn read(p: &Path) -> Vec<u8> {
 /// bisection tolerance, and the governing criterion must agree.
 fn check_golden(csv: &[u8]) {
     let parse = |b: &[u8]| -> Vec<Vec<String>> {
-        String::from_utf8(b.to_vec()).unwrap().lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect()
+        String::from_utf8(b.to_vec())
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
     };
     let golden = parse(&read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/envelope_small.csv"))));
     let now = parse(csv);
@@ -110,7 +116,11 @@ fn envelope_is_golden_deterministic_and_resumable() {
 #[test]
 fn resume_refuses_a_journal_of_another_configuration() {
     let d = tmp("other");
-    std::fs::write(d.join("journal.jsonl"), "{\"journal\":\"slabsettle-envelope\",\"version\":1,\"config_hash\":\"0000\"}\n").unwrap();
+    std::fs::write(
+        d.join("journal.jsonl"),
+        "{\"journal\":\"slabsettle-envelope\",\"version\":1,\"config_hash\":\"0000\"}\n",
+    )
+    .unwrap();
     let o = envelope(&d, "2", &["--resume"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
@@ -120,17 +130,27 @@ fn resume_refuses_a_journal_of_another_configuration() {
 fn standard_with_unknown_metric_is_rejected() {
     let d = tmp("std");
     let f = d.join("mine.toml");
-    std::fs::write(&f, "name = \"mine\"\n[[criteria]]\nid = \"x\"\nmetric = \"car_body_jerk\"\nlimit = 1.0\nunit = \"m/s2\"\n").unwrap();
+    std::fs::write(
+        &f,
+        "name = \"mine\"\n[[criteria]]\nid = \"x\"\nmetric = \"car_body_jerk\"\nlimit = 1.0\nunit = \"m/s2\"\n",
+    )
+    .unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["standards", f.to_str().unwrap()]).output().unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("car_body_jerk") && e.contains("line 4") && e.contains("car_body_accel_bogie"), "{e}");
     std::fs::write(&f, "name = \"mine\"\n[[criteria]]\nid = \"x\"\nmetric = \"wheel_force_max\"\nlimit = 1.0\nunit = \"kN\"\ncolour = \"red\"\n").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["envelope", "--standard", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["envelope", "--standard", f.to_str().unwrap(), "--out", d.join("o").to_str().unwrap()])
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("unknown field `colour`"), "{e}");
     assert!(!d.join("o").exists(), "nothing written on bad input");
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["standards"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&o.stdout).contains("china-hsr") && String::from_utf8_lossy(&o.stdout).contains("en14363"));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("china-hsr")
+            && String::from_utf8_lossy(&o.stdout).contains("en14363")
+    );
 }

@@ -182,31 +182,17 @@ fn static_state(g_hertz: f64) -> [f64; NS] {
 }
 
 fn rk4_reference(speed: f64, trough: Trough, dt: f64) -> RefMaxima {
-    let ctx = Ctx {
-        v: speed,
-        trough,
-        g_hertz: hertz_g(),
-    };
+    let ctx = Ctx { v: speed, trough, g_hertz: hertz_g() };
     let mut q = static_state(ctx.g_hertz);
     // static check: the initial accelerations must vanish
     let d0 = ctx.rhs(0.0, &q);
     for i in N..NS {
-        assert!(
-            d0[i].abs() < 1e-9,
-            "static state not in equilibrium: dof {} acc {}",
-            i - N,
-            d0[i]
-        );
+        assert!(d0[i].abs() < 1e-9, "static state not in equilibrium: dof {} acc {}", i - N, d0[i]);
     }
     let x_end = trough.x0 + trough.lambda + RUN_OUT + LC + LT;
     let duration = (x_end - X_CAR_START) / speed;
     let n_steps = (duration / dt).ceil() as u64;
-    let mut mx = RefMaxima {
-        p_max: f64::NEG_INFINITY,
-        p_min: f64::INFINITY,
-        acc_centre: 0.0,
-        acc_bogie: 0.0,
-    };
+    let mut mx = RefMaxima { p_max: f64::NEG_INFINITY, p_min: f64::INFINITY, acc_centre: 0.0, acc_bogie: 0.0 };
     let mut t = 0.0;
     let mut k1 = d0;
     let add = |a: &[f64; NS], k: &[f64; NS], h: f64| {
@@ -230,10 +216,7 @@ fn rk4_reference(speed: f64, trough: Trough, dt: f64) -> RefMaxima {
             let ac = k1[N];
             let ab = k1[N + 1];
             mx.acc_centre = mx.acc_centre.max(ac.abs());
-            mx.acc_bogie = mx
-                .acc_bogie
-                .max((ac + LC * ab).abs())
-                .max((ac - LC * ab).abs());
+            mx.acc_bogie = mx.acc_bogie.max((ac + LC * ab).abs()).max((ac - LC * ab).abs());
             for p in ctx.contact(t, &q) {
                 mx.p_max = mx.p_max.max(p);
                 mx.p_min = mx.p_min.min(p);
@@ -249,21 +232,12 @@ fn rel(a: f64, b: f64) -> f64 {
 
 fn check_case(speed_kmh: f64, wavelength: f64, amplitude: f64, x0: f64) {
     let speed = speed_kmh / 3.6;
-    let trough = Trough {
-        x0,
-        lambda: wavelength,
-        amp: amplitude,
-    };
+    let trough = Trough { x0, lambda: wavelength, amp: amplitude };
 
     // Reference and its step-halving check.
     let r1 = rk4_reference(speed, trough, 1e-5);
     let r2 = rk4_reference(speed, trough, 5e-6);
-    let names = [
-        "P_max (N)",
-        "P_min (N)",
-        "|a| centre (m/s2)",
-        "|a| bogie (m/s2)",
-    ];
+    let names = ["P_max (N)", "P_min (N)", "|a| centre (m/s2)", "|a| bogie (m/s2)"];
     let v1 = [r1.p_max, r1.p_min, r1.acc_centre, r1.acc_bogie];
     let v2 = [r2.p_max, r2.p_min, r2.acc_centre, r2.acc_bogie];
 
@@ -271,31 +245,19 @@ fn check_case(speed_kmh: f64, wavelength: f64, amplitude: f64, x0: f64) {
     let model = Model::default_model();
     let mut sc = Scenario::new(
         speed,
-        Settlement::Cosine(CosineTrough {
-            start_m: x0,
-            wavelength_m: wavelength,
-            amplitude_m: amplitude,
-        }),
+        Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: wavelength, amplitude_m: amplitude }),
     );
     sc.rigid_track = true;
-    let r = simulate(&model, &sc, None, &mut ()).unwrap();
+    let r = simulate(&model, &sc, &mut ()).unwrap();
     let m = r.maxima;
-    let ours = [
-        m.wheel_force_max_n,
-        m.wheel_force_min_n,
-        m.car_accel_centre_m_s2,
-        m.car_accel_bogie_m_s2,
-    ];
+    let ours = [m.wheel_force_max_n, m.wheel_force_min_n, m.car_accel_centre_m_s2, m.car_accel_bogie_m_s2];
 
     println!(
         "case {speed_kmh} km/h, lambda = {wavelength} m, A = {} mm, x0 = {x0} m; library dt = {:.3e} s",
         amplitude * 1e3,
         r.dt_s
     );
-    println!(
-        "{:<20} {:>16} {:>16} {:>10} {:>16} {:>10}",
-        "quantity", "RK4 1e-5", "RK4 5e-6", "rel", "library", "rel"
-    );
+    println!("{:<20} {:>16} {:>16} {:>10} {:>16} {:>10}", "quantity", "RK4 1e-5", "RK4 5e-6", "rel", "library", "rel");
     for i in 0..4 {
         println!(
             "{:<20} {:>16.6} {:>16.6} {:>10.3e} {:>16.6} {:>10.3e}",

@@ -6,17 +6,8 @@ use slabsettle::model::{CosineTrough, Settlement};
 use slabsettle::solver::statics::solve_static;
 use slabsettle::solver::{simulate, Config, Model, Observer, Scenario, StepView, System};
 
-fn static_state<'m>(
-    model: &'m Model,
-    vehicle: bool,
-    self_weight: bool,
-    settlement: Settlement,
-) -> (System<'m>, f64) {
-    let cfg = Config {
-        flexible_track: true,
-        vehicle,
-        self_weight,
-    };
+fn static_state<'m>(model: &'m Model, vehicle: bool, self_weight: bool, settlement: Settlement) -> (System<'m>, f64) {
+    let cfg = Config { flexible_track: true, vehicle, self_weight };
     let mut sys = System::new(model, cfg, 1.0, model.solver.car_start_m, settlement);
     let n = sys.dofs.n;
     let sol = solve_static(&mut sys, 0.0, vec![0.0; n]).expect("static solve");
@@ -50,10 +41,7 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let bay = 60.64 * 9.81 * 0.629;
     let inner: Vec<usize> = interior(&model).collect();
     let mean = inner.iter().map(|&i| sys.f_f[i]).sum::<f64>() / inner.len() as f64;
-    assert!(
-        (mean - bay).abs() < 1.0,
-        "mean interior fastener force {mean} N vs {bay} N"
-    );
+    assert!((mean - bay).abs() < 1.0, "mean interior fastener force {mean} N vs {bay} N");
     for &i in &inner {
         assert!(
             (sys.f_f[i] - bay).abs() < 0.012 * bay,
@@ -70,16 +58,8 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let slabs = g * model.slab.mass_per_length_kg_per_m * l.slab_length_m * l.n_slabs as f64;
     let bases = g * model.base.mass_per_length_kg_per_m * l.base_length_m * l.n_bases as f64;
     // Exact equilibrium of the free–free bodies (translation modes).
-    assert!(
-        (ca - (slabs + fast)).abs() < 1e-6 * ca,
-        "slabs: ΣCA {ca} vs slab weight + Σfasteners {}",
-        slabs + fast
-    );
-    assert!(
-        (sg - (bases + ca)).abs() < 1e-6 * sg,
-        "bases: Σsubgrade {sg} vs base weight + ΣCA {}",
-        bases + ca
-    );
+    assert!((ca - (slabs + fast)).abs() < 1e-6 * ca, "slabs: ΣCA {ca} vs slab weight + Σfasteners {}", slabs + fast);
+    assert!((sg - (bases + ca)).abs() < 1e-6 * sg, "bases: Σsubgrade {sg} vs base weight + ΣCA {}", bases + ca);
     // Whole track: all but the share of the rail weight taken by the two rail-end supports,
     // which pin the rail at zero while the track below settles ~61 µm under its weight.
     // Estimate for that share: a semi-infinite beam on elastic foundation with a prescribed
@@ -92,10 +72,7 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let beta = (k / (4.0 * 2.059e11 * 3.217e-5)).powf(0.25);
     let s = sys.zs_f[l.n_fasteners() / 2];
     let boef = 2.0 * k / (2.0 * beta) * s;
-    assert!(
-        (end_share - boef).abs() < 0.3 * boef,
-        "rail-end reactions {end_share} N vs BOEF estimate {boef} N"
-    );
+    assert!((end_share - boef).abs() < 0.3 * boef, "rail-end reactions {end_share} N vs BOEF estimate {boef} N");
     assert!(
         (sg + end_share - total).abs() / total < 1e-9,
         "Σ subgrade {sg} N + rail ends {end_share} N vs track weight {total} N"
@@ -107,25 +84,15 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let sgv: f64 = sysv.f_sg.iter().sum();
     let wheels: f64 = sysv.p.iter().sum();
     let vehicle = model.vehicle.total_mass_kg() * g;
-    assert!(
-        (wheels - vehicle).abs() < 1e-6 * vehicle,
-        "Σ wheel loads {wheels} vs vehicle weight {vehicle}"
-    );
+    assert!((wheels - vehicle).abs() < 1e-6 * vehicle, "Σ wheel loads {wheels} vs vehicle weight {vehicle}");
     let end_v = rail + wheels - sysv.f_f.iter().sum::<f64>();
-    assert!(
-        (end_v - end_share).abs() < 0.01 * end_share,
-        "the vehicle, 10 m from the rail ends, does not load them"
-    );
+    assert!((end_v - end_share).abs() < 0.01 * end_share, "the vehicle, 10 m from the rail ends, does not load them");
     assert!(
         (sgv + end_v - (total + vehicle)).abs() / (total + vehicle) < 1e-9,
         "Σ subgrade {sgv} vs {}",
         total + vehicle
     );
-    assert!(
-        ((sgv - sg) - vehicle).abs() < 1e-3 * vehicle,
-        "the vehicle adds its weight: {}",
-        sgv - sg
-    );
+    assert!(((sgv - sg) - vehicle).abs() < 1e-3 * vehicle, "the vehicle adds its weight: {}", sgv - sg);
 }
 
 /// A uniform settlement of the whole subgrade moves the whole track down rigidly: every
@@ -138,20 +105,9 @@ fn uniform_settlement_is_a_rigid_shift() {
     let s = 0.005;
     let (b, _) = static_state(&model, true, true, Settlement::Uniform { depth_m: s });
     for i in interior(&model) {
-        assert!(
-            (b.zr_f[i] - a.zr_f[i] - s).abs() < 1e-9,
-            "rail at fastener {i}"
-        );
-        assert!(
-            (b.zs_f[i] - a.zs_f[i] - s).abs() < 1e-9,
-            "slab at fastener {i}"
-        );
-        assert!(
-            (b.f_f[i] - a.f_f[i]).abs() < 1e-3,
-            "fastener {i}: {} vs {} N",
-            b.f_f[i],
-            a.f_f[i]
-        );
+        assert!((b.zr_f[i] - a.zr_f[i] - s).abs() < 1e-9, "rail at fastener {i}");
+        assert!((b.zs_f[i] - a.zs_f[i] - s).abs() < 1e-9, "slab at fastener {i}");
+        assert!((b.f_f[i] - a.f_f[i]).abs() < 1e-3, "fastener {i}: {} vs {} N", b.f_f[i], a.f_f[i]);
     }
     let l = &model.layout;
     for j in 0..l.sg_x_m.len() {
@@ -162,26 +118,23 @@ fn uniform_settlement_is_a_rigid_shift() {
         }
     }
     for j in 0..4 {
-        assert!(
-            (b.p[j] - a.p[j]).abs() < 1e-6 * a.p[j],
-            "wheel {j}: {} vs {}",
-            b.p[j],
-            a.p[j]
-        );
+        assert!((b.p[j] - a.p[j]).abs() < 1e-6 * a.p[j], "wheel {j}: {} vs {}", b.p[j], a.p[j]);
     }
 }
 
-/// Captures the fastener forces at the step nearest a given time.
+/// Captures the fastener forces at the step nearest a given time, and every wheel force.
 struct Snapshot {
     t: f64,
-    taken: Option<(f64, Vec<f64>, [f64; 4])>,
+    taken: Option<(Vec<f64>, [f64; 4])>,
+    wheel: Vec<[f64; 4]>,
 }
 
 impl Observer for Snapshot {
     fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
         if self.taken.is_none() && s.t_s >= self.t {
-            self.taken = Some((s.t_s, s.system.f_f.clone(), s.system.p));
+            self.taken = Some((s.system.f_f.clone(), s.system.p));
         }
+        self.wheel.push(s.system.p);
         ControlFlow::Continue(())
     }
 }
@@ -192,47 +145,41 @@ impl Observer for Snapshot {
 #[test]
 fn self_weight_changes_fastener_forces_by_rail_weight_only() {
     let model = Model::default_model();
-    let om = model.omega_max_rad_s(true);
-    let mut with = Scenario::new(200.0 / 3.6, Settlement::None);
-    with.dt_s = Some(5e-5);
+    let mut with = Scenario::new(350.0 / 3.6, Settlement::None);
+    with.dt_s = Some(4e-5);
     let mut without = with.clone();
     without.self_weight = false;
-    let mut sa = Snapshot {
-        t: 0.3,
-        taken: None,
-    };
-    let mut sb = Snapshot {
-        t: 0.3,
-        taken: None,
-    };
-    let ra = simulate(&model, &with, Some(om), &mut sa).unwrap();
-    let rb = simulate(&model, &without, Some(om), &mut sb).unwrap();
+    let mut sa = Snapshot { t: 0.3, taken: None, wheel: vec![] };
+    let mut sb = Snapshot { t: 0.3, taken: None, wheel: vec![] };
+    let ra = simulate(&model, &with, &mut sa).unwrap();
+    let rb = simulate(&model, &without, &mut sb).unwrap();
     let (ma, mb) = (ra.maxima, rb.maxima);
     assert!((ma.wheel_force_max_n - mb.wheel_force_max_n).abs() / mb.wheel_force_max_n < 0.01);
     assert!((ma.wheel_force_min_n - mb.wheel_force_min_n).abs() / mb.wheel_force_min_n < 0.01);
-    let (ta, fa, pa) = sa.taken.unwrap();
-    let (tb, fb, pb) = sb.taken.unwrap();
-    assert_eq!(ta, tb);
+    let (fa, pa) = sa.taken.unwrap();
+    let (fb, pb) = sb.taken.unwrap();
     for j in 0..4 {
-        assert!(
-            (pa[j] - pb[j]).abs() / pb[j] < 0.01,
-            "wheel {j}: {} vs {}",
-            pa[j],
-            pb[j]
-        );
+        assert!((pa[j] - pb[j]).abs() / pb[j] < 0.01, "wheel {j}: {} vs {}", pa[j], pb[j]);
     }
+    // On level track the wheel force varies only with the discrete supports and slab joints
+    // (the fastener-passing excitation); that dynamic part must agree too: the two histories
+    // differ by less than 5 % of their range.
+    let (lo, hi) = sb.wheel.iter().flatten().fold((f64::MAX, f64::MIN), |(l, h), &p| (l.min(p), h.max(p)));
+    let dmax =
+        sa.wheel.iter().zip(&sb.wheel).flat_map(|(x, y)| (0..4).map(move |j| (x[j] - y[j]).abs())).fold(0.0, f64::max);
+    println!("wheel force range {lo:.1}..{hi:.1} N, largest difference {dmax:.2} N");
+    assert!(hi - lo > 1e3, "the fastener-passing excitation moves the wheel force ({lo}..{hi} N)");
+    assert!(dmax < 0.05 * (hi - lo), "wheel-force histories differ by {dmax} N over a range of {} N", hi - lo);
     let bay = 60.64 * 9.81 * 0.629;
     let mut worst = 0.0f64;
     for i in interior(&model) {
         let d = fa[i] - fb[i];
         worst = worst.max((d - bay).abs());
     }
-    // Exact in the linear regime; a few newtons where the unloaded (no self-weight) mortar
-    // and subgrade springs next to the wheels lift off.
-    assert!(
-        worst < 10.0,
-        "fastener force difference deviates from {bay} N by up to {worst} N"
-    );
+    println!("fastener force differences deviate from {bay:.2} N by up to {worst:.3} N");
+    // Exact in the linear regime; the conventional model's linear supports and the one-sided
+    // ones of the self-weight model differ only where a spring would go slack.
+    assert!(worst < 10.0, "fastener force difference deviates from {bay} N by up to {worst} N");
 }
 
 /// The trough is where the settlement says: a cosine settlement produces a base–subgrade
@@ -241,11 +188,7 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
 fn cosine_settlement_static_state() {
     let model = Model::default_model();
     let x0 = model.layout.trough_start_for_position(1).unwrap();
-    let c = CosineTrough {
-        start_m: x0,
-        wavelength_m: 20.0,
-        amplitude_m: 0.02,
-    };
+    let c = CosineTrough { start_m: x0, wavelength_m: 20.0, amplitude_m: 0.02 };
     let (sys, res) = static_state(&model, false, true, Settlement::Cosine(c));
     assert!(res < 1e-3);
     // Base sections that do not overlap the trough stay on the subgrade (the sections that
@@ -257,29 +200,16 @@ fn cosine_settlement_static_state() {
         let b = j / l.sg_local_m.len();
         let (bs, be) = (l.base_start_m[b], l.base_start_m[b] + l.base_length_m);
         if be < x0 || bs > x0 + 20.0 {
-            assert!(
-                gap <= 0.0,
-                "gap {gap} m at {x} m in a section outside the trough"
-            );
+            assert!(gap <= 0.0, "gap {gap} m at {x} m in a section outside the trough");
         } else {
             gap_in_trough = gap_in_trough.max(gap);
         }
     }
-    assert!(
-        gap_in_trough > 0.0,
-        "a 20 mm / 20 m trough under a stiff base opens a gap"
-    );
+    assert!(gap_in_trough > 0.0, "a 20 mm / 20 m trough under a stiff base opens a gap");
     // The rail follows the trough: its deepest point is near the trough centre.
-    let (imax, _) = sys
-        .zr_f
-        .iter()
-        .enumerate()
-        .fold((0, f64::MIN), |b, (i, &z)| if z > b.1 { (i, z) } else { b });
+    let (imax, _) = sys.zr_f.iter().enumerate().fold((0, f64::MIN), |b, (i, &z)| if z > b.1 { (i, z) } else { b });
     let xm = model.layout.fastener_x_m[imax];
-    assert!(
-        (xm - (x0 + 10.0)).abs() < 2.0,
-        "deepest rail point at {xm} m"
-    );
+    assert!((xm - (x0 + 10.0)).abs() < 2.0, "deepest rail point at {xm} m");
 }
 
 #[test]
@@ -288,9 +218,53 @@ fn print_self_weight_fastener_forces() {
     let model = Model::default_model();
     let (sys, _) = static_state(&model, false, true, Settlement::None);
     for i in 0..model.layout.n_fasteners() {
-        println!(
-            "{:3} {:8.4} {:10.4}",
-            i, model.layout.fastener_x_m[i], sys.f_f[i]
-        );
+        println!("{:3} {:8.4} {:10.4}", i, model.layout.fastener_x_m[i], sys.f_f[i]);
     }
+}
+
+/// Acceptance 3 through the assembled system (fasteners, FFT rail sums, tangent, static
+/// solve): with slabs, bases, mortar and subgrade made ~rigid (×1e3) and no self-weight, the
+/// rail under the standing vehicle behaves as a beam on discrete 60 MN/m supports. Reference:
+/// beam on elastic foundation (physics-reference.md §9), k = kp/a, β = (k/4EI)^{1/4},
+/// w(x) = Σ_j P_j β/(2k) e^{−β r_j}(cos β r_j + sin β r_j) over the four wheels, within 1.5 %.
+#[test]
+fn rail_under_the_vehicle_on_rigid_supports_matches_beam_on_elastic_foundation() {
+    let mut track = slabsettle::model::TrackParams::default();
+    track.ca_mortar.stiffness_n_per_m3 *= 1e3;
+    track.subgrade.stiffness_n_per_m3 *= 1e3;
+    track.slab.youngs_modulus_pa *= 1e3;
+    track.base.youngs_modulus_pa *= 1e3;
+    let model =
+        Model::new(slabsettle::model::VehicleParams::default(), track, slabsettle::solver::SolverParams::default())
+            .unwrap();
+    let (sys, res) = static_state(&model, true, false, Settlement::None);
+    assert!(res < 1e-3);
+    let (kp, a, ei) = (60e6, 0.629, 2.059e11 * 3.217e-5);
+    let k: f64 = kp / a;
+    let beta = (k / (4.0 * ei)).powf(0.25);
+    let w = |x: f64| -> f64 {
+        (0..4)
+            .map(|j| {
+                let r = (x - sys.xw[j]).abs() * beta;
+                sys.p[j] * beta / (2.0 * k) * (-r).exp() * (r.cos() + r.sin())
+            })
+            .sum()
+    };
+    for j in 0..4 {
+        let rel = (sys.zrw[j] - w(sys.xw[j])).abs() / w(sys.xw[j]);
+        assert!(rel < 0.015, "wheel {j}: rail deflection {} mm vs BOEF {} mm", sys.zrw[j] * 1e3, w(sys.xw[j]) * 1e3);
+    }
+    let l = &model.layout;
+    for (i, &x) in l.fastener_x_m.iter().enumerate() {
+        let f = sys.f_f[i];
+        let want = kp * w(x);
+        if want > 5e3 {
+            assert!((f - want).abs() / want < 0.03, "fastener at {x} m: {f} N vs BOEF {want} N");
+        }
+    }
+    // The supports carry the four wheel loads (no self-weight); the pinned rail ends take a
+    // few newtons (2.2 N of 275 kN measured), hence 1e-4 rather than round-off.
+    let total: f64 = sys.f_f.iter().sum();
+    let wheels: f64 = sys.p.iter().sum();
+    assert!((total - wheels).abs() < 1e-4 * wheels, "Σ fasteners {total} vs Σ wheel loads {wheels}");
 }

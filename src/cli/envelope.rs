@@ -29,28 +29,13 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
     /// Speeds (km/h), comma separated.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "200,250,300,350",
-        value_name = "KMH,.."
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..")]
     pub speeds: Vec<f64>,
     /// Settlement wavelengths (m), comma separated.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "5,6,7,8,10,15,20,30",
-        value_name = "M,.."
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "5,6,7,8,10,15,20,30", value_name = "M,..")]
     pub wavelengths: Vec<f64>,
     /// Trough positions 1..8, comma separated.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "1,2,3,4,5,6,7,8",
-        value_name = "P,.."
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8", value_name = "P,..")]
     pub positions: Vec<u32>,
     /// Smallest amplitude of the search bracket (mm).
     #[arg(long, default_value_t = 0.0, value_name = "MM")]
@@ -95,20 +80,17 @@ fn fnv1a(bytes: &[u8]) -> String {
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
 /// while writing it) and rewriting the file without it.
 fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError(format!(
-            "--resume: cannot read journal {}: {e}",
-            path.display()
-        ))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => "",
     };
     let mut lines = complete.lines();
     let header: JournalHeader = match lines.next() {
-        Some(l) => serde_json::from_str(l)
-            .map_err(|e| InputError(format!("journal {}: bad header: {e}", path.display())))?,
+        Some(l) => {
+            serde_json::from_str(l).map_err(|e| InputError(format!("journal {}: bad header: {e}", path.display())))?
+        }
         None => return Ok(Vec::new()),
     };
     if header.config_hash != hash {
@@ -127,8 +109,7 @@ fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
         points.push(p);
     }
     if complete.len() != text.len() {
-        std::fs::write(path, complete)
-            .with_context(|| format!("cannot repair journal {}", path.display()))?;
+        std::fs::write(path, complete).with_context(|| format!("cannot repair journal {}", path.display()))?;
     }
     Ok(points)
 }
@@ -201,10 +182,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     cfg.validate()?;
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let hash = fnv1a(
         serde_json::to_string(&(
@@ -218,21 +196,12 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         .as_bytes(),
     );
     let journal_path = out.join("journal.jsonl");
-    let done = if a.resume && journal_path.exists() {
-        read_journal(&journal_path, &hash)?
-    } else {
-        Vec::new()
-    };
+    let done = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash)? } else { Vec::new() };
     let journal = if a.resume && journal_path.exists() {
         OpenOptions::new().append(true).open(&journal_path)?
     } else {
-        let mut f = File::create(&journal_path)
-            .with_context(|| format!("cannot create {}", journal_path.display()))?;
-        let h = JournalHeader {
-            journal: "slabsettle-envelope".into(),
-            version: 1,
-            config_hash: hash.clone(),
-        };
+        let mut f = File::create(&journal_path).with_context(|| format!("cannot create {}", journal_path.display()))?;
+        let h = JournalHeader { journal: "slabsettle-envelope".into(), version: 1, config_hash: hash.clone() };
         writeln!(f, "{}", serde_json::to_string(&h)?)?;
         f.sync_data().ok();
         f
@@ -246,10 +215,8 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         ProgressBar::hidden()
     };
     bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}",
-        )
-        .expect("valid template"),
+        ProgressStyle::with_template("{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}")
+            .expect("valid template"),
     );
     if added > 0 {
         eprintln!(
@@ -258,11 +225,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         );
     }
     if !done.is_empty() {
-        eprintln!(
-            "resuming: {} of {total} points already in {}",
-            done.len(),
-            journal_path.display()
-        );
+        eprintln!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
     }
     let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let clock = Instant::now();
@@ -342,32 +305,16 @@ fn write_outputs(
         base_modes: model.nb,
     };
     let runs = points.iter().map(|p| u64::from(p.runs)).sum();
-    let json = EnvelopeJson {
-        standard,
-        grid: cfg,
-        model: info,
-        solver_runs: runs,
-        points,
-    };
-    write_atomic(
-        &out.join("envelope.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
-    )?;
-    write_atomic(
-        &out.join("envelope.md"),
-        markdown(standard, cfg, model, added, points).as_bytes(),
-    )?;
+    let json = EnvelopeJson { standard, grid: cfg, model: info, solver_runs: runs, points };
+    write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(&out.join("envelope.md"), markdown(standard, cfg, model, added, points).as_bytes())?;
     Ok(())
 }
 
 /// Cell text: A* with the governing criterion's letter, or the out-of-bracket statement.
 fn cell(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
     let mark = letter(standard, &p.governing);
-    let flag = if p.monotone == Some(false) {
-        " (non-monotone)"
-    } else {
-        ""
-    };
+    let flag = if p.monotone == Some(false) { " (non-monotone)" } else { "" };
     match p.status {
         BisectStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
         BisectStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
@@ -390,14 +337,7 @@ fn legend(standard: &Standard) -> String {
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            format!(
-                "[{}] {} ({} ≤ {} {})",
-                (b'a' + i as u8) as char,
-                c.id,
-                c.metric.name(),
-                c.limit,
-                c.unit.symbol()
-            )
+            format!("[{}] {} ({} ≤ {} {})", (b'a' + i as u8) as char, c.id, c.metric.name(), c.limit, c.unit.symbol())
         })
         .collect::<Vec<_>>()
         .join("; ")
@@ -434,32 +374,18 @@ fn minimum_cell(
     speed: f64,
     wavelength: f64,
 ) -> (String, u32) {
-    let pts = points
-        .iter()
-        .filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
-    match pts.min_by(|a, b| {
-        a.allowable_amplitude_mm
-            .total_cmp(&b.allowable_amplitude_mm)
-            .then(a.position.cmp(&b.position))
-    }) {
+    let pts = points.iter().filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
+    match pts
+        .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
+    {
         Some(p) => (cell(standard, cfg, p), p.position),
         None => ("-".into(), 0),
     }
 }
 
-fn markdown(
-    standard: &Standard,
-    cfg: &EnvelopeConfig,
-    model: &Model,
-    added: usize,
-    points: &[PointResult],
-) -> String {
+fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usize, points: &[PointResult]) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# Allowable subgrade settlement envelope — {}\n",
-        standard.name
-    );
+    let _ = writeln!(s, "# Allowable subgrade settlement envelope — {}\n", standard.name);
     let _ = writeln!(
         s,
         "Standard: **{}** — {}; edition: {}; source: {}.\n",
@@ -482,11 +408,7 @@ fn markdown(
                     .join(", ")
             )
         };
-        let q0 = if c.plus_static_wheel_load {
-            " + Q0"
-        } else {
-            ""
-        };
+        let q0 = if c.plus_static_wheel_load { " + Q0" } else { "" };
         let _ = writeln!(
             s,
             "- [{}] `{}`: {} ≤ {} {}{q0}{caps}; measured at {}; {} — {}",
@@ -545,12 +467,6 @@ fn markdown(
         let _ = writeln!(s);
     }
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
-    let _ = writeln!(
-        s,
-        "Criteria: {}.\n\n{} grid points, {} solver runs.",
-        legend(standard),
-        points.len(),
-        runs
-    );
+    let _ = writeln!(s, "Criteria: {}.\n\n{} grid points, {} solver runs.", legend(standard), points.len(), runs);
     s
 }

@@ -14,34 +14,24 @@ pub struct InputError(pub String);
 
 /// Read a TOML parameter file into `T` (unknown fields are errors, missing ones default).
 pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    let text = fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read {what} file {}: {e}", path.display())))?;
-    toml::from_str(&text)
-        .map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
+    let text =
+        fs::read_to_string(path).map_err(|e| InputError(format!("cannot read {what} file {}: {e}", path.display())))?;
+    toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
 /// an interrupted run never leaves a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp: PathBuf = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     {
-        let mut f =
-            fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
+        let mut f = fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
         f.sync_all().ok();
     }
-    fs::rename(&tmp, path)
-        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
+    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
     Ok(())
 }
 

@@ -100,9 +100,7 @@ pub fn run() -> Result<ExitCode> {
 /// Exit code of an error: 2 for bad input, 3 for a failed run (numerical or I/O).
 pub fn exit_code_for(err: &anyhow::Error) -> ExitCode {
     for cause in err.chain() {
-        if cause.downcast_ref::<InputError>().is_some()
-            || cause.downcast_ref::<ParamError>().is_some()
-        {
+        if cause.downcast_ref::<InputError>().is_some() || cause.downcast_ref::<ParamError>().is_some() {
             return ExitCode::from(2);
         }
         if let Some(e) = cause.downcast_ref::<SimError>() {

@@ -24,9 +24,7 @@ pub fn run(a: ParamsArgs) -> Result<ExitCode> {
     let mut out = String::new();
     if show("vehicle") {
         if a.which.is_none() {
-            out.push_str(
-                "# ---- vehicle: save as a file for --vehicle (half vehicle, SI units) ----\n",
-            );
+            out.push_str("# ---- vehicle: save as a file for --vehicle (half vehicle, SI units) ----\n");
         }
         out.push_str(&toml::to_string(&v)?);
     }

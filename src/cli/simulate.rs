@@ -94,10 +94,7 @@ fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(ParamError::new(
-            name,
-            format!("must be a finite number, got {v}"),
-        ))
+        Err(ParamError::new(name, format!("must be a finite number, got {v}")))
     }
 }
 
@@ -118,11 +115,16 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     }
     let wavelength = finite("--wavelength", a.wavelength)?;
     if wavelength <= 0.0 {
-        return Err(
-            ParamError::new("--wavelength", format!("must be > 0 m, got {wavelength}")).into(),
-        );
+        return Err(ParamError::new("--wavelength", format!("must be > 0 m, got {wavelength}")).into());
     }
     let settlement = if amp_mm == 0.0 {
+        if a.x0.is_some() || a.position.is_some() {
+            return Err(ParamError::new(
+                "--amplitude",
+                "--x0/--position place a trough, but no --amplitude (depth > 0 mm) was given",
+            )
+            .into());
+        }
         Settlement::None
     } else {
         let start = match a.x0 {
@@ -132,11 +134,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
                 .trough_start_for_position(a.position.unwrap_or(1))
                 .map_err(|e| ParamError::new("--position", e.message))?,
         };
-        Settlement::Cosine(CosineTrough {
-            start_m: start,
-            wavelength_m: wavelength,
-            amplitude_m: amp_mm / 1e3,
-        })
+        Settlement::Cosine(CosineTrough { start_m: start, wavelength_m: wavelength, amplitude_m: amp_mm / 1e3 })
     };
     if let Some(dt) = a.dt {
         finite("--dt", dt)?;
@@ -149,14 +147,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         dt_s: a.dt,
     };
     let mut rec = TimeSeriesRecorder::new(a.record_every);
-    let r = simulate(&model, &sc, None, &mut rec)?;
+    let r = simulate(&model, &sc, &mut rec)?;
     let summary = Summary::new(&model, &sc, &r);
 
     let out = &a.out;
-    write_atomic(
-        &out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
+    write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
     let rows = rec.samples.iter().map(|s| SeriesRow {
         t_s: s.t_s,
         car_x_m: s.car_x_m,
@@ -210,31 +205,18 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
 }
 
 fn print_summary(s: &Summary) {
-    let opt = |v: Option<f64>, prec: usize| {
-        v.map_or("n/a (rigid track)".to_string(), |x| format!("{x:.prec$}"))
-    };
+    let opt = |v: Option<f64>, prec: usize| v.map_or("n/a (rigid track)".to_string(), |x| format!("{x:.prec$}"));
     let settle = match (s.wavelength_m, s.amplitude_mm, s.trough_start_m) {
         (Some(l), Some(a), Some(x0)) => {
             format!("cosine trough λ = {l} m, A = {a} mm, x0 = {x0:.3} m")
         }
         _ => "none".to_string(),
     };
-    println!(
-        "slabsettle simulate — {} km/h, settlement: {settle}",
-        s.speed_km_h
-    );
+    println!("slabsettle simulate — {} km/h, settlement: {settle}", s.speed_km_h);
     println!(
         "model: {}{}; dt = {:.3e} s (limit {:.3e} s), {} steps, modes rail/slab/base = {}/{}/{}",
-        if s.rigid_track {
-            "rigid track"
-        } else {
-            "flexible CRTS I track"
-        },
-        if s.self_weight {
-            ", with self-weight"
-        } else {
-            ", without self-weight"
-        },
+        if s.rigid_track { "rigid track" } else { "flexible CRTS I track" },
+        if s.self_weight { ", with self-weight" } else { ", without self-weight" },
         s.dt_s,
         s.dt_limit_s,
         s.steps,
@@ -246,61 +228,19 @@ fn print_summary(s: &Summary) {
     println!("{:<52} {:>14}", "quantity", "value");
     println!("{:-<52} {:->14}", "", "");
     let row = |name: &str, v: String| println!("{name:<52} {v:>14}");
-    row(
-        "car body accel, centre, max |a| (m/s²)",
-        format!("{:.4}", s.car_body_accel_centre_max_m_s2),
-    );
-    row(
-        "car body accel, above bogies, max |a| (m/s²)",
-        format!("{:.4}", s.car_body_accel_bogie_max_m_s2),
-    );
-    row(
-        "wheel load reduction rate PD (-)",
-        format!("{:.4}", s.wheel_load_reduction_max),
-    );
-    row(
-        "wheel-rail force, max (kN)",
-        format!("{:.3}", s.wheel_force_max_kn),
-    );
-    row(
-        "wheel-rail force, min (kN)",
-        format!("{:.3}", s.wheel_force_min_kn),
-    );
-    row(
-        "fastener compression, no train, max (kN)",
-        opt(s.fastener_compression_max_static_kn, 3),
-    );
-    row(
-        "fastener tension, no train, max (kN)",
-        opt(s.fastener_tension_max_static_kn, 3),
-    );
-    row(
-        "CA mortar pressure, no train, max (MPa)",
-        opt(s.ca_pressure_max_static_mpa, 4),
-    );
-    row(
-        "base-subgrade gap, no train, max (mm)",
-        opt(s.base_gap_max_static_mm, 3),
-    );
-    row(
-        "fastener compression, passage, max (kN)",
-        opt(s.fastener_compression_max_kn, 3),
-    );
-    row(
-        "fastener tension, passage, max (kN)",
-        opt(s.fastener_tension_max_kn, 3),
-    );
-    row(
-        "CA mortar pressure, passage, max (MPa)",
-        opt(s.ca_pressure_max_mpa, 4),
-    );
-    row(
-        "base-subgrade gap, passage, max (mm)",
-        opt(s.base_gap_max_mm, 3),
-    );
-    row(
-        "static residual, with train (N)",
-        format!("{:.2e}", s.static_residual_n),
-    );
+    row("car body accel, centre, max |a| (m/s²)", format!("{:.4}", s.car_body_accel_centre_max_m_s2));
+    row("car body accel, above bogies, max |a| (m/s²)", format!("{:.4}", s.car_body_accel_bogie_max_m_s2));
+    row("wheel load reduction rate PD (-)", format!("{:.4}", s.wheel_load_reduction_max));
+    row("wheel-rail force, max (kN)", format!("{:.3}", s.wheel_force_max_kn));
+    row("wheel-rail force, min (kN)", format!("{:.3}", s.wheel_force_min_kn));
+    row("fastener compression, no train, max (kN)", opt(s.fastener_compression_max_static_kn, 3));
+    row("fastener tension, no train, max (kN)", opt(s.fastener_tension_max_static_kn, 3));
+    row("CA mortar pressure, no train, max (MPa)", opt(s.ca_pressure_max_static_mpa, 4));
+    row("base-subgrade gap, no train, max (mm)", opt(s.base_gap_max_static_mm, 3));
+    row("fastener compression, passage, max (kN)", opt(s.fastener_compression_max_kn, 3));
+    row("fastener tension, passage, max (kN)", opt(s.fastener_tension_max_kn, 3));
+    row("CA mortar pressure, passage, max (MPa)", opt(s.ca_pressure_max_mpa, 4));
+    row("base-subgrade gap, passage, max (mm)", opt(s.base_gap_max_mm, 3));
+    row("static residual, with train (N)", format!("{:.2e}", s.static_residual_n));
     row("run time (s)", format!("{:.3}", s.run_time_s));
 }

@@ -30,8 +30,8 @@ pub fn load_standard(name: &str) -> Result<Standard> {
         ))
         .into());
     }
-    let text = std::fs::read_to_string(p)
-        .map_err(|e| InputError(format!("cannot read standard {}: {e}", p.display())))?;
+    let text =
+        std::fs::read_to_string(p).map_err(|e| InputError(format!("cannot read standard {}: {e}", p.display())))?;
     Ok(Standard::from_toml(&text, &p.display().to_string())?)
 }
 
@@ -48,23 +48,10 @@ pub fn run(a: StandardsArgs) -> Result<ExitCode> {
         }
         Some(name) => {
             let s = load_standard(&name)?;
-            println!(
-                "{} — {}\nedition: {}\nsource: {}\n",
-                s.name, s.title, s.edition, s.source
-            );
+            println!("{} — {}\nedition: {}\nsource: {}\n", s.name, s.title, s.edition, s.source);
             for c in &s.criteria {
-                let q0 = if c.plus_static_wheel_load {
-                    " + Q0"
-                } else {
-                    ""
-                };
-                println!(
-                    "- {}: {} <= {} {}{q0}",
-                    c.id,
-                    c.metric.name(),
-                    c.limit,
-                    c.unit.symbol()
-                );
+                let q0 = if c.plus_static_wheel_load { " + Q0" } else { "" };
+                println!("- {}: {} <= {} {}{q0}", c.id, c.metric.name(), c.limit, c.unit.symbol());
                 for k in &c.speed_caps {
                     match k.up_to_km_h {
                         Some(v) => {
@@ -73,10 +60,7 @@ pub fn run(a: StandardsArgs) -> Result<ExitCode> {
                         None => println!("    cap {} {} above", k.limit, c.unit.symbol()),
                     }
                 }
-                println!(
-                    "    measured at: {}; filter: {:?}; {}",
-                    c.measured_at, c.filter, c.status
-                );
+                println!("    measured at: {}; filter: {:?}; {}", c.measured_at, c.filter, c.status);
                 println!("    source: {}", c.source);
             }
         }

@@ -198,11 +198,7 @@ impl Metric {
 
     /// Units valid for this metric.
     pub fn valid_units(self) -> Vec<&'static str> {
-        UNITS
-            .iter()
-            .filter(|u| u.si().0 == self.quantity())
-            .map(|u| u.symbol())
-            .collect()
+        UNITS.iter().filter(|u| u.si().0 == self.quantity()).map(|u| u.symbol()).collect()
     }
 
     /// Whether the metric is known during the passage (then a run can stop as soon as it is
@@ -243,11 +239,7 @@ impl Metric {
             FastenerTensionStatic => st.map(|s| s.fastener_tension_max_n),
             CaPressureStatic => st.map(|s| s.ca_pressure_max_pa),
             BaseGapStatic => st.map(|s| s.base_gap_max_m),
-            FastenerCompression | FastenerTension | CaPressure | BaseGap
-                if r.static_track.is_none() =>
-            {
-                None
-            }
+            FastenerCompression | FastenerTension | CaPressure | BaseGap if r.static_track.is_none() => None,
             _ => self.from_maxima(&r.maxima, r.static_wheel_load_n),
         }
     }
@@ -320,11 +312,7 @@ impl Criterion {
         if self.plus_static_wheel_load {
             lim += q0_n;
         }
-        if let Some(cap) = self
-            .speed_caps
-            .iter()
-            .find(|c| c.up_to_km_h.is_none_or(|v| speed_km_h <= v))
-        {
+        if let Some(cap) = self.speed_caps.iter().find(|c| c.up_to_km_h.is_none_or(|v| speed_km_h <= v)) {
             lim = lim.min(cap.limit * f);
         }
         lim
@@ -355,16 +343,10 @@ impl Standard {
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ParamError> {
         let s: Standard = toml::from_str(text).map_err(|e| {
             let mut msg = e.to_string();
-            if msg.contains("unknown variant") && msg.contains("metric")
-                || msg.contains("car_body_accel")
-            {
+            if msg.contains("unknown variant") && msg.contains("metric") || msg.contains("car_body_accel") {
                 msg.push_str(&format!(
                     "\nvalid metrics: {}",
-                    METRICS
-                        .iter()
-                        .map(|m| m.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    METRICS.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
                 ));
             }
             ParamError::new(format!("standard {origin}"), msg)
@@ -375,12 +357,8 @@ impl Standard {
 
     /// Check units against metrics, limits, bands.
     pub fn validate(&self, origin: &str) -> Result<(), ParamError> {
-        let field = |i: usize, f: &str| format!("standard {origin}: criteria[{i}].{f}");
-        if self.name.trim().is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        let field = |i: usize, f: &str| format!("standard file {origin}: criteria[{i}].{f}");
+        if self.name.trim().is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
             return Err(ParamError::new(
                 format!("standard {origin}: name"),
@@ -412,10 +390,7 @@ impl Standard {
                 ));
             }
             if c.plus_static_wheel_load && c.metric.quantity() != Quantity::Force {
-                return Err(ParamError::new(
-                    field(i, "plus_static_wheel_load"),
-                    "only applies to force metrics",
-                ));
+                return Err(ParamError::new(field(i, "plus_static_wheel_load"), "only applies to force metrics"));
             }
             let mut last = f64::NEG_INFINITY;
             for (j, cap) in c.speed_caps.iter().enumerate() {
@@ -435,10 +410,7 @@ impl Standard {
                 last = v;
             }
             if self.criteria[..i].iter().any(|o| o.id == c.id) {
-                return Err(ParamError::new(
-                    field(i, "id"),
-                    format!("duplicate id `{}`", c.id),
-                ));
+                return Err(ParamError::new(field(i, "id"), format!("duplicate id `{}`", c.id)));
             }
         }
         Ok(())
@@ -446,10 +418,7 @@ impl Standard {
 
     /// A built-in pack by name, or a file path.
     pub fn builtin(name: &str) -> Option<Result<Self, ParamError>> {
-        BUILTIN
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(n, t)| Self::from_toml(t, &format!("{n} (built in)")))
+        BUILTIN.iter().find(|(n, _)| *n == name).map(|(n, t)| Self::from_toml(t, &format!("{n} (built in)")))
     }
 }
 
@@ -513,11 +482,7 @@ impl LimitWatch {
             .filter(|(_, c)| c.metric.is_dynamic())
             .map(|(i, c)| (i, c.metric, c.limit_si(speed_km_h, p0_n)))
             .collect();
-        Self {
-            limits,
-            p0_n,
-            exceeded: None,
-        }
+        Self { limits, p0_n, exceeded: None }
     }
 }
 

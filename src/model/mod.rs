@@ -17,10 +17,7 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ParamError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ParamError::new(
-            field,
-            format!("must be a finite number > 0, got {value}"),
-        ))
+        Err(ParamError::new(field, format!("must be a finite number > 0, got {value}")))
     }
 }
 
@@ -29,10 +26,7 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ParamError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(ParamError::new(
-            field,
-            format!("must be a finite number >= 0, got {value}"),
-        ))
+        Err(ParamError::new(field, format!("must be a finite number >= 0, got {value}")))
     }
 }
 
@@ -41,9 +35,6 @@ pub(crate) fn at_least(field: &str, value: usize, min: usize) -> Result<(), Para
     if value >= min {
         Ok(())
     } else {
-        Err(ParamError::new(
-            field,
-            format!("must be at least {min}, got {value}"),
-        ))
+        Err(ParamError::new(field, format!("must be at least {min}, got {value}")))
     }
 }

@@ -138,11 +138,7 @@ mod tests {
 
     #[test]
     fn cosine_trough_shape() {
-        let c = CosineTrough {
-            start_m: 10.0,
-            wavelength_m: 20.0,
-            amplitude_m: 0.02,
-        };
+        let c = CosineTrough { start_m: 10.0, wavelength_m: 20.0, amplitude_m: 0.02 };
         assert_eq!(c.depth_m(9.0), 0.0);
         assert!((c.depth_m(20.0) - 0.02).abs() < 1e-15);
         assert!((c.depth_m(15.0) - 0.01).abs() < 1e-12);
@@ -151,10 +147,7 @@ mod tests {
 
     #[test]
     fn sampled_interpolates() {
-        let s = Settlement::Sampled {
-            x_m: vec![0.0, 1.0, 2.0],
-            z_m: vec![0.0, 0.01, 0.0],
-        };
+        let s = Settlement::Sampled { x_m: vec![0.0, 1.0, 2.0], z_m: vec![0.0, 0.01, 0.0] };
         assert!((s.depth_m(0.5) - 0.005).abs() < 1e-15);
         assert!((s.depth_m(1.5) - 0.005).abs() < 1e-15);
         assert_eq!(s.depth_m(3.0), 0.0);

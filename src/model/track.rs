@@ -26,11 +26,7 @@ pub struct RailParams {
 
 impl Default for RailParams {
     fn default() -> Self {
-        Self {
-            youngs_modulus_pa: 2.059e11,
-            second_moment_m4: 3.217e-5,
-            mass_per_length_kg_per_m: 60.64,
-        }
+        Self { youngs_modulus_pa: 2.059e11, second_moment_m4: 3.217e-5, mass_per_length_kg_per_m: 60.64 }
     }
 }
 
@@ -109,12 +105,7 @@ pub struct CaMortarParams {
 
 impl Default for CaMortarParams {
     fn default() -> Self {
-        Self {
-            stiffness_n_per_m3: 6.0e9,
-            damping_n_s_per_m3: 1.0e5,
-            half_width_m: 1.2,
-            springs_per_slab: 16,
-        }
+        Self { stiffness_n_per_m3: 6.0e9, damping_n_s_per_m3: 1.0e5, half_width_m: 1.2, springs_per_slab: 16 }
     }
 }
 
@@ -162,12 +153,7 @@ pub struct SubgradeParams {
 
 impl Default for SubgradeParams {
     fn default() -> Self {
-        Self {
-            stiffness_n_per_m3: 1.9e8,
-            damping_n_s_per_m3: 1.0e5,
-            half_width_m: 1.5,
-            springs_per_section: 48,
-        }
+        Self { stiffness_n_per_m3: 1.9e8, damping_n_s_per_m3: 1.0e5, half_width_m: 1.5, springs_per_section: 48 }
     }
 }
 
@@ -183,10 +169,7 @@ pub struct LayoutParams {
 
 impl Default for LayoutParams {
     fn default() -> Self {
-        Self {
-            base_sections: 8,
-            settlement_section: 4,
-        }
+        Self { base_sections: 8, settlement_section: 4 }
     }
 }
 
@@ -217,18 +200,9 @@ impl TrackParams {
         let nn = |name: &str, v: f64| non_negative(&format!("track.{name}"), v);
         p("rail.youngs_modulus_pa", self.rail.youngs_modulus_pa)?;
         p("rail.second_moment_m4", self.rail.second_moment_m4)?;
-        p(
-            "rail.mass_per_length_kg_per_m",
-            self.rail.mass_per_length_kg_per_m,
-        )?;
-        p(
-            "fastener.stiffness_n_per_m",
-            self.fastener.stiffness_n_per_m,
-        )?;
-        nn(
-            "fastener.damping_n_s_per_m",
-            self.fastener.damping_n_s_per_m,
-        )?;
+        p("rail.mass_per_length_kg_per_m", self.rail.mass_per_length_kg_per_m)?;
+        p("fastener.stiffness_n_per_m", self.fastener.stiffness_n_per_m)?;
+        nn("fastener.damping_n_s_per_m", self.fastener.damping_n_s_per_m)?;
         p("fastener.spacing_m", self.fastener.spacing_m)?;
         nn("fastener.first_offset_m", self.fastener.first_offset_m)?;
         at_least("track.fastener.per_slab", self.fastener.per_slab, 1)?;
@@ -238,47 +212,21 @@ impl TrackParams {
         p("slab.thickness_m", self.slab.thickness_m)?;
         p("slab.youngs_modulus_pa", self.slab.youngs_modulus_pa)?;
         p("slab.density_kg_per_m3", self.slab.density_kg_per_m3)?;
-        p(
-            "ca_mortar.stiffness_n_per_m3",
-            self.ca_mortar.stiffness_n_per_m3,
-        )?;
-        nn(
-            "ca_mortar.damping_n_s_per_m3",
-            self.ca_mortar.damping_n_s_per_m3,
-        )?;
+        p("ca_mortar.stiffness_n_per_m3", self.ca_mortar.stiffness_n_per_m3)?;
+        nn("ca_mortar.damping_n_s_per_m3", self.ca_mortar.damping_n_s_per_m3)?;
         p("ca_mortar.half_width_m", self.ca_mortar.half_width_m)?;
-        at_least(
-            "track.ca_mortar.springs_per_slab",
-            self.ca_mortar.springs_per_slab,
-            2,
-        )?;
-        at_least(
-            "track.base.slabs_per_section",
-            self.base.slabs_per_section,
-            1,
-        )?;
+        at_least("track.ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2)?;
+        at_least("track.base.slabs_per_section", self.base.slabs_per_section, 1)?;
         p("base.half_width_m", self.base.half_width_m)?;
         p("base.thickness_m", self.base.thickness_m)?;
         p("base.youngs_modulus_pa", self.base.youngs_modulus_pa)?;
         p("base.density_kg_per_m3", self.base.density_kg_per_m3)?;
-        p(
-            "subgrade.stiffness_n_per_m3",
-            self.subgrade.stiffness_n_per_m3,
-        )?;
-        nn(
-            "subgrade.damping_n_s_per_m3",
-            self.subgrade.damping_n_s_per_m3,
-        )?;
+        p("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3)?;
+        nn("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3)?;
         p("subgrade.half_width_m", self.subgrade.half_width_m)?;
-        at_least(
-            "track.subgrade.springs_per_section",
-            self.subgrade.springs_per_section,
-            2,
-        )?;
+        at_least("track.subgrade.springs_per_section", self.subgrade.springs_per_section, 2)?;
         at_least("track.layout.base_sections", self.layout.base_sections, 1)?;
-        if self.layout.settlement_section == 0
-            || self.layout.settlement_section > self.layout.base_sections
-        {
+        if self.layout.settlement_section == 0 || self.layout.settlement_section > self.layout.base_sections {
             return Err(ParamError::new(
                 "track.layout.settlement_section",
                 format!(
@@ -287,8 +235,7 @@ impl TrackParams {
                 ),
             ));
         }
-        let last = self.fastener.first_offset_m
-            + (self.fastener.per_slab - 1) as f64 * self.fastener.spacing_m;
+        let last = self.fastener.first_offset_m + (self.fastener.per_slab - 1) as f64 * self.fastener.spacing_m;
         if last > self.slab.length_m {
             return Err(ParamError::new(
                 "track.fastener.first_offset_m",
@@ -355,30 +302,19 @@ impl TrackLayout {
         let base_length = spb as f64 * p.slab.length_m + (spb - 1) as f64 * p.slab.gap_m;
         let slab_start: Vec<f64> = (0..n_slabs).map(|i| i as f64 * pitch).collect();
         let base_start: Vec<f64> = (0..n_bases).map(|b| (b * spb) as f64 * pitch).collect();
-        let fastener_local: Vec<f64> = (0..p.fastener.per_slab)
-            .map(|j| p.fastener.first_offset_m + j as f64 * p.fastener.spacing_m)
-            .collect();
+        let fastener_local: Vec<f64> =
+            (0..p.fastener.per_slab).map(|j| p.fastener.first_offset_m + j as f64 * p.fastener.spacing_m).collect();
         let nca = p.ca_mortar.springs_per_slab;
         let ca_trib = p.slab.length_m / nca as f64;
         let ca_local: Vec<f64> = (0..nca).map(|j| (j as f64 + 0.5) * ca_trib).collect();
         let nsg = p.subgrade.springs_per_section;
         let sg_trib = base_length / nsg as f64;
         let sg_local: Vec<f64> = (0..nsg).map(|j| (j as f64 + 0.5) * sg_trib).collect();
-        let ca_base_local: Vec<f64> = (0..spb)
-            .flat_map(|s| ca_local.iter().map(move |&x| s as f64 * pitch + x))
-            .collect();
-        let fastener_x = slab_start
-            .iter()
-            .flat_map(|&s| fastener_local.iter().map(move |&x| s + x))
-            .collect();
-        let ca_x = slab_start
-            .iter()
-            .flat_map(|&s| ca_local.iter().map(move |&x| s + x))
-            .collect();
-        let sg_x = base_start
-            .iter()
-            .flat_map(|&s| sg_local.iter().map(move |&x| s + x))
-            .collect();
+        let ca_base_local: Vec<f64> =
+            (0..spb).flat_map(|s| ca_local.iter().map(move |&x| s as f64 * pitch + x)).collect();
+        let fastener_x = slab_start.iter().flat_map(|&s| fastener_local.iter().map(move |&x| s + x)).collect();
+        let ca_x = slab_start.iter().flat_map(|&s| ca_local.iter().map(move |&x| s + x)).collect();
+        let sg_x = base_start.iter().flat_map(|&s| sg_local.iter().map(move |&x| s + x)).collect();
         Ok(Self {
             rail_length_m: n_slabs as f64 * pitch,
             n_slabs,
@@ -405,10 +341,7 @@ impl TrackLayout {
     /// position 1 = start of the section, 8 = its end, the others equally spaced.
     pub fn trough_start_for_position(&self, position: u32) -> Result<f64, ParamError> {
         if !(1..=8).contains(&position) {
-            return Err(ParamError::new(
-                "position",
-                format!("must be an integer 1..8, got {position}"),
-            ));
+            return Err(ParamError::new("position", format!("must be an integer 1..8, got {position}")));
         }
         let start = self.base_start_m[self.settlement_section];
         Ok(start + (position - 1) as f64 / 7.0 * self.base_length_m)
@@ -445,9 +378,6 @@ mod tests {
     fn fastener_beyond_slab_is_rejected() {
         let mut p = TrackParams::default();
         p.fastener.per_slab = 9;
-        assert_eq!(
-            p.validate().unwrap_err().field,
-            "track.fastener.first_offset_m"
-        );
+        assert_eq!(p.validate().unwrap_err().field, "track.fastener.first_offset_m");
     }
 }

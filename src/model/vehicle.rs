@@ -67,23 +67,14 @@ impl VehicleParams {
         let p = |name: &str, v: f64| positive(&format!("vehicle.{name}"), v);
         let nn = |name: &str, v: f64| non_negative(&format!("vehicle.{name}"), v);
         p("car_body_mass_kg", self.car_body_mass_kg)?;
-        p(
-            "car_body_pitch_inertia_kg_m2",
-            self.car_body_pitch_inertia_kg_m2,
-        )?;
+        p("car_body_pitch_inertia_kg_m2", self.car_body_pitch_inertia_kg_m2)?;
         p("bogie_mass_kg", self.bogie_mass_kg)?;
         p("bogie_pitch_inertia_kg_m2", self.bogie_pitch_inertia_kg_m2)?;
         p("wheelset_mass_kg", self.wheelset_mass_kg)?;
         p("primary_stiffness_n_per_m", self.primary_stiffness_n_per_m)?;
         nn("primary_damping_n_s_per_m", self.primary_damping_n_s_per_m)?;
-        p(
-            "secondary_stiffness_n_per_m",
-            self.secondary_stiffness_n_per_m,
-        )?;
-        nn(
-            "secondary_damping_n_s_per_m",
-            self.secondary_damping_n_s_per_m,
-        )?;
+        p("secondary_stiffness_n_per_m", self.secondary_stiffness_n_per_m)?;
+        nn("secondary_damping_n_s_per_m", self.secondary_damping_n_s_per_m)?;
         p("half_bogie_spacing_m", self.half_bogie_spacing_m)?;
         p("half_wheelbase_m", self.half_wheelbase_m)?;
         p("wheel_radius_m", self.wheel_radius_m)?;
@@ -131,10 +122,7 @@ mod tests {
 
     #[test]
     fn negative_mass_is_rejected_with_field_name() {
-        let v = VehicleParams {
-            wheelset_mass_kg: -1.0,
-            ..Default::default()
-        };
+        let v = VehicleParams { wheelset_mass_kg: -1.0, ..Default::default() };
         let e = v.validate().unwrap_err();
         assert_eq!(e.field, "vehicle.wheelset_mass_kg");
     }

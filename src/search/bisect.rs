@@ -88,14 +88,7 @@ pub fn bisect<T: Clone, E>(
             at_hi = p;
         }
     }
-    Ok(Bisection {
-        status: BisectStatus::Converged,
-        lo,
-        hi,
-        evaluations,
-        at_lo: Some(at_lo),
-        at_hi: Some(at_hi),
-    })
+    Ok(Bisection { status: BisectStatus::Converged, lo, hi, evaluations, at_lo: Some(at_lo), at_hi: Some(at_hi) })
 }
 
 #[cfg(test)]
@@ -129,8 +122,7 @@ mod tests {
 
     #[test]
     fn known_min_saves_an_evaluation() {
-        let b =
-            bisect::<(), ()>(0.0, 64.0, 1.0, Some((true, ())), |a| Ok((a <= 10.0, ()))).unwrap();
+        let b = bisect::<(), ()>(0.0, 64.0, 1.0, Some((true, ())), |a| Ok((a <= 10.0, ()))).unwrap();
         assert_eq!(b.evaluations, 1 + 6);
         assert_eq!((b.lo, b.hi), (10.0, 11.0));
     }

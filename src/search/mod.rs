@@ -57,10 +57,7 @@ impl EnvelopeConfig {
                 return Err(ParamError::new(name, "needs at least one value"));
             }
             if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-                return Err(ParamError::new(
-                    name,
-                    format!("values must be finite and > 0, got {x}"),
-                ));
+                return Err(ParamError::new(name, format!("values must be finite and > 0, got {x}")));
             }
             Ok(())
         };
@@ -73,30 +70,18 @@ impl EnvelopeConfig {
             ));
         }
         if !(self.amp_min_mm.is_finite() && self.amp_min_mm >= 0.0) {
-            return Err(ParamError::new(
-                "--amp-min",
-                format!("must be >= 0 mm, got {}", self.amp_min_mm),
-            ));
+            return Err(ParamError::new("--amp-min", format!("must be >= 0 mm, got {}", self.amp_min_mm)));
         }
         if !(self.amp_max_mm.is_finite() && self.amp_max_mm > self.amp_min_mm) {
             return Err(ParamError::new(
                 "--amp-max",
-                format!(
-                    "must be finite and above the minimum {} mm, got {}",
-                    self.amp_min_mm, self.amp_max_mm
-                ),
+                format!("must be finite and above the minimum {} mm, got {}", self.amp_min_mm, self.amp_max_mm),
             ));
         }
-        if !(self.tol_mm.is_finite()
-            && self.tol_mm > 0.0
-            && self.tol_mm < self.amp_max_mm - self.amp_min_mm)
-        {
+        if !(self.tol_mm.is_finite() && self.tol_mm > 0.0 && self.tol_mm < self.amp_max_mm - self.amp_min_mm) {
             return Err(ParamError::new(
                 "--tol",
-                format!(
-                    "must be > 0 and smaller than the bracket, got {} mm",
-                    self.tol_mm
-                ),
+                format!("must be > 0 and smaller than the bracket, got {} mm", self.tol_mm),
             ));
         }
         Ok(())
@@ -158,8 +143,7 @@ impl Metrics {
             fastener_tension_max_kn: kn(m.fastener_tension_max_n),
             ca_pressure_max_mpa: mpa(m.ca_pressure_max_pa),
             base_gap_max_mm: mm(m.base_gap_max_m),
-            fastener_compression_max_static_kn: st
-                .map_or(f64::NAN, |s| kn(s.fastener_compression_max_n)),
+            fastener_compression_max_static_kn: st.map_or(f64::NAN, |s| kn(s.fastener_compression_max_n)),
             fastener_tension_max_static_kn: st.map_or(f64::NAN, |s| kn(s.fastener_tension_max_n)),
         }
     }
@@ -233,11 +217,7 @@ pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usi
                 let x0 = m.layout.trough_start_for_position(p)?;
                 let sc = Scenario::new(
                     1.0,
-                    Settlement::Cosine(CosineTrough {
-                        start_m: x0,
-                        wavelength_m: l,
-                        amplitude_m: 0.01,
-                    }),
+                    Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: l, amplitude_m: 0.01 }),
                 );
                 if car_path(&m, &sc).is_err() {
                     fits = false;
@@ -265,7 +245,6 @@ fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {
 /// Simulate one amplitude and judge it, stopping the run at the first exceeded limit.
 pub fn trial(
     model: &Model,
-    omega: f64,
     standard: &Standard,
     speed_km_h: f64,
     settlement: Settlement,
@@ -273,21 +252,15 @@ pub fn trial(
 ) -> Result<Trial, SimError> {
     let sc = scenario(speed_km_h, settlement);
     let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
-    let r = simulate(model, &sc, Some(omega), &mut watch)?;
+    let r = simulate(model, &sc, &mut watch)?;
     if let Some(i) = watch.exceeded {
-        return Ok(Trial {
-            amplitude_mm,
-            pass: false,
-            failed: Some(standard.criteria[i].id.clone()),
-            metrics: None,
-        });
+        return Ok(Trial { amplitude_mm, pass: false, failed: Some(standard.criteria[i].id.clone()), metrics: None });
     }
     let verdicts = evaluate(standard, &r, speed_km_h);
-    let worst = verdicts.iter().filter(|v| !v.pass).min_by(|a, b| {
-        a.margin
-            .unwrap_or(f64::NEG_INFINITY)
-            .total_cmp(&b.margin.unwrap_or(f64::NEG_INFINITY))
-    });
+    let worst = verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .min_by(|a, b| a.margin.unwrap_or(f64::NEG_INFINITY).total_cmp(&b.margin.unwrap_or(f64::NEG_INFINITY)));
     Ok(Trial {
         amplitude_mm,
         pass: worst.is_none(),
@@ -296,28 +269,18 @@ pub fn trial(
     })
 }
 
-fn trough(
-    model: &Model,
-    wavelength_m: f64,
-    position: u32,
-    amplitude_mm: f64,
-) -> Result<Settlement, SimError> {
+fn trough(model: &Model, wavelength_m: f64, position: u32, amplitude_mm: f64) -> Result<Settlement, SimError> {
     if amplitude_mm == 0.0 {
         return Ok(Settlement::None);
     }
     let x0 = model.layout.trough_start_for_position(position)?;
-    Ok(Settlement::Cosine(CosineTrough {
-        start_m: x0,
-        wavelength_m,
-        amplitude_m: amplitude_mm / 1e3,
-    }))
+    Ok(Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m, amplitude_m: amplitude_mm / 1e3 }))
 }
 
 /// Search one grid point. `baseline` is the trial at the bracket minimum when it is shared
 /// (zero amplitude: the same for every wavelength and position at a speed).
 pub fn search_point(
     model: &Model,
-    omega: f64,
     standard: &Standard,
     cfg: &EnvelopeConfig,
     index: usize,
@@ -325,23 +288,10 @@ pub fn search_point(
     baseline: Option<&Trial>,
 ) -> Result<PointResult, SimError> {
     let eval = |a: f64| -> Result<(bool, Trial), SimError> {
-        let t = trial(
-            model,
-            omega,
-            standard,
-            speed,
-            trough(model, wavelength, position, a)?,
-            a,
-        )?;
+        let t = trial(model, standard, speed, trough(model, wavelength, position, a)?, a)?;
         Ok((t.pass, t))
     };
-    let b = bisect(
-        cfg.amp_min_mm,
-        cfg.amp_max_mm,
-        cfg.tol_mm,
-        baseline.map(|t| (t.pass, t.clone())),
-        eval,
-    )?;
+    let b = bisect(cfg.amp_min_mm, cfg.amp_max_mm, cfg.tol_mm, baseline.map(|t| (t.pass, t.clone())), eval)?;
     let runs = b.evaluations + u32::from(baseline.is_some());
     let (governing, at_allowable) = match b.status {
         BisectStatus::FailsAtMin => {
@@ -350,10 +300,7 @@ pub fn search_point(
         }
         BisectStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref().and_then(|t| t.metrics)),
         BisectStatus::Converged => (
-            b.at_hi
-                .as_ref()
-                .and_then(|t| t.failed.clone())
-                .unwrap_or_default(),
+            b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(),
             b.at_lo.as_ref().and_then(|t| t.metrics),
         ),
     };
@@ -395,7 +342,8 @@ pub fn run_envelope(
     on_point: &(dyn Fn(&PointResult) + Sync),
 ) -> Result<Vec<PointResult>, SimError> {
     cfg.validate()?;
-    let omega = model.omega_max_rad_s(true);
+    // Build the shared caches (stability limit, static factorisations) once, before the threads.
+    model.stability(true);
     let points = cfg.points();
     let mut have = vec![false; points.len()];
     for p in &done {
@@ -408,7 +356,7 @@ pub fn run_envelope(
     let baselines: Vec<Option<Trial>> = if cfg.amp_min_mm == 0.0 && !pending.is_empty() {
         cfg.speeds_km_h
             .par_iter()
-            .map(|&s| trial(model, omega, standard, s, Settlement::None, 0.0).map(Some))
+            .map(|&s| trial(model, standard, s, Settlement::None, 0.0).map(Some))
             .collect::<Result<_, _>>()?
     } else {
         vec![None; cfg.speeds_km_h.len()]
@@ -417,15 +365,7 @@ pub fn run_envelope(
     let mut fresh: Vec<PointResult> = pending
         .par_iter()
         .map(|&i| {
-            let r = search_point(
-                model,
-                omega,
-                standard,
-                cfg,
-                i,
-                points[i],
-                baselines[i / per_speed].as_ref(),
-            )?;
+            let r = search_point(model, standard, cfg, i, points[i], baselines[i / per_speed].as_ref())?;
             on_point(&r);
             Ok(r)
         })

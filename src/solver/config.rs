@@ -18,8 +18,8 @@ pub struct SolverParams {
     pub base_modes: usize,
     /// Gravity g (m/s²). Default 9.81.
     pub gravity_m_s2: f64,
-    /// Automatic time step = this × stability limit 2/ω_max. Default 0.8 (keeps ω_max Δt ≤ 1.6,
-    /// inside the damped limit 1.64 of ξ = 0.1, physics reference §4).
+    /// Automatic time step = this × the damped stability limit (see `solver::stability`).
+    /// Default 0.8: margin for the Hertz stiffness above the static wheel load.
     pub dt_safety_factor: f64,
     /// Upper bound of the automatic time step (s). Default 1e-4.
     pub max_dt_s: f64,
@@ -31,6 +31,11 @@ pub struct SolverParams {
     pub end_rear_wheel_without_trough_m: f64,
     /// The leading wheel must stay at least this far from the rail end (m). Default 3.
     pub rail_end_clearance_m: f64,
+    /// Fasteners, CA and subgrade springs closer than this to a rail end are left out of the
+    /// track maxima (m). The simply supported rail is pinned at zero there while the track
+    /// settles ~60 µm under its weight, which loads the end fasteners artificially (~1.7 kN
+    /// tension on the first one); the effect decays as e^{-βx} (β = 1.38 /m). Default 5.
+    pub end_zone_m: f64,
     /// Maxima are taken after this time (s), skipping the start-up transient. Default 0.05.
     pub settle_time_s: f64,
     /// Static equilibrium: convergence tolerance on the residual force (N). Default 1e-3.
@@ -52,6 +57,7 @@ impl Default for SolverParams {
             run_out_m: 12.0,
             end_rear_wheel_without_trough_m: 85.0,
             rail_end_clearance_m: 3.0,
+            end_zone_m: 5.0,
             settle_time_s: 0.05,
             static_tolerance_n: 1e-3,
             static_max_iterations: 100,
@@ -83,12 +89,9 @@ impl SolverParams {
         positive("solver.run_out_m", self.run_out_m)?;
         positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
         crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
+        crate::model::non_negative("solver.end_zone_m", self.end_zone_m)?;
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;
-        at_least(
-            "solver.static_max_iterations",
-            self.static_max_iterations,
-            1,
-        )?;
+        at_least("solver.static_max_iterations", self.static_max_iterations, 1)?;
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
             return Err(ParamError::new("solver.car_start_m", "must be finite"));
         }

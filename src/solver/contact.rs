@@ -10,9 +10,7 @@ pub struct Hertz {
 impl Hertz {
     /// Conical tread: G = 4.57 R^{-0.149} × 10⁻⁸ m/N^{2/3} (R in m).
     pub fn conical(wheel_radius_m: f64) -> Self {
-        Self {
-            g_m_per_n23: 4.57e-8 * wheel_radius_m.powf(-0.149),
-        }
+        Self { g_m_per_n23: 4.57e-8 * wheel_radius_m.powf(-0.149) }
     }
 
     /// Contact force (N) for compression δ (m).

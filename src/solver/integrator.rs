@@ -70,27 +70,13 @@ impl Zhai {
         assert_eq!(v0.len(), n);
         let mut a = vec![0.0; n];
         sys.accelerations(t0, &x0, &v0, &mut a);
-        Self {
-            params,
-            dt,
-            t0,
-            t: t0,
-            steps: 0,
-            x: x0,
-            v: v0,
-            a_prev: vec![0.0; n],
-            a,
-        }
+        Self { params, dt, t0, t: t0, steps: 0, x: x0, v: v0, a_prev: vec![0.0; n], a }
     }
 
     /// Advance one step.
     #[inline]
     pub fn step<S: SecondOrderSystem>(&mut self, sys: &mut S) {
-        let (psi, phi) = if self.steps == 0 {
-            (0.0, 0.0)
-        } else {
-            (self.params.psi, self.params.phi)
-        };
+        let (psi, phi) = if self.steps == 0 { (0.0, 0.0) } else { (self.params.psi, self.params.phi) };
         let dt = self.dt;
         let dt2 = dt * dt;
         let cx = (0.5 + psi) * dt2;
@@ -126,14 +112,7 @@ mod tests {
     #[test]
     fn time_has_no_drift() {
         let mut s = Osc(1.0);
-        let mut z = Zhai::new(
-            &mut s,
-            ZhaiParams::default(),
-            0.1,
-            0.0,
-            vec![1.0],
-            vec![0.0],
-        );
+        let mut z = Zhai::new(&mut s, ZhaiParams::default(), 0.1, 0.0, vec![1.0], vec![0.0]);
         for _ in 0..1000 {
             z.step(&mut s);
         }

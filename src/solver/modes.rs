@@ -88,10 +88,7 @@ pub struct FreeFreeBeam {
 impl FreeFreeBeam {
     /// A beam with `n_modes` ≥ 2 modes.
     pub fn new(length_m: f64, mass_per_length: f64, ei: f64, n_modes: usize) -> Self {
-        assert!(
-            n_modes >= 2,
-            "a free-free beam needs at least its two rigid modes"
-        );
+        assert!(n_modes >= 2, "a free-free beam needs at least its two rigid modes");
         let mut beta = vec![0.0, 0.0];
         let mut c = vec![0.0, 0.0];
         let mut omc = vec![0.0, 0.0];
@@ -131,8 +128,7 @@ impl FreeFreeBeam {
                 let u = self.beta_per_m[k] * x_m;
                 let omc = self.one_minus_c[k];
                 let c = self.c[k];
-                (0.5 * omc * u.exp() + 0.5 * (2.0 - omc) * (-u).exp() + u.cos() - c * u.sin())
-                    / ml.sqrt()
+                (0.5 * omc * u.exp() + 0.5 * (2.0 - omc) * (-u).exp() + u.cos() - c * u.sin()) / ml.sqrt()
             }
         }
     }
@@ -161,12 +157,7 @@ mod tests {
     #[test]
     fn roots_and_c() {
         // physics reference §5b table (computed)
-        let want = [
-            (4.730041, 0.98250221),
-            (7.853205, 1.00077731),
-            (10.995608, 0.99996645),
-            (14.137165, 1.00000145),
-        ];
+        let want = [(4.730041, 0.98250221), (7.853205, 1.00077731), (10.995608, 0.99996645), (14.137165, 1.00000145)];
         for (n, &(bl, c)) in want.iter().enumerate() {
             let r = free_free_root(n + 1);
             assert!((r - bl).abs() < 1e-6, "{r}");
@@ -180,10 +171,7 @@ mod tests {
         let ml: f64 = 570.0 * 4.962;
         for k in 2..12 {
             assert!((b.shape(k, 0.0) * ml.sqrt() - 2.0).abs() < 1e-9);
-            assert!(
-                (b.shape(k, 4.962).abs() * ml.sqrt() - 2.0).abs() < 1e-7,
-                "mode {k}"
-            );
+            assert!((b.shape(k, 4.962).abs() * ml.sqrt() - 2.0).abs() < 1e-7, "mode {k}");
         }
     }
 }

@@ -32,10 +32,7 @@ pub struct RailDft {
 
 impl std::fmt::Debug for RailDft {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RailDft")
-            .field("n2", &self.n2)
-            .field("n_fast", &self.n_fast)
-            .finish()
+        f.debug_struct("RailDft").field("n2", &self.n2).field("n_fast", &self.n_fast).finish()
     }
 }
 
@@ -79,14 +76,7 @@ impl RailDft {
             .collect();
         let bin = (1..=n_modes).map(|k| k % n2).collect();
         let fft = FftPlanner::new().plan_fft_inverse(n2);
-        Some(Self {
-            n2,
-            n_fast: x.len(),
-            amp,
-            twist,
-            bin,
-            fft,
-        })
+        Some(Self { n2, n_fast: x.len(), amp, twist, bin, fft })
     }
 
     /// Fresh work buffers.
@@ -101,14 +91,7 @@ impl RailDft {
     }
 
     /// z_i = Σ_k Y_k(x_i) q_k and ż_i = Σ_k Y_k(x_i) q̇_k.
-    pub fn forward(
-        &self,
-        b: &mut RailDftBuffers,
-        q: &[f64],
-        qd: &[f64],
-        z: &mut [f64],
-        zd: &mut [f64],
-    ) {
+    pub fn forward(&self, b: &mut RailDftBuffers, q: &[f64], qd: &[f64], z: &mut [f64], zd: &mut [f64]) {
         let zero = Complex::new(0.0, 0.0);
         b.c1.fill(zero);
         b.c2.fill(zero);
@@ -136,11 +119,7 @@ impl RailDft {
     pub fn backward_add(&self, b: &mut RailDftBuffers, f: &[f64], scale: f64, out: &mut [f64]) {
         let zero = Complex::new(0.0, 0.0);
         for (i, bi) in b.buf.iter_mut().enumerate() {
-            *bi = if i < self.n_fast {
-                Complex::new(f[i], 0.0)
-            } else {
-                zero
-            };
+            *bi = if i < self.n_fast { Complex::new(f[i], 0.0) } else { zero };
         }
         self.fft.process_with_scratch(&mut b.buf, &mut b.scratch);
         let s = scale * self.amp;
@@ -164,9 +143,7 @@ mod tests {
         let amp = 0.37;
         let plan = RailDft::plan(l, amp, nm, &x).unwrap();
         let mut b = plan.buffers();
-        let q: Vec<f64> = (0..nm)
-            .map(|k| ((k * 7 % 11) as f64 - 5.0) * 1e-3)
-            .collect();
+        let q: Vec<f64> = (0..nm).map(|k| ((k * 7 % 11) as f64 - 5.0) * 1e-3).collect();
         let qd: Vec<f64> = (0..nm).map(|k| ((k * 3 % 5) as f64 - 2.0) * 1e-2).collect();
         let y = |k: usize, xi: f64| amp * (std::f64::consts::PI * k as f64 * xi / l).sin();
         let (mut z, mut zd) = (vec![0.0; 12], vec![0.0; 12]);

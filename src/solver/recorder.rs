@@ -23,7 +23,7 @@ pub struct TimeSample {
     pub car_disp_m: f64,
     /// Rail displacement under the leading wheel (m).
     pub rail_disp_wheel1_m: f64,
-    /// Largest fastener compression in this step (N).
+    /// Largest fastener compression in this step, outside the rail-end zones (N).
     pub fastener_compression_n: f64,
     /// Largest fastener tension in this step, positive (N).
     pub fastener_tension_n: f64,
@@ -42,11 +42,7 @@ pub struct TimeSeriesRecorder {
 impl TimeSeriesRecorder {
     /// A recorder keeping one step in `every` (≥ 1).
     pub fn new(every: u64) -> Self {
-        Self {
-            every: every.max(1),
-            samples: Vec::new(),
-            count: 0,
-        }
+        Self { every: every.max(1), samples: Vec::new(), count: 0 }
     }
 }
 
@@ -57,11 +53,6 @@ impl Observer for TimeSeriesRecorder {
             return ControlFlow::Continue(());
         }
         let sys = s.system;
-        let (mut comp, mut ten) = (0.0f64, 0.0f64);
-        for &f in &sys.f_f {
-            comp = comp.max(f);
-            ten = ten.max(-f);
-        }
         self.samples.push(TimeSample {
             t_s: s.t_s,
             car_x_m: s.car_x_m,
@@ -71,8 +62,8 @@ impl Observer for TimeSeriesRecorder {
             wheel_force_n: sys.p,
             car_disp_m: s.x[sys.dofs.vehicle],
             rail_disp_wheel1_m: sys.zrw[0],
-            fastener_compression_n: comp,
-            fastener_tension_n: ten,
+            fastener_compression_n: s.step_track.fastener_compression_max_n,
+            fastener_tension_n: s.step_track.fastener_tension_max_n,
         });
         ControlFlow::Continue(())
     }

@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use super::integrator::{SecondOrderSystem, Zhai, ZhaiParams};
-use super::stability::{dt_limit_s, omega_max};
+use super::stability::stability;
 use super::statics::{solve_static, StaticSolution};
 use super::system::{Config, Model, System};
 use crate::error::{ParamError, SimError};
@@ -35,13 +35,7 @@ pub struct Scenario {
 impl Scenario {
     /// A flexible-track scenario with self-weight and an automatic time step.
     pub fn new(speed_m_s: f64, settlement: Settlement) -> Self {
-        Self {
-            speed_m_s,
-            settlement,
-            self_weight: true,
-            rigid_track: false,
-            dt_s: None,
-        }
+        Self { speed_m_s, settlement, self_weight: true, rigid_track: false, dt_s: None }
     }
 }
 
@@ -86,8 +80,9 @@ impl Maxima {
     }
 }
 
-/// Track-only quantities of a static state (fastener, CA and base–subgrade maxima).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Track-only quantities of a state (fastener, CA and base–subgrade maxima), outside the
+/// rail-end zones.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrackMaxima {
     /// Largest fastener compression (N).
     pub fastener_compression_max_n: f64,
@@ -177,12 +172,7 @@ impl StaticTrack {
             sg_force_n: sys.f_sg.clone(),
             sg_settlement_m: sys.z_set_sg.clone(),
             sg_base_disp_m: sys.zb_sg.clone(),
-            sg_gap_m: sys
-                .z_set_sg
-                .iter()
-                .zip(&sys.zb_sg)
-                .map(|(z, b)| (z - b).max(0.0))
-                .collect(),
+            sg_gap_m: sys.z_set_sg.iter().zip(&sys.zb_sg).map(|(z, b)| (z - b).max(0.0)).collect(),
             maxima: track_maxima(sys),
             residual_n: sol.residual_n,
             subgrade_reaction_sum_n: sys.f_sg.iter().sum(),
@@ -207,6 +197,8 @@ pub struct StepView<'a, 'm> {
     pub x: &'a [f64],
     /// Maxima so far (only steps after the settle time count).
     pub maxima: &'a Maxima,
+    /// Track maxima of this step alone (zero on rigid track).
+    pub step_track: TrackMaxima,
     /// Whether this step counts for the maxima (t ≥ settle time).
     pub counted: bool,
 }
@@ -258,11 +250,7 @@ pub struct RunResult {
 }
 
 fn config_for(sc: &Scenario, vehicle: bool) -> Config {
-    Config {
-        flexible_track: !sc.rigid_track,
-        vehicle,
-        self_weight: sc.self_weight,
-    }
+    Config { flexible_track: !sc.rigid_track, vehicle, self_weight: sc.self_weight }
 }
 
 /// Planned car-body path (start, end) in m, validated against the model extent.
@@ -278,6 +266,16 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
                 return Err(ParamError::new(
                     "settlement",
                     format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
+                ));
+            }
+            if a < start + front {
+                return Err(ParamError::new(
+                    "settlement",
+                    format!(
+                        "the trough starts at {a:.3} m, behind or under the train at its start (leading wheel at {:.3} m): \
+                         the train must reach the trough from level track; move the trough (x0) ahead of it",
+                        start + front
+                    ),
                 ));
             }
             b + s.run_out_m - rear
@@ -319,56 +317,48 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
 }
 
 impl Model {
-    /// ω_max (rad/s) of the linearised system of a configuration (vehicle at its start).
-    pub fn omega_max_rad_s(&self, flexible_track: bool) -> f64 {
-        let cfg = Config {
-            flexible_track,
-            vehicle: true,
-            self_weight: true,
-        };
-        let mut sys = System::new(self, cfg, 1.0, self.solver.car_start_m, Settlement::None);
-        let x = vec![0.0; sys.dofs.n];
-        let mut a = vec![0.0; sys.dofs.n];
-        sys.accelerations(0.0, &x, &x.clone(), &mut a);
-        omega_max(&sys)
+    /// Highest circular frequency ω_max (rad/s) and damped stability limit Δt_crit (s) of the
+    /// linearised system (vehicle at its start) for flexible or rigid track; computed on first
+    /// use and shared by every run of the model.
+    pub fn stability(&self, flexible_track: bool) -> (f64, f64) {
+        *self.stability_cache[usize::from(flexible_track)].get_or_init(|| {
+            let cfg = Config { flexible_track, vehicle: true, self_weight: true };
+            let mut sys = System::new(self, cfg, 1.0, self.solver.car_start_m, Settlement::None);
+            let x = vec![0.0; sys.dofs.n];
+            let mut a = vec![0.0; sys.dofs.n];
+            sys.accelerations(0.0, &x, &x.clone(), &mut a);
+            stability(&sys)
+        })
     }
 }
 
-/// Run one scenario. `omega_max_rad_s` is the model's highest frequency for the scenario's
-/// track type (from [`Model::omega_max_rad_s`]; pass `None` to compute it here).
-pub fn simulate<O: Observer>(
-    model: &Model,
-    sc: &Scenario,
-    omega_max_rad_s: Option<f64>,
-    observer: &mut O,
-) -> Result<RunResult, SimError> {
+/// Run one scenario.
+pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> Result<RunResult, SimError> {
     let clock = Instant::now();
     if !(sc.speed_m_s.is_finite() && sc.speed_m_s > 0.0) {
-        return Err(ParamError::new(
-            "speed",
-            format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s),
-        )
-        .into());
+        return Err(ParamError::new("speed", format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s)).into());
     }
     sc.settlement.validate()?;
     let (x_start, x_end) = car_path(model, sc)?;
-    let omega = omega_max_rad_s.unwrap_or_else(|| model.omega_max_rad_s(!sc.rigid_track));
-    let limit = dt_limit_s(omega);
+    let (omega, limit) = model.stability(!sc.rigid_track);
+    let duration = (x_end - x_start) / sc.speed_m_s;
+    if duration <= model.solver.settle_time_s {
+        return Err(ParamError::new(
+            "settlement",
+            format!(
+                "the run would last {duration:.4} s, not longer than the settle time solver.settle_time_s = {} s before which no maxima are taken",
+                model.solver.settle_time_s
+            ),
+        )
+        .into());
+    }
     let dt = match sc.dt_s {
         Some(dt) => {
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(ParamError::new(
-                    "dt",
-                    format!("must be a finite time step > 0 s, got {dt}"),
-                )
-                .into());
+                return Err(ParamError::new("dt", format!("must be a finite time step > 0 s, got {dt}")).into());
             }
             if dt >= limit {
-                return Err(SimError::TimeStepTooLarge {
-                    dt_s: dt,
-                    limit_s: limit,
-                    omega_max_rad_s: omega,
-                });
+                return Err(SimError::TimeStepTooLarge { dt_s: dt, limit_s: limit, omega_max_rad_s: omega });
             }
             dt
         }
@@ -379,51 +369,30 @@ pub fn simulate<O: Observer>(
     let static_track = if sc.rigid_track {
         None
     } else {
-        let mut sys = System::new(
-            model,
-            config_for(sc, false),
-            sc.speed_m_s,
-            x_start,
-            sc.settlement.clone(),
-        );
+        let mut sys = System::new(model, config_for(sc, false), sc.speed_m_s, x_start, sc.settlement.clone());
         let n0 = sys.dofs.n;
         let sol = solve_static(&mut sys, 0.0, vec![0.0; n0])?;
         Some((StaticTrack::from_system(&sys, &sol), sol))
     };
     // 2. The same with the vehicle standing at its start position: the initial state.
-    let mut sys = System::new(
-        model,
-        config_for(sc, true),
-        sc.speed_m_s,
-        x_start,
-        sc.settlement.clone(),
-    );
+    let mut sys = System::new(model, config_for(sc, true), sc.speed_m_s, x_start, sc.settlement.clone());
     let mut x0 = vec![0.0; sys.dofs.n];
     if let Some((_, sol)) = &static_track {
         x0[..sol.x.len()].copy_from_slice(&sol.x);
     }
     let sol = solve_static(&mut sys, 0.0, x0)?;
-    let static_iterations = [
-        static_track.as_ref().map_or(0, |(_, s)| s.iterations),
-        sol.iterations,
-    ];
+    let static_iterations = [static_track.as_ref().map_or(0, |(_, s)| s.iterations), sol.iterations];
 
     // 3. The dynamic run.
-    let duration = (x_end - x_start) / sc.speed_m_s;
     let n_steps = (duration / dt).ceil() as u64;
     let n = sys.dofs.n;
-    let mut zhai = Zhai::new(
-        &mut sys,
-        ZhaiParams::default(),
-        dt,
-        0.0,
-        sol.x.clone(),
-        vec![0.0; n],
-    );
+    let mut zhai = Zhai::new(&mut sys, ZhaiParams::default(), dt, 0.0, sol.x.clone(), vec![0.0; n]);
     let o = sys.dofs.vehicle;
     let lc = model.vehicle.half_bogie_spacing_m;
     let settle = model.solver.settle_time_s;
     let mut mx = Maxima::empty();
+    // No physical passage comes near 20 static wheel loads: beyond it the run has diverged.
+    let blow_up_n = 20.0 * model.static_wheel_load_n();
     let mut stopped = false;
     let flexible = !sc.rigid_track;
     for _ in 0..n_steps {
@@ -435,12 +404,15 @@ pub fn simulate<O: Observer>(
         let ar = ac - lc * ab;
         let counted = t >= settle;
         let pmax = sys.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        if !(pmax.is_finite() && pmax < 1e8 && ac.is_finite()) {
+        if !(pmax.is_finite() && pmax < blow_up_n && ac.is_finite()) {
             return Err(SimError::Unstable {
                 time_s: t,
-                what: format!("wheel-rail force {pmax:.3e} N, car body acceleration {ac:.3e} m/s²; reduce --dt"),
+                what: format!(
+                    "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
+                ),
             });
         }
+        let tm = if flexible { track_maxima(&sys) } else { TrackMaxima::default() };
         if counted {
             mx.car_accel_centre_m_s2 = mx.car_accel_centre_m_s2.max(ac.abs());
             mx.car_accel_bogie_m_s2 = mx.car_accel_bogie_m_s2.max(af.abs()).max(ar.abs());
@@ -449,12 +421,8 @@ pub fn simulate<O: Observer>(
                 mx.wheel_force_min_n = mx.wheel_force_min_n.min(p);
             }
             if flexible {
-                let tm = track_maxima(&sys);
-                mx.fastener_compression_max_n = mx
-                    .fastener_compression_max_n
-                    .max(tm.fastener_compression_max_n);
-                mx.fastener_tension_max_n =
-                    mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
+                mx.fastener_compression_max_n = mx.fastener_compression_max_n.max(tm.fastener_compression_max_n);
+                mx.fastener_tension_max_n = mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
                 mx.ca_pressure_max_pa = mx.ca_pressure_max_pa.max(tm.ca_pressure_max_pa);
                 mx.base_gap_max_m = mx.base_gap_max_m.max(tm.base_gap_max_m);
             }
@@ -467,12 +435,21 @@ pub fn simulate<O: Observer>(
             system: &sys,
             x: &zhai.x,
             maxima: &mx,
+            step_track: tm,
             counted,
         };
         if observer.on_step(&view).is_break() {
             stopped = true;
             break;
         }
+    }
+    let track_forces_ok =
+        !flexible || (mx.fastener_compression_max_n < blow_up_n && mx.fastener_tension_max_n < blow_up_n);
+    if !(track_forces_ok && mx.car_accel_bogie_m_s2.is_finite() && mx.ca_pressure_max_pa.is_finite()) {
+        return Err(SimError::Unstable {
+            time_s: zhai.t,
+            what: format!("track forces diverged ({mx:?}); reduce --dt"),
+        });
     }
     Ok(RunResult {
         maxima: mx,

@@ -74,18 +74,8 @@ pub fn residual_n(sys: &System, f: &[f64]) -> f64 {
     }
     if sys.config.vehicle {
         let vp = &m.vehicle;
-        let lever = [
-            1.0,
-            vp.half_bogie_spacing_m,
-            1.0,
-            vp.half_wheelbase_m,
-            1.0,
-            vp.half_wheelbase_m,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-        ];
+        let lever =
+            [1.0, vp.half_bogie_spacing_m, 1.0, vp.half_wheelbase_m, 1.0, vp.half_wheelbase_m, 1.0, 1.0, 1.0, 1.0];
         for k in 0..VEHICLE_DOFS {
             r = r.max(f[d.vehicle + k].abs() / lever[k]);
         }
@@ -202,23 +192,18 @@ pub(crate) fn spring_stiffness(sys: &System, active: ActiveSet) -> SpringStiffne
         ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0) || e > -KINK_M,
     };
     let ca = (0..sys.f_ca.len())
-        .map(|c| {
-            if !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]) {
-                m.kca
-            } else {
-                INACTIVE * m.kca
-            }
-        })
+        .map(|c| if !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]) { m.kca } else { INACTIVE * m.kca })
         .collect();
-    let sg = (0..sys.f_sg.len())
-        .map(|j| {
-            if !sys.sg_one_sided[j] || is_active(sys.zb_sg[j] - sys.z_set_sg[j]) {
-                m.ksg
-            } else {
-                INACTIVE * m.ksg
-            }
-        })
-        .collect();
+    let sg =
+        (0..sys.f_sg.len())
+            .map(|j| {
+                if !sys.sg_one_sided[j] || is_active(sys.zb_sg[j] - sys.z_set_sg[j]) {
+                    m.ksg
+                } else {
+                    INACTIVE * m.ksg
+                }
+            })
+            .collect();
     // Hertz: a floor at the stiffness of the static wheel load keeps the first Newton
     // steps (from a state without contact) well posed.
     let k0 = hertz_reference_stiffness(sys);
@@ -245,8 +230,7 @@ pub(crate) fn spring_stiffness(sys: &System, active: ActiveSet) -> SpringStiffne
 /// Hertz stiffness at the static wheel load (N/m).
 fn hertz_reference_stiffness(sys: &System) -> f64 {
     let m = sys.model;
-    m.hertz
-        .stiffness_n_per_m(m.hertz.compression_m(m.static_wheel_load_n()))
+    m.hertz.stiffness_n_per_m(m.hertz.compression_m(m.static_wheel_load_n()))
 }
 
 /// Sparse shape vector of CA spring `c`: +slab modes, −base modes.
@@ -311,11 +295,7 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
         let o = d.vehicle;
         let (lc, lt) = (vp.half_bogie_spacing_m, vp.half_wheelbase_m);
         for (i, s) in [lc, -lc].into_iter().enumerate() {
-            add_rank1(
-                &mut k,
-                vp.secondary_stiffness_n_per_m,
-                &[(o, 1.0), (o + 1, s), (o + 2 + 2 * i, -1.0)],
-            );
+            add_rank1(&mut k, vp.secondary_stiffness_n_per_m, &[(o, 1.0), (o + 1, s), (o + 2 + 2 * i, -1.0)]);
             for (jj, r) in [lt, -lt].into_iter().enumerate() {
                 let w = 2 * i + jj;
                 add_rank1(
@@ -331,6 +311,51 @@ pub(crate) fn tangent(sys: &System, active: ActiveSet) -> DMatrix<f64> {
         }
     }
     k
+}
+
+/// Damping matrix C (the velocity counterpart of [`tangent`] with every support active):
+/// fasteners, CA mortar, subgrade and suspension dampers. Hertz contact has no damping.
+pub(crate) fn damping_matrix(sys: &System) -> DMatrix<f64> {
+    let m = sys.model;
+    let d = sys.dofs;
+    let mut c = DMatrix::<f64>::zeros(d.n, d.n);
+    let mut a: Vec<(usize, f64)> = Vec::new();
+    if sys.config.flexible_track {
+        let l = &m.layout;
+        let (nm, ns) = (m.nm, m.ns);
+        let nfps = l.fastener_local_m.len();
+        for i in 0..l.n_fasteners() {
+            let (s, p) = (i / nfps, i % nfps);
+            a.clear();
+            a.extend((0..nm).map(|kk| (kk, m.rail_fast[i * nm + kk])));
+            a.extend((0..ns).map(|kk| (d.slab + s * ns + kk, -m.slab_fast[p * ns + kk])));
+            add_rank1(&mut c, m.cp, &a);
+        }
+        for i in 0..sys.f_ca.len() {
+            ca_vector(sys, i, &mut a);
+            add_rank1(&mut c, m.cca, &a);
+        }
+        for j in 0..sys.f_sg.len() {
+            sg_vector(sys, j, &mut a);
+            add_rank1(&mut c, m.csg, &a);
+        }
+    }
+    if sys.config.vehicle {
+        let vp = &m.vehicle;
+        let o = d.vehicle;
+        let (lc, lt) = (vp.half_bogie_spacing_m, vp.half_wheelbase_m);
+        for (i, s) in [lc, -lc].into_iter().enumerate() {
+            add_rank1(&mut c, vp.secondary_damping_n_s_per_m, &[(o, 1.0), (o + 1, s), (o + 2 + 2 * i, -1.0)]);
+            for (jj, r) in [lt, -lt].into_iter().enumerate() {
+                add_rank1(
+                    &mut c,
+                    vp.primary_damping_n_s_per_m,
+                    &[(o + 2 + 2 * i, 1.0), (o + 3 + 2 * i, r), (o + 6 + 2 * i + jj, -1.0)],
+                );
+            }
+        }
+    }
+    c
 }
 
 /// The reference tangent K0 of a flexible-track configuration (all supports active, Hertz at
@@ -358,20 +383,13 @@ pub(crate) struct StaticBasis {
 
 impl std::fmt::Debug for StaticBasis {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StaticBasis")
-            .field("t0", &self.t0)
-            .field("nt", &self.w.ncols())
-            .finish()
+        f.debug_struct("StaticBasis").field("t0", &self.t0).field("nt", &self.w.ncols()).finish()
     }
 }
 
 impl StaticBasis {
     pub(crate) fn new(model: &super::system::Model, vehicle: bool) -> Option<Self> {
-        let cfg = super::system::Config {
-            flexible_track: true,
-            vehicle,
-            self_weight: true,
-        };
+        let cfg = super::system::Config { flexible_track: true, vehicle, self_weight: true };
         let car = model.solver.car_start_m;
         let mut sys = System::new(model, cfg, 1.0, car, crate::model::Settlement::None);
         let n = sys.dofs.n;
@@ -397,15 +415,7 @@ impl StaticBasis {
             }
         }
         let wh = chol.solve(&ah);
-        Some(Self {
-            chol,
-            t0,
-            w,
-            ah,
-            wh,
-            kh0: hertz_reference_stiffness(&sys),
-            car_x_m: car,
-        })
+        Some(Self { chol, t0, w, ah, wh, kh0: hertz_reference_stiffness(&sys), car_x_m: car })
     }
 
     /// The Newton step K⁻¹ f for the current active set of `sys`, or `None` if the small
@@ -495,9 +505,7 @@ impl super::system::Model {
     /// The factorised reference tangent of the configuration with or without the vehicle
     /// (built on first use, shared by every run of the model).
     pub(crate) fn static_basis(&self, vehicle: bool) -> Option<&StaticBasis> {
-        self.static_basis[usize::from(vehicle)]
-            .get_or_init(|| StaticBasis::new(self, vehicle))
-            .as_ref()
+        self.static_basis[usize::from(vehicle)].get_or_init(|| StaticBasis::new(self, vehicle)).as_ref()
     }
 
     /// The constant part of the track tangent stiffness: modal stiffnesses of rail, slabs and
@@ -528,8 +536,7 @@ impl super::system::Model {
             let nf = l.n_fasteners();
             let y = DMatrix::from_row_slice(nf, nm, &m.rail_fast);
             let yty = y.transpose() * &y;
-            k.view_mut((0, 0), (nm, nm))
-                .zip_apply(&yty, |a, b| *a += m.kp * b);
+            k.view_mut((0, 0), (nm, nm)).zip_apply(&yty, |a, b| *a += m.kp * b);
             let nfps = l.fastener_local_m.len();
             for i in 0..nf {
                 let (s, p) = (i / nfps, i % nfps);
@@ -558,12 +565,7 @@ pub fn solve_static(sys: &mut System, t: f64, x0: Vec<f64>) -> Result<StaticSolu
 
 /// [`solve_static`] with the choice of the low-rank Newton step (`false`: factorise the full
 /// tangent at every iteration; the tests compare both).
-pub fn solve_static_with(
-    sys: &mut System,
-    t: f64,
-    x0: Vec<f64>,
-    low_rank: bool,
-) -> Result<StaticSolution, SimError> {
+pub fn solve_static_with(sys: &mut System, t: f64, x0: Vec<f64>, low_rank: bool) -> Result<StaticSolution, SimError> {
     let n = sys.dofs.n;
     let mass = sys.mass_diag();
     let tol = sys.model.solver.static_tolerance_n;
@@ -573,9 +575,7 @@ pub fn solve_static_with(
     forces(sys, t, &x, &mass, &mut f);
     let mut res = residual_n(sys, &f);
     let basis = if low_rank && sys.config.flexible_track && t == 0.0 {
-        sys.model
-            .static_basis(sys.config.vehicle)
-            .filter(|b| !sys.config.vehicle || b.car_x_m == sys.car_x0_m)
+        sys.model.static_basis(sys.config.vehicle).filter(|b| !sys.config.vehicle || b.car_x_m == sys.car_x0_m)
     } else {
         None
     };
@@ -584,11 +584,7 @@ pub fn solve_static_with(
         // leaves a residual of k·Δ at every spring it got wrong, so a small residual means
         // an equilibrium.
         if res <= tol {
-            return Ok(StaticSolution {
-                x,
-                residual_n: res,
-                iterations: it,
-            });
+            return Ok(StaticSolution { x, residual_n: res, iterations: it });
         }
         let active = ActiveSet::Current { boundary: it == 0 };
         let low_rank = basis.and_then(|b| b.step(sys, active, &f));
@@ -598,14 +594,14 @@ pub fn solve_static_with(
             let kmat = tangent(sys, active);
             let rhs = DVector::from_column_slice(&f);
             match kmat.clone().cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => kmat.lu().solve(&rhs).ok_or_else(|| SimError::StaticNotConverged {
-                iterations: it,
-                residual_n: res,
-                reason: "the tangent stiffness is singular: some part of the track (or the vehicle) \
+                Some(ch) => ch.solve(&rhs),
+                None => kmat.lu().solve(&rhs).ok_or_else(|| SimError::StaticNotConverged {
+                    iterations: it,
+                    residual_n: res,
+                    reason: "the tangent stiffness is singular: some part of the track (or the vehicle) \
                          has no support"
-                    .into(),
-            })?,
+                        .into(),
+                })?,
             }
         };
         // Damped Newton on the potential energy Π (convex: linear springs, max(0,Δ)² for the
@@ -638,11 +634,7 @@ pub fn solve_static_with(
         }
     }
     if res <= tol {
-        return Ok(StaticSolution {
-            x,
-            residual_n: res,
-            iterations: max_it,
-        });
+        return Ok(StaticSolution { x, residual_n: res, iterations: max_it });
     }
     Err(SimError::StaticNotConverged {
         iterations: max_it,
@@ -664,24 +656,10 @@ mod tests {
     fn low_rank_step_matches_full_factorisation() {
         let model = Model::default_model();
         let x0 = model.layout.trough_start_for_position(3).unwrap();
-        let c = CosineTrough {
-            start_m: x0,
-            wavelength_m: 8.0,
-            amplitude_m: 0.03,
-        };
+        let c = CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.03 };
         for vehicle in [false, true] {
-            let cfg = Config {
-                flexible_track: true,
-                vehicle,
-                self_weight: true,
-            };
-            let mut a = System::new(
-                &model,
-                cfg,
-                1.0,
-                model.solver.car_start_m,
-                Settlement::Cosine(c),
-            );
+            let cfg = Config { flexible_track: true, vehicle, self_weight: true };
+            let mut a = System::new(&model, cfg, 1.0, model.solver.car_start_m, Settlement::Cosine(c));
             let mut b = a.clone();
             let n = a.dofs.n;
             let sa = solve_static_with(&mut a, 0.0, vec![0.0; n], true).unwrap();

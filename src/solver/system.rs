@@ -74,6 +74,8 @@ pub struct Model {
     pub(crate) rail_dft: Option<RailDft>,
     /// Constant part of the track tangent stiffness (beam modes and fasteners), built on demand.
     pub(crate) track_tangent: OnceLock<DMatrix<f64>>,
+    /// (ω_max, damped Δt limit) for rigid / flexible track, built on demand.
+    pub(crate) stability_cache: [OnceLock<(f64, f64)>; 2],
     /// Factorised reference tangents for the static solves without / with the vehicle.
     pub(crate) static_basis: [OnceLock<Option<super::statics::StaticBasis>>; 2],
     /// ω_k² of the slab modes.
@@ -98,11 +100,7 @@ pub struct Model {
 
 impl Model {
     /// Validate the parameters and build the mode tables.
-    pub fn new(
-        vehicle: VehicleParams,
-        track: TrackParams,
-        solver: SolverParams,
-    ) -> Result<Self, ParamError> {
+    pub fn new(vehicle: VehicleParams, track: TrackParams, solver: SolverParams) -> Result<Self, ParamError> {
         vehicle.validate()?;
         track.validate()?;
         solver.validate()?;
@@ -130,39 +128,20 @@ impl Model {
             rail_fast.extend((1..=nm).map(|k| rail.shape(k, x)));
         }
         let table = |beam: &FreeFreeBeam, xs: &[f64]| -> Vec<f64> {
-            xs.iter()
-                .flat_map(|&x| (0..beam.n_modes()).map(move |k| beam.shape(k, x)))
-                .collect()
+            xs.iter().flat_map(|&x| (0..beam.n_modes()).map(move |k| beam.shape(k, x))).collect()
         };
         let slab_fast = table(&slab, &layout.fastener_local_m);
         let slab_ca = table(&slab, &layout.ca_local_m);
         let base_ca = table(&base, &layout.ca_base_local_m);
         let base_sg = table(&base, &layout.sg_local_m);
         let mode_major = |beam: &FreeFreeBeam, xs: &[f64]| -> Vec<f64> {
-            (0..beam.n_modes())
-                .flat_map(|k| xs.iter().map(move |&x| beam.shape(k, x)))
-                .collect()
+            (0..beam.n_modes()).flat_map(|k| xs.iter().map(move |&x| beam.shape(k, x))).collect()
         };
-        let slab_points: Vec<f64> = layout
-            .fastener_local_m
-            .iter()
-            .chain(&layout.ca_local_m)
-            .cloned()
-            .collect();
-        let base_points: Vec<f64> = layout
-            .ca_base_local_m
-            .iter()
-            .chain(&layout.sg_local_m)
-            .cloned()
-            .collect();
+        let slab_points: Vec<f64> = layout.fastener_local_m.iter().chain(&layout.ca_local_m).cloned().collect();
+        let base_points: Vec<f64> = layout.ca_base_local_m.iter().chain(&layout.sg_local_m).cloned().collect();
         let slab_pts = mode_major(&slab, &slab_points);
         let base_pts = mode_major(&base, &base_points);
-        let rail_dft = RailDft::plan(
-            layout.rail_length_m,
-            rail.amplitude(),
-            nm,
-            &layout.fastener_x_m,
-        );
+        let rail_dft = RailDft::plan(layout.rail_length_m, rail.amplitude(), nm, &layout.fastener_x_m);
         let slab_omega2 = (0..ns).map(|k| slab.omega_sq(k)).collect();
         let base_omega2 = (0..nb).map(|k| base.omega_sq(k)).collect();
         let ca = &track.ca_mortar;
@@ -200,6 +179,7 @@ impl Model {
             rail_dft,
             track_tangent: OnceLock::new(),
             static_basis: [OnceLock::new(), OnceLock::new()],
+            stability_cache: [OnceLock::new(), OnceLock::new()],
             slab_omega2,
             base_omega2,
         })
@@ -207,12 +187,8 @@ impl Model {
 
     /// The default model (half CRH380A on the default CRTS I track).
     pub fn default_model() -> Self {
-        Self::new(
-            VehicleParams::default(),
-            TrackParams::default(),
-            SolverParams::default(),
-        )
-        .expect("defaults are valid")
+        Self::new(VehicleParams::default(), TrackParams::default(), SolverParams::default())
+            .expect("defaults are valid")
     }
 
     /// Number of track degrees of freedom (rail + slabs + bases).
@@ -286,6 +262,9 @@ pub struct System<'m> {
     pub sg_one_sided: Vec<bool>,
     /// Wheel offsets from the car centre (m).
     pub wheel_offsets_m: [f64; 4],
+    /// Fasteners, CA springs and subgrade springs outside the rail-end zones
+    /// (`solver.end_zone_m`): the ones the track maxima look at.
+    pub window: [std::ops::Range<usize>; 3],
     // ---- scratch, filled by `accelerations` ----
     /// Rail displacement at the fasteners (m).
     pub zr_f: Vec<f64>,
@@ -330,53 +309,24 @@ pub struct System<'m> {
 
 impl<'m> System<'m> {
     /// Build a scenario. Positions and speed are checked by the run driver.
-    pub fn new(
-        model: &'m Model,
-        config: Config,
-        speed_m_s: f64,
-        car_x0_m: f64,
-        settlement: Settlement,
-    ) -> Self {
+    pub fn new(model: &'m Model, config: Config, speed_m_s: f64, car_x0_m: f64, settlement: Settlement) -> Self {
         let l = &model.layout;
-        let (nm, ns, nb) = if config.flexible_track {
-            (model.nm, model.ns, model.nb)
-        } else {
-            (0, 0, 0)
-        };
-        let (n_slabs, n_bases) = if config.flexible_track {
-            (l.n_slabs, l.n_bases)
-        } else {
-            (0, 0)
-        };
+        let (nm, ns, nb) = if config.flexible_track { (model.nm, model.ns, model.nb) } else { (0, 0, 0) };
+        let (n_slabs, n_bases) = if config.flexible_track { (l.n_slabs, l.n_bases) } else { (0, 0) };
         let slab = nm;
         let base = slab + n_slabs * ns;
         let vehicle = base + n_bases * nb;
         let n = vehicle + if config.vehicle { VEHICLE_DOFS } else { 0 };
-        let nf = if config.flexible_track {
-            l.n_fasteners()
-        } else {
-            0
-        };
+        let nf = if config.flexible_track { l.n_fasteners() } else { 0 };
         let nca = n_slabs * l.ca_local_m.len();
         let nsg = n_bases * l.sg_local_m.len();
-        let z_set_sg: Vec<f64> = if config.flexible_track {
-            l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect()
-        } else {
-            vec![]
-        };
-        let sg_one_sided = z_set_sg
-            .iter()
-            .map(|&z| config.self_weight || z > 0.0)
-            .collect();
+        let z_set_sg: Vec<f64> =
+            if config.flexible_track { l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect() } else { vec![] };
+        let sg_one_sided = z_set_sg.iter().map(|&z| config.self_weight || z > 0.0).collect();
         Self {
             model,
             config,
-            dofs: Dofs {
-                slab,
-                base,
-                vehicle,
-                n,
-            },
+            dofs: Dofs { slab, base, vehicle, n },
             speed_m_s,
             car_x0_m,
             settlement,
@@ -384,6 +334,13 @@ impl<'m> System<'m> {
             ca_one_sided: config.self_weight,
             sg_one_sided,
             wheel_offsets_m: model.vehicle.wheel_offsets_m(),
+            window: if config.flexible_track {
+                let (lo, hi) = (model.solver.end_zone_m, l.rail_length_m - model.solver.end_zone_m);
+                let range = |xs: &[f64]| xs.partition_point(|&x| x < lo)..xs.partition_point(|&x| x <= hi);
+                [range(&l.fastener_x_m), range(&l.ca_x_m), range(&l.sg_x_m)]
+            } else {
+                [0..0, 0..0, 0..0]
+            },
             zr_f: vec![0.0; nf],
             vr_f: vec![0.0; nf],
             zs_f: vec![0.0; nf],
@@ -398,28 +355,18 @@ impl<'m> System<'m> {
             vb_sg: vec![0.0; nsg],
             f_sg: vec![0.0; nsg],
             yw: vec![0.0; 4 * nm],
-            rail_buf: if config.flexible_track {
-                model.rail_dft.as_ref().map(|d| d.buffers())
-            } else {
-                None
-            },
+            rail_buf: if config.flexible_track { model.rail_dft.as_ref().map(|d| d.buffers()) } else { None },
             tmp_z: vec![
                 0.0;
-                2 * (l.slabs_per_base * l.ca_local_m.len()
-                    + l.sg_local_m.len()
-                    + l.fastener_local_m.len())
+                2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())
             ],
             tmp_v: vec![
                 0.0;
-                2 * (l.slabs_per_base * l.ca_local_m.len()
-                    + l.sg_local_m.len()
-                    + l.fastener_local_m.len())
+                2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())
             ],
             tmp_f: vec![
                 0.0;
-                2 * (l.slabs_per_base * l.ca_local_m.len()
-                    + l.sg_local_m.len()
-                    + l.fastener_local_m.len())
+                2 * (l.slabs_per_base * l.ca_local_m.len() + l.sg_local_m.len() + l.fastener_local_m.len())
             ],
             xw: [0.0; 4],
             zrw: [0.0; 4],
@@ -461,9 +408,7 @@ impl<'m> System<'m> {
     /// Rail displacement at an arbitrary point (m), from the rail coordinates in `x`.
     pub fn rail_displacement_at(&self, x: &[f64], pos_m: f64) -> f64 {
         let r = &self.model.rail;
-        (1..=self.model.nm)
-            .map(|k| r.shape(k, pos_m) * x[k - 1])
-            .sum()
+        (1..=self.model.nm).map(|k| r.shape(k, pos_m) * x[k - 1]).sum()
     }
 
     /// Track forces: fasteners (eq. 7), CA mortar (eq. 7, no tension), subgrade (eq. 8), and
@@ -528,10 +473,10 @@ impl<'m> System<'m> {
         }
         // Eq. (7): fasteners act in tension and compression.
         for i in 0..self.f_f.len() {
-            self.f_f[i] =
-                m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
+            self.f_f[i] = m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
         }
-        // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled.
+        // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled;
+        // in contact the total force is clamped at zero too, so the damper cannot pull.
         for c in 0..self.f_ca.len() {
             let gap = self.zs_ca[c] - self.zb_ca[c];
             let f = m.kca * gap + m.cca * (self.vs_ca[c] - self.vb_ca[c]);
@@ -543,7 +488,8 @@ impl<'m> System<'m> {
                 0.0
             };
         }
-        // Eq. (8): zero force when the base is above the settled subgrade.
+        // Eq. (8): zero force when the base is above the settled subgrade; in contact the total
+        // force is clamped at zero (a contact cannot pull, whatever the damper does).
         for j in 0..self.f_sg.len() {
             let e = self.zb_sg[j] - self.z_set_sg[j];
             let f = m.ksg * e + m.csg * self.vb_sg[j];
@@ -578,8 +524,7 @@ impl<'m> System<'m> {
                 fp[nfps + c] = -self.f_ca[s * ncps + c];
             }
             for k in 0..ns {
-                a[o + k] =
-                    -m.slab_omega2[k] * x[o + k] + dot(&m.slab_pts[k * ps..(k + 1) * ps], fp);
+                a[o + k] = -m.slab_omega2[k] * x[o + k] + dot(&m.slab_pts[k * ps..(k + 1) * ps], fp);
             }
             a[o] += gs;
         }
@@ -593,8 +538,7 @@ impl<'m> System<'m> {
                 fp[nbc + j] = -self.f_sg[b * nsgp + j];
             }
             for k in 0..nb {
-                a[o + k] =
-                    -m.base_omega2[k] * x[o + k] + dot(&m.base_pts[k * pb..(k + 1) * pb], fp);
+                a[o + k] = -m.base_omega2[k] * x[o + k] + dot(&m.base_pts[k * pb..(k + 1) * pb], fp);
             }
             a[o] += gb;
         }
