@@ -156,7 +156,10 @@ fn time_step_above_the_stability_limit_is_refused() {
 
 #[test]
 fn trough_behind_the_train_is_rejected() {
-    assert_bad_input(&["simulate", "--amplitude", "20", "--x0", "0.5", "--wavelength", "5"], "behind or under the train");
+    assert_bad_input(
+        &["simulate", "--amplitude", "20", "--x0", "0.5", "--wavelength", "5"],
+        "behind or under the train",
+    );
     assert_bad_input(&["simulate", "--x0", "50"], "no --amplitude");
 }
 

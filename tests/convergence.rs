@@ -41,3 +41,31 @@ fn reference_case_converges_in_time_step_and_modes() {
     let r_modes = case(&fine, None);
     compare("more modes", &r_modes.maxima, &r0.maxima, p0);
 }
+
+/// Freezing the base sections the train has not reached yet (solver.freeze_ahead_m = 15 m)
+/// changes no maximum by more than 1e-5 relative against computing every body every step.
+#[test]
+fn freezing_sections_ahead_of_the_train_is_exact_enough() {
+    let base = Model::default_model();
+    let all = Model::new(
+        VehicleParams::default(),
+        TrackParams::default(),
+        SolverParams { freeze_ahead_m: f64::INFINITY, ..SolverParams::default() },
+    )
+    .unwrap();
+    let (a, b) = (case(&base, None).maxima, case(&all, None).maxima);
+    let pairs = [
+        (a.car_accel_centre_m_s2, b.car_accel_centre_m_s2),
+        (a.car_accel_bogie_m_s2, b.car_accel_bogie_m_s2),
+        (a.wheel_force_max_n, b.wheel_force_max_n),
+        (a.wheel_force_min_n, b.wheel_force_min_n),
+        (a.fastener_compression_max_n, b.fastener_compression_max_n),
+        (a.fastener_tension_max_n, b.fastener_tension_max_n),
+        (a.ca_pressure_max_pa, b.ca_pressure_max_pa),
+        (a.base_gap_max_m, b.base_gap_max_m),
+    ];
+    for (i, (x, y)) in pairs.into_iter().enumerate() {
+        assert!((x - y).abs() <= 1e-5 * y.abs(), "metric {i}: {x} frozen vs {y} all");
+        assert!(x != 0.0);
+    }
+}

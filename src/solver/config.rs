@@ -36,6 +36,11 @@ pub struct SolverParams {
     /// settles ~60 µm under its weight, which loads the end fasteners artificially (~1.7 kN
     /// tension on the first one); the effect decays as e^{-βx} (β = 1.38 /m). Default 5.
     pub end_zone_m: f64,
+    /// Base sections (with their slabs) wholly more than this far ahead of the leading wheel are
+    /// not yet reached by the train and stay frozen in their static equilibrium, so the
+    /// time-step work follows the moving part of the track (m). `inf` computes every body at
+    /// every step. Default 15 (changes the reference case's maxima by < 1e-6, see tests).
+    pub freeze_ahead_m: f64,
     /// Maxima are taken after this time (s), skipping the start-up transient. Default 0.05.
     pub settle_time_s: f64,
     /// Static equilibrium: convergence tolerance on the residual force (N). Default 1e-3.
@@ -58,6 +63,7 @@ impl Default for SolverParams {
             end_rear_wheel_without_trough_m: 85.0,
             rail_end_clearance_m: 3.0,
             end_zone_m: 5.0,
+            freeze_ahead_m: 15.0,
             settle_time_s: 0.05,
             static_tolerance_n: 1e-3,
             static_max_iterations: 100,
@@ -90,6 +96,12 @@ impl SolverParams {
         positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
         crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
         crate::model::non_negative("solver.end_zone_m", self.end_zone_m)?;
+        if !(self.freeze_ahead_m > 0.0) {
+            return Err(ParamError::new(
+                "solver.freeze_ahead_m",
+                format!("must be > 0 m (inf: never freeze), got {}", self.freeze_ahead_m),
+            ));
+        }
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;
         at_least("solver.static_max_iterations", self.static_max_iterations, 1)?;
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {

@@ -55,6 +55,17 @@ pub fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// y += alpha x and z += beta x in one pass over x.
+#[inline]
+pub fn axpy2(alpha: f64, beta: f64, x: &[f64], y: &mut [f64], z: &mut [f64]) {
+    let n = x.len().min(y.len()).min(z.len());
+    let (x, y, z) = (&x[..n], &mut y[..n], &mut z[..n]);
+    for i in 0..n {
+        y[i] += alpha * x[i];
+        z[i] += beta * x[i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -386,6 +386,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     // 3. The dynamic run.
     let n_steps = (duration / dt).ceil() as u64;
     let n = sys.dofs.n;
+    sys.freeze_sections_ahead(model.solver.freeze_ahead_m);
     let mut zhai = Zhai::new(&mut sys, ZhaiParams::default(), dt, 0.0, sol.x.clone(), vec![0.0; n]);
     let o = sys.dofs.vehicle;
     let lc = model.vehicle.half_bogie_spacing_m;

@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 use super::config::SolverParams;
 use super::contact::Hertz;
 use super::integrator::SecondOrderSystem;
-use super::linalg::{axpy, dot, dot2};
+use super::linalg::{axpy, axpy2, dot, dot2};
 use super::modes::{FreeFreeBeam, SimplySupportedBeam};
 use super::railfft::{RailDft, RailDftBuffers};
 use crate::error::ParamError;
@@ -262,6 +262,14 @@ pub struct System<'m> {
     pub sg_one_sided: Vec<bool>,
     /// Wheel offsets from the car centre (m).
     pub wheel_offsets_m: [f64; 4],
+    /// Freeze the base sections (with their slabs) lying wholly more than this far ahead of the
+    /// leading wheel: they are still at rest in their static equilibrium, so their modal
+    /// accelerations are zero and their spring forces unchanged; the time-step work is then
+    /// proportional to the part of the track that moves. `None` (static solves) computes every
+    /// body. Sections once active stay active.
+    pub freeze_ahead_m: Option<f64>,
+    /// Base sections 0..active_bases are computed; the rest are frozen at rest.
+    pub(crate) active_bases: usize,
     /// Fasteners, CA springs and subgrade springs outside the rail-end zones
     /// (`solver.end_zone_m`): the ones the track maxima look at.
     pub window: [std::ops::Range<usize>; 3],
@@ -334,6 +342,8 @@ impl<'m> System<'m> {
             ca_one_sided: config.self_weight,
             sg_one_sided,
             wheel_offsets_m: model.vehicle.wheel_offsets_m(),
+            freeze_ahead_m: None,
+            active_bases: n_bases,
             window: if config.flexible_track {
                 let (lo, hi) = (model.solver.end_zone_m, l.rail_length_m - model.solver.end_zone_m);
                 let range = |xs: &[f64]| xs.partition_point(|&x| x < lo)..xs.partition_point(|&x| x <= hi);
@@ -373,6 +383,16 @@ impl<'m> System<'m> {
             z0w: [0.0; 4],
             delta: [0.0; 4],
             p: [0.0; 4],
+        }
+    }
+
+    /// Freeze the base sections lying more than `ahead_m` ahead of the leading wheel (see
+    /// [`System::freeze_ahead_m`]); call after the static solve, whose final state the frozen
+    /// bodies keep. An infinite distance computes every body.
+    pub fn freeze_sections_ahead(&mut self, ahead_m: f64) {
+        if ahead_m.is_finite() {
+            self.freeze_ahead_m = Some(ahead_m);
+            self.active_bases = 0;
         }
     }
 
@@ -425,6 +445,7 @@ impl<'m> System<'m> {
         let ncps = l.ca_local_m.len();
         let nsgp = l.sg_local_m.len();
         let spb = l.slabs_per_base;
+        let (n_bases, n_slabs) = (self.active_bases, self.active_bases * spb);
         // Rail at the fasteners: z_r(x_i) = Σ_k Y_k(x_i) q_k.
         match (&m.rail_dft, &mut self.rail_buf) {
             (Some(dft), Some(buf)) => dft.forward(buf, q, qd, &mut self.zr_f, &mut self.vr_f),
@@ -438,15 +459,13 @@ impl<'m> System<'m> {
         }
         // Slabs under the fasteners and over the CA springs: Σ_k X_k(x) T_k.
         let ps = nfps + ncps;
-        for s in 0..l.n_slabs {
+        for s in 0..n_slabs {
             let o = d.slab + s * ns;
             let (zt, vt) = (&mut self.tmp_z[..ps], &mut self.tmp_v[..ps]);
             zt.fill(0.0);
             vt.fill(0.0);
             for k in 0..ns {
-                let col = &m.slab_pts[k * ps..(k + 1) * ps];
-                axpy(x[o + k], col, zt);
-                axpy(v[o + k], col, vt);
+                axpy2(x[o + k], v[o + k], &m.slab_pts[k * ps..(k + 1) * ps], zt, vt);
             }
             self.zs_f[s * nfps..(s + 1) * nfps].copy_from_slice(&zt[..nfps]);
             self.vs_f[s * nfps..(s + 1) * nfps].copy_from_slice(&vt[..nfps]);
@@ -456,15 +475,13 @@ impl<'m> System<'m> {
         // Bases under the CA springs and over the subgrade springs: Σ_k D_k(x) B_k.
         let nbc = spb * ncps;
         let pb = nbc + nsgp;
-        for b in 0..l.n_bases {
+        for b in 0..n_bases {
             let o = d.base + b * nb;
             let (zt, vt) = (&mut self.tmp_z[..pb], &mut self.tmp_v[..pb]);
             zt.fill(0.0);
             vt.fill(0.0);
             for k in 0..nb {
-                let col = &m.base_pts[k * pb..(k + 1) * pb];
-                axpy(x[o + k], col, zt);
-                axpy(v[o + k], col, vt);
+                axpy2(x[o + k], v[o + k], &m.base_pts[k * pb..(k + 1) * pb], zt, vt);
             }
             self.zb_ca[b * nbc..(b + 1) * nbc].copy_from_slice(&zt[..nbc]);
             self.vb_ca[b * nbc..(b + 1) * nbc].copy_from_slice(&vt[..nbc]);
@@ -477,7 +494,7 @@ impl<'m> System<'m> {
         }
         // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled;
         // in contact the total force is clamped at zero too, so the damper cannot pull.
-        for c in 0..self.f_ca.len() {
+        for c in 0..n_slabs * ncps {
             let gap = self.zs_ca[c] - self.zb_ca[c];
             let f = m.kca * gap + m.cca * (self.vs_ca[c] - self.vb_ca[c]);
             self.f_ca[c] = if !self.ca_one_sided {
@@ -490,7 +507,7 @@ impl<'m> System<'m> {
         }
         // Eq. (8): zero force when the base is above the settled subgrade; in contact the total
         // force is clamped at zero (a contact cannot pull, whatever the damper does).
-        for j in 0..self.f_sg.len() {
+        for j in 0..n_bases * nsgp {
             let e = self.zb_sg[j] - self.z_set_sg[j];
             let f = m.ksg * e + m.csg * self.vb_sg[j];
             self.f_sg[j] = if !self.sg_one_sided[j] {
@@ -516,7 +533,9 @@ impl<'m> System<'m> {
         }
         // Slab modal equations (eq. 3): + fastener forces − CA forces.
         let gs = sw * m.slab.gravity_load(0, g);
-        for s in 0..l.n_slabs {
+        a[d.slab + n_slabs * ns..d.base].fill(0.0);
+        a[d.base + n_bases * nb..d.vehicle].fill(0.0);
+        for s in 0..n_slabs {
             let o = d.slab + s * ns;
             let fp = &mut self.tmp_f[..ps];
             fp[..nfps].copy_from_slice(&self.f_f[s * nfps..(s + 1) * nfps]);
@@ -530,7 +549,7 @@ impl<'m> System<'m> {
         }
         // Base modal equations (eq. 4): + CA forces − subgrade forces.
         let gb = sw * m.base.gravity_load(0, g);
-        for b in 0..l.n_bases {
+        for b in 0..n_bases {
             let o = d.base + b * nb;
             let fp = &mut self.tmp_f[..pb];
             fp[..nbc].copy_from_slice(&self.f_ca[b * nbc..(b + 1) * nbc]);
@@ -550,18 +569,24 @@ impl<'m> System<'m> {
         let m = self.model;
         let nm = m.nm;
         let amp = m.rail.amplitude();
+        // The four recurrences run interleaved: each is a serial chain, four of them in one
+        // loop keep the floating-point units busy.
+        let mut two_c = [0.0; 4];
+        let mut sm2 = [0.0; 4];
+        let mut sm1 = [0.0; 4];
         for j in 0..4 {
             let th = std::f64::consts::PI * self.xw[j] / m.rail.length_m;
             let (s1, c1) = th.sin_cos();
-            let two_c = 2.0 * c1;
-            let row = &mut self.yw[j * nm..(j + 1) * nm];
-            let (mut sm2, mut sm1) = (0.0, s1);
-            row[0] = amp * s1;
-            for r in row.iter_mut().skip(1) {
-                let s = two_c * sm1 - sm2;
-                *r = amp * s;
-                sm2 = sm1;
-                sm1 = s;
+            two_c[j] = 2.0 * c1;
+            sm1[j] = s1;
+            self.yw[j * nm] = amp * s1;
+        }
+        for k in 1..nm {
+            for j in 0..4 {
+                let s = two_c[j] * sm1[j] - sm2[j];
+                self.yw[j * nm + k] = amp * s;
+                sm2[j] = sm1[j];
+                sm1[j] = s;
             }
         }
     }
@@ -605,15 +630,26 @@ impl SecondOrderSystem for System<'_> {
     }
 
     fn accelerations(&mut self, t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
+        if self.config.vehicle {
+            let xc = self.car_position_m(t);
+            for j in 0..4 {
+                self.xw[j] = xc + self.wheel_offsets_m[j];
+            }
+        }
         if self.config.flexible_track {
+            let l = &self.model.layout;
+            self.active_bases = match (self.freeze_ahead_m, self.config.vehicle) {
+                (Some(w), true) => {
+                    let reach = self.xw[0] + w;
+                    let n = l.base_start_m.partition_point(|&s| s <= reach);
+                    n.max(self.active_bases.min(l.n_bases)).min(l.n_bases)
+                }
+                _ => l.n_bases,
+            };
             self.track_forces(x, v, a);
         }
         if !self.config.vehicle {
             return;
-        }
-        let xc = self.car_position_m(t);
-        for j in 0..4 {
-            self.xw[j] = xc + self.wheel_offsets_m[j];
         }
         let nm = self.model.nm;
         let o = self.dofs.vehicle;
