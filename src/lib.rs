@@ -8,11 +8,13 @@
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
 //! * [`criteria`]: design standards as data and their evaluation;
 //! * [`search`]: bisection and the allowable-settlement envelope;
+//! * [`check`]: a measured settlement profile against standards;
 //! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod criteria;
 pub mod error;
 pub mod model;

@@ -11,6 +11,7 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::solver::{Model, SolverParams};
 use slabsettle::{ParamError, SimError};
 
+mod check;
 mod envelope;
 mod io;
 mod params;
@@ -34,6 +35,8 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Allowable settlement envelope over speeds × wavelengths × trough positions.
     Envelope(envelope::EnvelopeArgs),
+    /// Check a measured settlement profile against design standards (exit 0 pass, 1 fail, 2 bad input).
+    Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
     Standards(standards::StandardsArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
@@ -94,6 +97,7 @@ pub fn run() -> Result<ExitCode> {
         Command::Params(a) => params::run(a),
         Command::Envelope(a) => envelope::run(a),
         Command::Standards(a) => standards::run(a),
+        Command::Check(a) => check::run(a),
     }
 }
 

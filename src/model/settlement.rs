@@ -43,7 +43,8 @@ pub enum Settlement {
     },
     /// A cosine trough.
     Cosine(CosineTrough),
-    /// A sampled profile, linearly interpolated, zero outside the samples.
+    /// A sampled profile, linearly interpolated; outside the samples the end values hold (a
+    /// uniform settlement beyond the profile moves the track rigidly and changes no force).
     Sampled {
         /// Chainage of the samples (m), strictly increasing.
         x_m: Vec<f64>,
@@ -60,8 +61,14 @@ impl Settlement {
             Settlement::Uniform { depth_m } => *depth_m,
             Settlement::Cosine(c) => c.depth_m(x),
             Settlement::Sampled { x_m, z_m } => {
-                if x_m.is_empty() || x < x_m[0] || x > x_m[x_m.len() - 1] {
+                if x_m.is_empty() {
                     return 0.0;
+                }
+                if x <= x_m[0] {
+                    return z_m[0];
+                }
+                if x >= x_m[x_m.len() - 1] {
+                    return z_m[z_m.len() - 1];
                 }
                 let i = x_m.partition_point(|&xi| xi <= x).clamp(1, x_m.len() - 1);
                 let (x0, x1, z0, z1) = (x_m[i - 1], x_m[i], z_m[i - 1], z_m[i]);

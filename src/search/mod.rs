@@ -8,7 +8,7 @@ pub mod bisect;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::criteria::{evaluate, LimitWatch, Standard};
+use crate::criteria::{evaluate, evaluate_chords, LimitWatch, Standard};
 use crate::error::{ParamError, SimError};
 use crate::model::{CosineTrough, Settlement, TrackParams};
 use crate::output::{kmh_to_m_s, kn, mm, mpa};
@@ -250,6 +250,13 @@ pub fn trial(
     settlement: Settlement,
     amplitude_mm: f64,
 ) -> Result<Trial, SimError> {
+    // Geometric (chord) criteria need no simulation.
+    if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
+        return Ok(Trial { amplitude_mm, pass: false, failed: Some(f.id), metrics: None });
+    }
+    if standard.criteria.is_empty() {
+        return Ok(Trial { amplitude_mm, pass: true, failed: None, metrics: None });
+    }
     let sc = scenario(speed_km_h, settlement);
     let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
     let r = simulate(model, &sc, &mut watch)?;

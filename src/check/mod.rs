@@ -1,0 +1,328 @@
+//! Check a measured settlement profile against design standards: validation of the profile,
+//! its placement on the model track (every alignment with the slab and base joints over one
+//! base section, or a given offset), simulation at each speed, and the verdict per speed and
+//! criterion with its margin.
+//!
+//! Pure computation: the binary reads the CSV and writes the results.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::criteria::{evaluate, evaluate_chords, CriterionResult, Standard};
+use crate::error::{ParamError, SimError};
+use crate::model::Settlement;
+use crate::output::kmh_to_m_s;
+use crate::solver::run::car_path;
+use crate::solver::{simulate, Model, Scenario};
+
+/// A validation failure of a profile, with the line of the input file it concerns.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("line {line}: {message}")]
+pub struct ProfileError {
+    /// 1-based line in the input file (0 when it concerns the file as a whole).
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Limits of profile validation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileRules {
+    /// Largest allowed spacing between points (m). Default 1.
+    pub max_spacing_m: f64,
+    /// Largest allowed |settlement| (m). Default 0.5.
+    pub max_abs_settlement_m: f64,
+    /// Shortest allowed profile (m): at least the longest chord of the standards. Default 20.
+    pub min_length_m: f64,
+}
+
+impl Default for ProfileRules {
+    fn default() -> Self {
+        Self { max_spacing_m: 1.0, max_abs_settlement_m: 0.5, min_length_m: 20.0 }
+    }
+}
+
+/// A validated settlement profile (SI units, chainage strictly increasing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// Chainage of the points (m).
+    pub chainage_m: Vec<f64>,
+    /// Settlement at the points (m), positive downward.
+    pub settlement_m: Vec<f64>,
+}
+
+impl Profile {
+    /// Validate points given as (input line, chainage m, settlement m).
+    pub fn new(points: &[(usize, f64, f64)], rules: &ProfileRules) -> Result<Self, ProfileError> {
+        if points.len() < 2 {
+            return Err(ProfileError {
+                line: 0,
+                message: format!("a profile needs at least 2 points, found {}", points.len()),
+            });
+        }
+        for (i, &(line, x, z)) in points.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(ProfileError { line, message: format!("chainage {x} is not a finite number") });
+            }
+            if !z.is_finite() {
+                return Err(ProfileError { line, message: format!("settlement {z} is not a finite number") });
+            }
+            if z.abs() > rules.max_abs_settlement_m {
+                return Err(ProfileError {
+                    line,
+                    message: format!(
+                        "settlement {:.1} mm is beyond ±{:.0} mm: not a plausible subgrade settlement (check the units: mm expected)",
+                        z * 1e3,
+                        rules.max_abs_settlement_m * 1e3
+                    ),
+                });
+            }
+            if i > 0 {
+                let (pl, px, _) = points[i - 1];
+                if x == px {
+                    return Err(ProfileError {
+                        line,
+                        message: format!("duplicate chainage {x} m (also on line {pl})"),
+                    });
+                }
+                if x < px {
+                    return Err(ProfileError {
+                        line,
+                        message: format!("chainage {x} m is not increasing (line {pl} has {px} m)"),
+                    });
+                }
+                if x - px > rules.max_spacing_m {
+                    return Err(ProfileError {
+                        line,
+                        message: format!(
+                            "spacing {:.3} m from line {pl} is coarser than the allowed {} m (--max-spacing)",
+                            x - px,
+                            rules.max_spacing_m
+                        ),
+                    });
+                }
+            }
+        }
+        let length = points[points.len() - 1].1 - points[0].1;
+        if length < rules.min_length_m {
+            return Err(ProfileError {
+                line: 0,
+                message: format!(
+                    "the profile covers {length:.3} m, shorter than the {} m needed (the longest chord of the standards, and at least 20 m)",
+                    rules.min_length_m
+                ),
+            });
+        }
+        Ok(Self {
+            chainage_m: points.iter().map(|p| p.1).collect(),
+            settlement_m: points.iter().map(|p| p.2).collect(),
+        })
+    }
+
+    /// Length covered (m).
+    pub fn length_m(&self) -> f64 {
+        self.chainage_m[self.chainage_m.len() - 1] - self.chainage_m[0]
+    }
+
+    /// The profile placed with its first point at model position `start_m`.
+    pub fn placed(&self, start_m: f64) -> Settlement {
+        let c0 = self.chainage_m[0];
+        Settlement::Sampled {
+            x_m: self.chainage_m.iter().map(|c| start_m + c - c0).collect(),
+            z_m: self.settlement_m.clone(),
+        }
+    }
+}
+
+/// Where the profile goes on the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Alignment {
+    /// The profile start at each of the envelope's 8 positions across the settlement base
+    /// section (worst case governs).
+    AllPositions,
+    /// The profile start at this distance (m) after the start of the settlement base section.
+    Offset(f64),
+}
+
+/// One criterion at one speed: the worst over the alignments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedVerdict {
+    /// Speed (km/h).
+    pub speed_km_h: f64,
+    /// Standard name.
+    pub standard: String,
+    /// Result of the governing alignment (smallest margin).
+    pub result: CriterionResult,
+    /// The governing alignment: profile start (m on the model) and position 1..8 if any.
+    pub profile_start_m: f64,
+    /// Position 1..8 of the governing alignment (0 for a user offset).
+    pub position: u32,
+}
+
+/// The whole check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckResult {
+    /// Dynamic criteria, per speed and criterion.
+    pub dynamic: Vec<SpeedVerdict>,
+    /// Geometric criteria (speed-independent).
+    pub geometric: Vec<(String, CriterionResult)>,
+    /// Speeds checked (km/h).
+    pub speeds_km_h: Vec<f64>,
+    /// Highest speed at which every criterion passes (`None`: none does).
+    pub highest_passing_speed_km_h: Option<f64>,
+    /// Highest speed at which every dynamic criterion passes, whatever the geometric ones say.
+    pub highest_dynamic_passing_speed_km_h: Option<f64>,
+    /// All criteria pass at every speed.
+    pub all_pass: bool,
+    /// Profile starts tried (m on the model) with their position numbers.
+    pub alignments: Vec<(u32, f64)>,
+    /// Base sections of the model used (extended when the profile is long).
+    pub base_sections: usize,
+    /// Solver runs.
+    pub runs: usize,
+}
+
+/// Smallest model (by whole base sections added at its end) on which every alignment of the
+/// profile fits with the run-out behind it.
+pub fn model_for_profile(
+    model: &Model,
+    profile: &Profile,
+    alignment: &Alignment,
+) -> Result<(Model, Vec<(u32, f64)>), ParamError> {
+    let mut track = model.track.clone();
+    for _ in 0..40 {
+        let m = if track == model.track {
+            model.clone()
+        } else {
+            Model::new(model.vehicle.clone(), track.clone(), model.solver.clone())?
+        };
+        let base0 = m.layout.base_start_m[m.layout.settlement_section];
+        let starts: Vec<(u32, f64)> = match alignment {
+            Alignment::AllPositions => {
+                (1..=8).map(|p| m.layout.trough_start_for_position(p).map(|x| (p, x))).collect::<Result<_, _>>()?
+            }
+            Alignment::Offset(o) => vec![(0, base0 + o)],
+        };
+        let fits = starts.iter().all(|&(_, x)| car_path(&m, &Scenario::new(1.0, profile.placed(x))).is_ok());
+        if fits {
+            return Ok((m, starts));
+        }
+        if let Some(&(_, x)) = starts.first() {
+            let sc = Scenario::new(1.0, profile.placed(x));
+            if let Err(e) = car_path(&m, &sc) {
+                if !e.message.contains("lengthen the model") {
+                    return Err(ParamError::new("--offset", e.message));
+                }
+            }
+        }
+        track.layout.base_sections += 1;
+    }
+    Err(ParamError::new("profile", "the profile does not fit on the model even with 40 extra base sections"))
+}
+
+/// Check a profile at several speeds against several standards.
+pub fn run_check(
+    model: &Model,
+    standards: &[Standard],
+    profile: &Profile,
+    speeds_km_h: &[f64],
+    alignment: &Alignment,
+) -> Result<CheckResult, SimError> {
+    if speeds_km_h.is_empty() || speeds_km_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(ParamError::new("--speeds", format!("need finite speeds > 0 km/h, got {speeds_km_h:?}")).into());
+    }
+    let (model, starts) = model_for_profile(model, profile, alignment)?;
+    let dynamic_needed = standards.iter().any(|s| !s.criteria.is_empty());
+    model.stability(true);
+    let cases: Vec<(f64, u32, f64)> =
+        speeds_km_h.iter().flat_map(|&v| starts.iter().map(move |&(p, x)| (v, p, x))).collect();
+    let runs: Vec<_> = if dynamic_needed {
+        cases
+            .par_iter()
+            .map(|&(v, p, x)| {
+                let r = simulate(&model, &Scenario::new(kmh_to_m_s(v), profile.placed(x)), &mut ())?;
+                Ok((v, p, x, r))
+            })
+            .collect::<Result<_, SimError>>()?
+    } else {
+        Vec::new()
+    };
+    let mut dynamic = Vec::new();
+    for &v in speeds_km_h {
+        for st in standards {
+            for (ci, _) in st.criteria.iter().enumerate() {
+                let mut worst: Option<SpeedVerdict> = None;
+                for (rv, p, x, r) in &runs {
+                    if *rv != v {
+                        continue;
+                    }
+                    let res = evaluate(st, r, v).swap_remove(ci);
+                    let m = res.margin.unwrap_or(f64::NEG_INFINITY);
+                    if worst.as_ref().is_none_or(|w| m < w.result.margin.unwrap_or(f64::NEG_INFINITY)) {
+                        worst = Some(SpeedVerdict {
+                            speed_km_h: v,
+                            standard: st.name.clone(),
+                            result: res,
+                            profile_start_m: *x,
+                            position: *p,
+                        });
+                    }
+                }
+                dynamic.extend(worst);
+            }
+        }
+    }
+    // The chord offset does not depend on where the profile lies.
+    let placed = profile.placed(starts[0].1);
+    let geometric: Vec<(String, CriterionResult)> = standards
+        .iter()
+        .flat_map(|st| evaluate_chords(st, &placed).into_iter().map(move |r| (st.name.clone(), r)))
+        .collect();
+    let geo_ok = geometric.iter().all(|(_, r)| r.pass);
+    let dyn_ok = |v: f64| dynamic.iter().filter(|d| d.speed_km_h == v).all(|d| d.result.pass);
+    let speed_ok = |v: f64| geo_ok && dyn_ok(v);
+    let top = |ok: &dyn Fn(f64) -> bool| {
+        speeds_km_h.iter().cloned().filter(|&v| ok(v)).fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    };
+    let highest = top(&speed_ok);
+    let highest_dynamic = if dynamic_needed { top(&dyn_ok) } else { None };
+    let all_pass = speeds_km_h.iter().all(|&v| speed_ok(v));
+    Ok(CheckResult {
+        dynamic,
+        geometric,
+        speeds_km_h: speeds_km_h.to_vec(),
+        highest_passing_speed_km_h: highest,
+        highest_dynamic_passing_speed_km_h: highest_dynamic,
+        all_pass,
+        alignments: starts,
+        base_sections: model.layout.n_bases,
+        runs: runs.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[(f64, f64)]) -> Vec<(usize, f64, f64)> {
+        v.iter().enumerate().map(|(i, &(x, z))| (i + 2, x, z)).collect()
+    }
+
+    #[test]
+    fn validation_rules_name_the_line() {
+        let r = ProfileRules { min_length_m: 2.0, ..ProfileRules::default() };
+        let e = Profile::new(&pts(&[(0.0, 0.0), (0.5, 0.0), (0.5, 0.0)]), &r).unwrap_err();
+        assert_eq!(e.line, 4);
+        assert!(e.message.contains("duplicate"));
+        let e = Profile::new(&pts(&[(0.0, 0.0), (0.5, 0.0), (0.4, 0.0)]), &r).unwrap_err();
+        assert!(e.message.contains("not increasing") && e.line == 4);
+        let e = Profile::new(&pts(&[(0.0, 0.0), (1.5, 0.0), (3.0, 0.0)]), &r).unwrap_err();
+        assert!(e.message.contains("coarser") && e.line == 3);
+        let e = Profile::new(&pts(&[(0.0, 0.0), (1.0, 0.7), (3.0, 0.0)]), &r).unwrap_err();
+        assert!(e.message.contains("plausible") && e.line == 3);
+        let e = Profile::new(&pts(&[(0.0, 0.0), (1.0, f64::NAN)]), &r).unwrap_err();
+        assert!(e.message.contains("finite"));
+        let e = Profile::new(&pts(&[(0.0, 0.0), (1.0, 0.0)]), &r).unwrap_err();
+        assert!(e.message.contains("shorter") && e.line == 0);
+    }
+}

@@ -1,0 +1,204 @@
+//! `slabsettle check PROFILE.csv`: a measured settlement profile against design standards.
+//! Exit code 0 if everything passes, 1 if any criterion fails, 2 on bad input.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use slabsettle::check::{run_check, Alignment, CheckResult, Profile, ProfileRules};
+use slabsettle::criteria::Standard;
+
+use super::io::{write_atomic, InputError};
+use super::standards::load_standard;
+use super::ModelArgs;
+
+/// Arguments of `check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Settlement profile: CSV with a header row; chainage (m) and settlement (mm, positive
+    /// downward) columns.
+    pub profile: PathBuf,
+    /// Name of the chainage column (m).
+    #[arg(long, default_value = "chainage_m", value_name = "NAME")]
+    pub chainage_col: String,
+    /// Name of the settlement column (mm, positive = down).
+    #[arg(long, default_value = "settlement_mm", value_name = "NAME")]
+    pub settlement_col: String,
+    /// Largest allowed spacing between profile points (m).
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    pub max_spacing: f64,
+    /// Place the profile start this far (m) after the start of the settlement base section,
+    /// instead of trying the 8 alignments across one base section (worst governs).
+    #[arg(long, value_name = "M")]
+    pub offset: Option<f64>,
+    /// Speeds (km/h), comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..")]
+    pub speeds: Vec<f64>,
+    /// Standard packs (built-in names or TOML files); repeat or comma-separate for several.
+    #[arg(long, value_delimiter = ',', default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
+    pub standard: Vec<String>,
+    /// Output folder.
+    #[arg(long, default_value = "reports/check", value_name = "DIR")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub files: ModelArgs,
+}
+
+/// Read the profile CSV: (line, chainage m, settlement m) per data row.
+fn read_profile(path: &Path, xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
+    let bad = |msg: String| InputError(format!("{}: {msg}", path.display()));
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    let headers = rdr.headers().map_err(|e| bad(format!("line 1: bad header: {e}")))?.clone();
+    let find = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| {
+            bad(format!(
+                "line 1: no column `{name}` in the header ({}); name the columns with --chainage-col / --settlement-col",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    };
+    let (ix, iz) = (find(xcol)?, find(zcol)?);
+    let mut out = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            bad(format!("line {line}: {e}"))
+        })?;
+        let line = rec.position().map_or(0, |p| p.line()) as usize;
+        let field = |i: usize, name: &str| -> Result<f64, InputError> {
+            let s = rec.get(i).unwrap_or("");
+            if s.is_empty() {
+                return Err(bad(format!("line {line}: missing value in column `{name}`")));
+            }
+            let v: f64 =
+                s.parse().map_err(|_| bad(format!("line {line}: `{s}` in column `{name}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("line {line}: `{s}` in column `{name}` is not a finite number")));
+            }
+            Ok(v)
+        };
+        out.push((line, field(ix, xcol)?, field(iz, zcol)? / 1e3));
+    }
+    Ok(out)
+}
+
+/// Run `check`.
+pub fn run(a: CheckArgs) -> Result<ExitCode> {
+    let standards: Vec<Standard> = a.standard.iter().map(|s| load_standard(s)).collect::<Result<_>>()?;
+    if !(a.max_spacing.is_finite() && a.max_spacing > 0.0) {
+        return Err(InputError(format!("--max-spacing must be > 0 m, got {}", a.max_spacing)).into());
+    }
+    let longest_chord = standards.iter().flat_map(|s| s.chords.iter().map(|c| c.chord_m)).fold(20.0, f64::max);
+    let rules = ProfileRules { max_spacing_m: a.max_spacing, min_length_m: longest_chord, ..ProfileRules::default() };
+    let points = read_profile(&a.profile, &a.chainage_col, &a.settlement_col)?;
+    let profile = Profile::new(&points, &rules).map_err(|e| InputError(format!("{}: {e}", a.profile.display())))?;
+    let alignment = match a.offset {
+        Some(o) if o.is_finite() => Alignment::Offset(o),
+        Some(o) => return Err(InputError(format!("--offset must be finite, got {o}")).into()),
+        None => Alignment::AllPositions,
+    };
+    let model = a.files.model()?;
+    let r = run_check(&model, &standards, &profile, &a.speeds, &alignment)?;
+    let md = markdown(&a.profile, &standards, &profile, &r);
+    print!("{md}");
+    write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&r)?.as_bytes())?;
+    write_atomic(&a.out.join("check.md"), md.as_bytes())?;
+    println!("\nwrote {}", a.out.display());
+    Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))
+}
+
+fn verdict(pass: bool) -> &'static str {
+    if pass {
+        "PASS"
+    } else {
+        "FAIL"
+    }
+}
+
+fn markdown(path: &Path, standards: &[Standard], profile: &Profile, r: &CheckResult) -> String {
+    let mut s = String::new();
+    let zmax = profile.settlement_m.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let _ = writeln!(s, "# Settlement check — {}\n", path.display());
+    let _ = writeln!(
+        s,
+        "Profile: {} points over {:.3} m, largest settlement {:.2} mm. Standards: {}. Alignments tried: {} \
+         (profile start on the model, m; position 1–8 across the settlement base section). Model: {} base sections. {} solver runs.\n",
+        profile.chainage_m.len(),
+        profile.length_m(),
+        zmax * 1e3,
+        standards.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
+        r.alignments.iter().map(|(p, x)| if *p > 0 { format!("{p}: {x:.3}") } else { format!("{x:.3}") }).collect::<Vec<_>>().join(", "),
+        r.base_sections,
+        r.runs
+    );
+    if !r.geometric.is_empty() {
+        let _ = writeln!(s, "## Geometric criteria (any speed)\n");
+        let _ =
+            writeln!(s, "| standard | criterion | value | limit | margin | verdict |\n|---|---|---:|---:|---:|---|");
+        for (st, c) in &r.geometric {
+            let _ = writeln!(
+                s,
+                "| {st} | {} ({}) | {:.3} {} | {} {} | {:.1} % | {} |",
+                c.id,
+                c.metric,
+                c.value.unwrap_or(f64::NAN),
+                c.unit,
+                c.limit,
+                c.unit,
+                100.0 * c.margin.unwrap_or(f64::NAN),
+                verdict(c.pass)
+            );
+        }
+        let _ = writeln!(s);
+    }
+    for &v in &r.speeds_km_h {
+        let rows: Vec<_> = r.dynamic.iter().filter(|d| d.speed_km_h == v).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let _ = writeln!(s, "## {v} km/h\n");
+        let _ = writeln!(s, "| standard | criterion | value | limit | margin | verdict | governing alignment |\n|---|---|---:|---:|---:|---|---|");
+        for d in rows {
+            let c = &d.result;
+            let al = if d.position > 0 {
+                format!("position {} (start {:.3} m)", d.position, d.profile_start_m)
+            } else {
+                format!("start {:.3} m", d.profile_start_m)
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} {} | {:.4} {} | {} | {} | {al} |",
+                d.standard,
+                c.id,
+                c.value.map_or("n/a".into(), |x| format!("{x:.4}")),
+                c.unit,
+                c.limit,
+                c.unit,
+                c.margin.map_or("n/a".into(), |m| format!("{:.1} %", 100.0 * m)),
+                verdict(c.pass)
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(
+        s,
+        "**Highest speed at which every criterion passes: {}.** Overall: {}.",
+        r.highest_passing_speed_km_h.map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h")),
+        if r.all_pass { "PASS at every speed" } else { "FAIL" }
+    );
+    if !r.geometric.iter().all(|(_, c)| c.pass) && r.dynamic.iter().any(|_| true) {
+        let _ = writeln!(
+            s,
+            "The geometric criteria fail whatever the speed; the dynamic criteria alone pass up to {}.",
+            r.highest_dynamic_passing_speed_km_h
+                .map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h"))
+        );
+    }
+    s
+}

@@ -1,0 +1,119 @@
+//! `slabsettle check` (issue "Check a measured settlement profile against a standard"):
+//! agreement with the envelope, validation of malformed profiles, exit codes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
+use slabsettle::criteria::Standard;
+use slabsettle::model::{CosineTrough, Settlement};
+use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::{run_envelope, EnvelopeConfig};
+use slabsettle::solver::Model;
+
+fn data(name: &str) -> String {
+    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("check-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn check(args: &[&str], out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .arg("check")
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap()
+}
+
+/// A cosine profile with the envelope's A* − tol passes and with A* + tol fails at the same
+/// speed, wavelength and position.
+#[test]
+fn check_agrees_with_the_envelope() {
+    let model = Model::default_model();
+    let standard = Standard::builtin("china-hsr").unwrap().unwrap();
+    let cfg = EnvelopeConfig {
+        speeds_km_h: vec![300.0],
+        wavelengths_m: vec![20.0],
+        positions: vec![3],
+        amp_min_mm: 0.0,
+        amp_max_mm: 40.0,
+        tol_mm: 0.5,
+        check_monotone: 0,
+    };
+    let p = run_envelope(&model, &standard, &cfg, vec![], &|_| {}).unwrap().remove(0);
+    assert_eq!(p.status, BisectStatus::Converged);
+    let offset = p.trough_start_m - model.layout.base_start_m[model.layout.settlement_section];
+    for (amp, expect_pass) in
+        [(p.allowable_amplitude_mm - cfg.tol_mm, true), (p.allowable_amplitude_mm + cfg.tol_mm, false)]
+    {
+        let c = Settlement::Cosine(CosineTrough { start_m: 0.0, wavelength_m: 20.0, amplitude_m: amp / 1e3 });
+        let pts: Vec<(usize, f64, f64)> =
+            (0..=200).map(|i| (i + 2, i as f64 * 0.1, c.depth_m(i as f64 * 0.1))).collect();
+        let profile = Profile::new(&pts, &ProfileRules::default()).unwrap();
+        let r = run_check(&model, &[standard.clone()], &profile, &[300.0], &Alignment::Offset(offset)).unwrap();
+        assert_eq!(r.all_pass, expect_pass, "A = {amp} mm (A* = {} mm): {:#?}", p.allowable_amplitude_mm, r.dynamic);
+        if !expect_pass {
+            let failing: Vec<_> = r.dynamic.iter().filter(|d| !d.result.pass).map(|d| d.result.id.clone()).collect();
+            assert!(failing.contains(&p.governing), "{failing:?} vs governing {}", p.governing);
+        }
+    }
+}
+
+#[test]
+fn malformed_profiles_give_their_message_with_the_line_and_write_nothing() {
+    let cases = [
+        ("bad_nonnumeric.csv", "line 12: `abc` in column `settlement_mm` is not a number"),
+        ("bad_missing.csv", "line 12: missing value in column `settlement_mm`"),
+        ("bad_nan.csv", "line 12: `NaN` in column `settlement_mm` is not a finite number"),
+        ("bad_decreasing.csv", "line 12: chainage 4 m is not increasing"),
+        ("bad_duplicate.csv", "line 12: duplicate chainage 4.5 m (also on line 11)"),
+        ("bad_spacing.csv", "line 12: spacing 2.000 m from line 11 is coarser than the allowed 1 m"),
+        ("bad_absurd.csv", "line 12: settlement 750.0 mm is beyond ±500 mm"),
+        ("bad_short.csv", "shorter than the 20 m needed"),
+        ("bad_header.csv", "line 1: no column `chainage_m` in the header (x, z)"),
+    ];
+    for (file, needle) in cases {
+        let out = tmp("bad").join("o");
+        let o = check(&[&data(file)], &out);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {e}");
+        assert!(e.contains(needle), "{file}: expected `{needle}` in {e}");
+        assert!(!out.exists(), "{file}: nothing may be written");
+    }
+    let out = tmp("nofile").join("o");
+    let o = check(&["/nonexistent.csv"], &out);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn exit_codes_pass_and_fail() {
+    // 15 mm over 20 m: passes china-hsr at 200 km/h (A* ≈ 20 mm there) ...
+    let out = tmp("pass");
+    let o = check(&[&data("cosine_trough.csv"), "--standard", "china-hsr", "--speeds", "200"], &out);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("PASS") && stdout.contains("Highest speed at which every criterion passes: 200 km/h"),
+        "{stdout}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();
+    assert_eq!(json["all_pass"], true);
+    assert!(out.join("check.md").exists());
+    // ... but its 20 m mid-chord offset, 15 mm, breaks the Japanese 12.5 mm / 20 m rule.
+    let out = tmp("fail");
+    let o = check(&[&data("cosine_trough.csv"), "--standard", "japan-slab"], &out);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("| japan-slab | chord-20m (chord_offset_20m) | 15.000 mm | 12.5 mm |")
+            && stdout.contains("FAIL"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("none of the speeds checked"), "{stdout}");
+}
