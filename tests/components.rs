@@ -38,6 +38,7 @@ fn oscillate(omega: f64, dt: f64, t_end: f64) -> (f64, f64) {
 fn zhai_sdof_accuracy() {
     let w = std::f64::consts::TAU;
     let (x, amax) = oscillate(w, 0.01, 20.0);
+    println!("x(20 s) = {x:.6}, max |x| = {amax:.6}");
     assert!((x - 0.99979).abs() < 1e-5, "x(20 s) = {x}");
     assert!(amax < 1.0 + 1e-3, "no amplitude growth: max |x| = {amax}");
 }
@@ -52,6 +53,7 @@ fn zhai_second_order_convergence() {
     let e2 = (oscillate(w, 0.005, t).0 - exact).abs();
     let e3 = (oscillate(w, 0.0025, t).0 - exact).abs();
     let (r1, r2) = (e1 / e2, e2 / e3);
+    println!("error ratios on halving dt: {r1:.3}, {r2:.3}");
     assert!((3.6..4.4).contains(&r1) && (3.6..4.4).contains(&r2), "ratios {r1} {r2} ({e1:e} {e2:e} {e3:e})");
 }
 
@@ -108,6 +110,14 @@ fn rail_on_discrete_supports_matches_beam_on_elastic_foundation() {
     let k = kp / a;
     let beta = (k / (4.0 * ei)).powf(0.25);
     let w_boef = p * beta / (2.0 * k);
+    println!(
+        "w0 = {:.4} mm (BOEF {:.4} mm), F_max = {:.3} kN (BOEF {:.3} kN), ΣF = {:.6} kN",
+        w0 * 1e3,
+        w_boef * 1e3,
+        fmax / 1e3,
+        kp * w_boef / 1e3,
+        sum / 1e3
+    );
     assert!((w0 - w_boef).abs() / w_boef < 0.015, "w0 = {} mm vs BOEF {} mm", w0 * 1e3, w_boef * 1e3);
     assert!((w0 * 1e3 - 0.500).abs() / 0.500 < 0.015, "w0 = {} mm", w0 * 1e3);
     assert!((fmax - 30.0e3).abs() / 30.0e3 < 0.015, "F_max = {} kN", fmax / 1e3);
