@@ -9,6 +9,7 @@
 //! * [`criteria`]: design standards as data and their evaluation;
 //! * [`search`]: bisection and the allowable-settlement envelope;
 //! * [`check`]: a measured settlement profile against standards;
+//! * [`report`]: charts (SVG), A4 report pages and the PDF;
 //! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
@@ -19,6 +20,7 @@ pub mod criteria;
 pub mod error;
 pub mod model;
 pub mod output;
+pub mod report;
 pub mod search;
 pub mod solver;
 

@@ -162,6 +162,8 @@ pub struct SpeedVerdict {
 /// The whole check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckResult {
+    /// The profile checked.
+    pub profile: Profile,
     /// Dynamic criteria, per speed and criterion.
     pub dynamic: Vec<SpeedVerdict>,
     /// Geometric criteria (speed-independent).
@@ -288,6 +290,7 @@ pub fn run_check(
     let highest_dynamic = if dynamic_needed { top(&dyn_ok) } else { None };
     let all_pass = speeds_km_h.iter().all(|&v| speed_ok(v));
     Ok(CheckResult {
+        profile: profile.clone(),
         dynamic,
         geometric,
         speeds_km_h: speeds_km_h.to_vec(),

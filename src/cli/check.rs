@@ -42,6 +42,9 @@ pub struct CheckArgs {
     /// Output folder.
     #[arg(long, default_value = "reports/check", value_name = "DIR")]
     pub out: PathBuf,
+    /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
+    #[arg(long)]
+    pub report: bool,
     #[command(flatten)]
     pub files: ModelArgs,
 }
@@ -109,6 +112,10 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     print!("{md}");
     write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&r)?.as_bytes())?;
     write_atomic(&a.out.join("check.md"), md.as_bytes())?;
+    if a.report {
+        let n = super::report::build(&a.out, &model, Some(&a.standard[0]))?;
+        eprintln!("report: {n} pages in {}", a.out.join("report.pdf").display());
+    }
     println!("\nwrote {}", a.out.display());
     Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))
 }

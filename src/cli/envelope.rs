@@ -55,6 +55,9 @@ pub struct EnvelopeArgs {
     /// Continue an interrupted run from the journal in the output folder.
     #[arg(long)]
     pub resume: bool,
+    /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
+    #[arg(long)]
+    pub report: bool,
     #[command(flatten)]
     pub files: ModelArgs,
 }
@@ -244,6 +247,10 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     let elapsed = clock.elapsed().as_secs_f64();
     write_outputs(&out, &standard, &cfg, &model, added, &points)?;
+    if a.report {
+        let n = super::report::build(&out, &model, Some(&a.standard))?;
+        eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
+    }
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     println!("{}", design_table(&standard, &cfg, &points));
     println!(

@@ -15,6 +15,7 @@ mod check;
 mod envelope;
 mod io;
 mod params;
+mod report;
 mod simulate;
 mod standards;
 
@@ -39,6 +40,8 @@ enum Command {
     Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
     Standards(standards::StandardsArgs),
+    /// Charts and an A4 report (report.svg, report.pdf) from the results in a folder.
+    Report(report::ReportArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
     Params(params::ParamsArgs),
 }
@@ -98,6 +101,7 @@ pub fn run() -> Result<ExitCode> {
         Command::Envelope(a) => envelope::run(a),
         Command::Standards(a) => standards::run(a),
         Command::Check(a) => check::run(a),
+        Command::Report(a) => report::run(a),
     }
 }
 

@@ -46,6 +46,12 @@ pub struct SimulateArgs {
     /// Time step (s); default: 0.8 × the stability limit, at most solver.max_dt_s.
     #[arg(long, value_name = "S")]
     pub dt: Option<f64>,
+    /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
+    #[arg(long)]
+    pub report: bool,
+    /// Standard whose limits the report's charts show.
+    #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
+    pub standard: String,
     /// Keep one time step in N in timeseries.csv.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub record_every: u64,
@@ -197,6 +203,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
             gap_mm: mm(st.sg_gap_m[i]),
         });
         write_atomic(&out.join("static_supports.csv"), &csv_bytes(ca.chain(sg))?)?;
+    }
+    if a.report {
+        super::standards::load_standard(&a.standard)?;
+        let n = super::report::build(out, &model, Some(&a.standard))?;
+        eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     print_summary(&summary);
     println!("\nwrote {}", out.display());

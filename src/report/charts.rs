@@ -1,0 +1,419 @@
+//! Charts as SVG strings (plotters' SVG backend, no system fonts). Every chart has a title,
+//! axis labels with units, a legend and a caption; series differ by line style and marker,
+//! not only by colour, so they read in greyscale print.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::model::TrackLayout;
+
+/// Chart size (SVG user units ≈ px).
+pub const W: u32 = 1000;
+/// Chart height.
+pub const H: u32 = 560;
+
+type Res<T> = Result<T, String>;
+
+fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("chart drawing failed: {e:?}")
+}
+
+/// Greyscale-safe styles: (colour, stroke width, dashed, marker).
+const INK: [RGBColor; 4] = [RGBColor(0, 0, 0), RGBColor(90, 90, 90), RGBColor(150, 150, 150), RGBColor(40, 40, 40)];
+
+/// A line series.
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: String,
+    /// Points (x, y).
+    pub points: &'a [(f64, f64)],
+}
+
+/// Positions of the slab joints (thin) and base joints (thick) within [x0, x1] (m): the
+/// middle of each gap.
+fn joints(layout: &TrackLayout, x0: f64, x1: f64) -> (Vec<f64>, Vec<f64>) {
+    let st = &layout.slab_start_m;
+    let gap = if st.len() > 1 { st[1] - st[0] - layout.slab_length_m } else { 0.0 };
+    let (mut slab, mut base) = (Vec::new(), Vec::new());
+    for (i, &s) in st.iter().enumerate().skip(1) {
+        let x = s - 0.5 * gap;
+        if x >= x0 && x <= x1 {
+            if i % layout.slabs_per_base == 0 {
+                base.push(x);
+            } else {
+                slab.push(x);
+            }
+        }
+    }
+    (slab, base)
+}
+
+fn caption(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Res<()> {
+    area.draw(&Text::new(text.to_string(), (20, 14), ("sans-serif", 15).into_font().color(&BLACK))).map_err(err)
+}
+
+fn range(points: &[&[(f64, f64)]], pad: f64) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for s in points {
+        for &(x, y) in *s {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if x0 > x1 {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
+    let dy = (y1 - y0).max(1e-9) * pad;
+    (x0, x1, y0 - dy, y1 + dy)
+}
+
+/// A line chart over the track with horizontal limit lines and, below it, a strip with the
+/// settlement and the slab (thin) and base (thick) joints on the same distance axis.
+#[allow(clippy::too_many_arguments)]
+pub fn track_chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    limits: &[(String, f64)],
+    layout: &TrackLayout,
+    settlement_mm: &[(f64, f64)],
+    caption_text: &str,
+) -> Res<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, bottom) = root.split_vertically(H - 170);
+        let (track_area, cap) = bottom.split_vertically(120);
+        let pts: Vec<&[(f64, f64)]> = series.iter().map(|s| s.points).collect();
+        let (x0, x1, mut y0, mut y1) = range(&pts, 0.08);
+        for (_, l) in limits {
+            y0 = y0.min(*l - 0.05 * (y1 - y0).abs());
+            y1 = y1.max(*l + 0.05 * (y1 - y0).abs());
+        }
+        let mut ch = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 24))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 15))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(err)?;
+        for (i, sr) in series.iter().enumerate() {
+            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(if i == 0 { 2 } else { 1 });
+            let pts: Vec<(f64, f64)> = sr.points.to_vec();
+            if i % 2 == 1 {
+                ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                    .map_err(err)?
+                    .label(sr.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
+            } else {
+                ch.draw_series(LineSeries::new(pts, style))
+                    .map_err(err)?
+                    .label(sr.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+        }
+        for (name, l) in limits {
+            let st = ShapeStyle::from(&BLACK).stroke_width(1);
+            ch.draw_series(DashedLineSeries::new(vec![(x0, *l), (x1, *l)], 3, 3, st))
+                .map_err(err)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 4, y), (x + 8, y), (x + 12, y)], st));
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        // Track strip.
+        let zmax = settlement_mm.iter().map(|p| p.1).fold(0.0f64, f64::max).max(1.0);
+        let mut tc = ChartBuilder::on(&track_area)
+            .margin_left(10)
+            .margin_right(10)
+            .x_label_area_size(28)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, (zmax * 1.1)..(-0.1 * zmax))
+            .map_err(err)?;
+        tc.configure_mesh()
+            .x_desc("position along the track (m)")
+            .y_desc("settlement (mm)")
+            .y_labels(3)
+            .label_style(("sans-serif", 13))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(err)?;
+        let (sj, bj) = joints(layout, x0, x1);
+        for x in sj {
+            tc.draw_series(LineSeries::new(
+                vec![(x, zmax * 1.1), (x, -0.1 * zmax)],
+                ShapeStyle::from(&INK[2]).stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+        for x in bj {
+            tc.draw_series(LineSeries::new(
+                vec![(x, zmax * 1.1), (x, -0.1 * zmax)],
+                ShapeStyle::from(&BLACK).stroke_width(3),
+            ))
+            .map_err(err)?;
+        }
+        let sett: Vec<(f64, f64)> = settlement_mm.iter().cloned().filter(|p| p.0 >= x0 && p.0 <= x1).collect();
+        tc.draw_series(LineSeries::new(sett, ShapeStyle::from(&BLACK).stroke_width(2))).map_err(err)?;
+        caption(
+            &cap,
+            &format!("{caption_text} — lower strip: subgrade settlement, slab joints (thin) and base joints (thick)"),
+        )?;
+        root.present().map_err(err)?;
+    }
+    Ok(s)
+}
+
+/// A plain line chart (static profiles), y axis optionally reversed (displacement positive
+/// downward drawn downward).
+#[allow(clippy::too_many_arguments)]
+pub fn line_chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    y_down: bool,
+    stems: bool,
+    caption_text: &str,
+    x_range: Option<(f64, f64)>,
+) -> Res<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, cap) = root.split_vertically(H - 50);
+        let pts: Vec<&[(f64, f64)]> = series.iter().map(|s| s.points).collect();
+        let (mut x0, mut x1, mut y0, mut y1) = range(&pts, 0.08);
+        if let Some((a, b)) = x_range {
+            x0 = a;
+            x1 = b;
+        }
+        if stems {
+            y0 = y0.min(0.0);
+            y1 = y1.max(0.0);
+        }
+        let yr = if y_down { y1..y0 } else { y0..y1 };
+        let mut ch = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 24))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, yr)
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 15))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(err)?;
+        for (i, sr) in series.iter().enumerate() {
+            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(if i == 0 { 2 } else { 1 });
+            let pts: Vec<(f64, f64)> = sr.points.iter().cloned().filter(|p| p.0 >= x0 && p.0 <= x1).collect();
+            if stems {
+                for &(x, y) in &pts {
+                    ch.draw_series(LineSeries::new(vec![(x, 0.0), (x, y)], style)).map_err(err)?;
+                }
+                ch.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 2, style.filled())))
+                    .map_err(err)?
+                    .label(sr.label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, style.filled()));
+            } else if i % 2 == 1 {
+                ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                    .map_err(err)?
+                    .label(sr.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
+            } else {
+                ch.draw_series(LineSeries::new(pts, style))
+                    .map_err(err)?
+                    .label(sr.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(err)?;
+        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(s)
+}
+
+/// Allowable amplitude against wavelength, one line per speed, marker by governing criterion.
+/// `curves`: (speed label, points (λ, A*, governing index)).
+pub fn envelope_chart(
+    title: &str,
+    curves: &[(String, Vec<(f64, f64, usize)>)],
+    criteria: &[String],
+    caption_text: &str,
+) -> Res<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, cap) = root.split_vertically(H - 50);
+        let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().map(|p| (p.0, p.1))).collect();
+        let (x0, x1, _, y1) = range(&[&all], 0.1);
+        let mut ch = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 24))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0 - 0.5)..(x1 + 0.5), 0.0..y1)
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc("settlement wavelength λ (m)")
+            .y_desc("allowable amplitude A* (mm)")
+            .label_style(("sans-serif", 15))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(err)?;
+        for (i, (label, pts)) in curves.iter().enumerate() {
+            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(2);
+            let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+            if i % 2 == 1 {
+                ch.draw_series(DashedLineSeries::new(line, 8, 5, style))
+                    .map_err(err)?
+                    .label(label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
+            } else {
+                ch.draw_series(LineSeries::new(line, style))
+                    .map_err(err)?
+                    .label(label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+            for &(x, y, g) in pts {
+                let c = INK[i % 4];
+                match g % 3 {
+                    0 => ch.draw_series(std::iter::once(Circle::new((x, y), 5, c.filled()))).map_err(err)?,
+                    1 => ch.draw_series(std::iter::once(TriangleMarker::new((x, y), 7, c.filled()))).map_err(err)?,
+                    _ => ch.draw_series(std::iter::once(Cross::new((x, y), 6, c.stroke_width(2)))).map_err(err)?,
+                };
+            }
+        }
+        for (g, name) in criteria.iter().enumerate() {
+            let st = BLACK;
+            let label = format!("marker: governed by {name}");
+            match g % 3 {
+                0 => ch
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(err)?
+                    .label(label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, st.filled())),
+                1 => ch
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(err)?
+                    .label(label)
+                    .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, st.filled())),
+                _ => ch
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(err)?
+                    .label(label)
+                    .legend(move |(x, y)| Cross::new((x + 10, y), 6, st.stroke_width(2))),
+            };
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(s)
+}
+
+/// Heat map λ × position of A* with the values printed in the cells (darker = smaller A*).
+pub fn heat_map(
+    title: &str,
+    wavelengths: &[f64],
+    positions: &[u32],
+    cell: &dyn Fn(f64, u32) -> Option<(f64, String)>,
+    amp_max: f64,
+    caption_text: &str,
+) -> Res<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, cap) = root.split_vertically(H - 50);
+        let (nx, ny) = (positions.len(), wavelengths.len());
+        let mut ch = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 24))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+            .map_err(err)?;
+        ch.configure_mesh()
+            .disable_mesh()
+            .x_desc("trough position across the base section (1 = section start, 8 = its end)")
+            .y_desc("wavelength λ (m)")
+            .x_labels(0)
+            .y_labels(0)
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(err)?;
+        // Tick labels at the cell centres (drawn in pixel coordinates, outside the plot area).
+        let font = ("sans-serif", 15).into_font().color(&BLACK);
+        for (ix, p) in positions.iter().enumerate() {
+            let (px, py) = ch.backend_coord(&(ix as f64 + 0.5, 0.0));
+            root.draw(&Text::new(p.to_string(), (px - 4, py + 6), font.clone())).map_err(err)?;
+        }
+        for (iy, w) in wavelengths.iter().enumerate() {
+            let (px, py) = ch.backend_coord(&(0.0, iy as f64 + 0.5));
+            root.draw(&Text::new(format!("{w}"), (px - 34, py - 8), font.clone())).map_err(err)?;
+        }
+        for (iy, &w) in wavelengths.iter().enumerate() {
+            for (ix, &p) in positions.iter().enumerate() {
+                if let Some((a, text)) = cell(w, p) {
+                    let t = (a / amp_max).clamp(0.0, 1.0);
+                    let g = (70.0 + 180.0 * t) as u8;
+                    let fill = RGBColor(g, g, g);
+                    ch.draw_series(std::iter::once(Rectangle::new(
+                        [(ix as f64, iy as f64), (ix as f64 + 1.0, iy as f64 + 1.0)],
+                        fill.filled(),
+                    )))
+                    .map_err(err)?;
+                    let ink = if g < 150 { WHITE } else { BLACK };
+                    ch.draw_series(std::iter::once(Text::new(
+                        text,
+                        (ix as f64 + 0.12, iy as f64 + 0.62),
+                        ("sans-serif", 14).into_font().color(&ink),
+                    )))
+                    .map_err(err)?;
+                }
+            }
+        }
+        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(s)
+}
