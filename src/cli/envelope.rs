@@ -400,34 +400,7 @@ fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usi
     );
     let _ = writeln!(s, "Criteria (all must hold):\n");
     for (i, c) in standard.criteria.iter().enumerate() {
-        let caps = if c.speed_caps.is_empty() {
-            String::new()
-        } else {
-            format!(
-                ", capped at {}",
-                c.speed_caps
-                    .iter()
-                    .map(|k| match k.up_to_km_h {
-                        Some(v) => format!("{} {} up to {v} km/h", k.limit, c.unit.symbol()),
-                        None => format!("{} {} above", k.limit, c.unit.symbol()),
-                    })
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        };
-        let q0 = if c.plus_static_wheel_load { " + Q0" } else { "" };
-        let _ = writeln!(
-            s,
-            "- [{}] `{}`: {} ≤ {} {}{q0}{caps}; measured at {}; {} — {}",
-            (b'a' + i as u8) as char,
-            c.id,
-            c.metric.name(),
-            c.limit,
-            c.unit.symbol(),
-            c.measured_at,
-            c.status,
-            c.source
-        );
+        let _ = writeln!(s, "- [{}] {}", (b'a' + i as u8) as char, c.describe());
     }
     let _ = writeln!(
         s,

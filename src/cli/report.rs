@@ -16,6 +16,7 @@ use slabsettle::search::{EnvelopeConfig, PointResult};
 use slabsettle::solver::Model;
 
 use super::io::{write_atomic, InputError};
+use super::simulate::{FastenerRow, SeriesRow, SupportRow};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -38,35 +39,6 @@ struct EnvelopeFile {
     grid: EnvelopeConfig,
     solver_runs: u64,
     points: Vec<PointResult>,
-}
-
-#[derive(Deserialize)]
-struct SeriesRow {
-    car_x_m: f64,
-    car_accel_centre_m_s2: f64,
-    car_accel_front_bogie_m_s2: f64,
-    car_accel_rear_bogie_m_s2: f64,
-    wheel1_force_kn: f64,
-    wheel2_force_kn: f64,
-    wheel3_force_kn: f64,
-    wheel4_force_kn: f64,
-}
-
-#[derive(Deserialize)]
-struct FastenerRow {
-    x_m: f64,
-    rail_disp_mm: f64,
-    slab_disp_mm: f64,
-    fastener_force_kn: f64,
-}
-
-#[derive(Deserialize)]
-struct SupportRow {
-    kind: String,
-    x_m: f64,
-    settlement_mm: Option<f64>,
-    base_disp_mm: f64,
-    gap_mm: f64,
 }
 
 fn read_csv<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Vec<T>> {
@@ -188,21 +160,7 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
     page.text(22.0, true, &format!("Standard: {}", std_pack.name));
     page.para(17.0, &format!("{} — edition: {}; source: {}.", std_pack.title, std_pack.edition, std_pack.source));
     for (i, c) in std_pack.criteria.iter().enumerate() {
-        page.para(
-            15.0,
-            &format!(
-                "[{}] {}: {} ≤ {} {}{}; measured at {}; {} — {}",
-                (b'a' + i as u8) as char,
-                c.id,
-                c.metric.name(),
-                c.limit,
-                c.unit.symbol(),
-                if c.plus_static_wheel_load { " + Q0" } else { "" },
-                c.measured_at,
-                c.status,
-                c.source
-            ),
-        );
+        page.para(15.0, &format!("[{}] {}", (b'a' + i as u8) as char, c.describe()));
     }
     for c in &std_pack.chords {
         page.para(

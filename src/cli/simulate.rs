@@ -59,41 +59,44 @@ pub struct SimulateArgs {
     pub files: ModelArgs,
 }
 
-#[derive(Serialize)]
-struct SeriesRow {
-    t_s: f64,
-    car_x_m: f64,
-    car_accel_centre_m_s2: f64,
-    car_accel_front_bogie_m_s2: f64,
-    car_accel_rear_bogie_m_s2: f64,
-    wheel1_force_kn: f64,
-    wheel2_force_kn: f64,
-    wheel3_force_kn: f64,
-    wheel4_force_kn: f64,
-    car_disp_mm: f64,
-    rail_disp_wheel1_mm: f64,
-    fastener_compression_max_kn: f64,
-    fastener_tension_max_kn: f64,
+/// A row of `timeseries.csv` (read back by `report`).
+#[derive(Serialize, serde::Deserialize)]
+pub(super) struct SeriesRow {
+    pub(super) t_s: f64,
+    pub(super) car_x_m: f64,
+    pub(super) car_accel_centre_m_s2: f64,
+    pub(super) car_accel_front_bogie_m_s2: f64,
+    pub(super) car_accel_rear_bogie_m_s2: f64,
+    pub(super) wheel1_force_kn: f64,
+    pub(super) wheel2_force_kn: f64,
+    pub(super) wheel3_force_kn: f64,
+    pub(super) wheel4_force_kn: f64,
+    pub(super) car_disp_mm: f64,
+    pub(super) rail_disp_wheel1_mm: f64,
+    pub(super) fastener_compression_max_kn: f64,
+    pub(super) fastener_tension_max_kn: f64,
 }
 
-#[derive(Serialize)]
-struct FastenerRow {
-    x_m: f64,
-    rail_disp_mm: f64,
-    slab_disp_mm: f64,
-    fastener_force_kn: f64,
+/// A row of `static_fasteners.csv`.
+#[derive(Serialize, serde::Deserialize)]
+pub(super) struct FastenerRow {
+    pub(super) x_m: f64,
+    pub(super) rail_disp_mm: f64,
+    pub(super) slab_disp_mm: f64,
+    pub(super) fastener_force_kn: f64,
 }
 
-#[derive(Serialize)]
-struct SupportRow {
-    kind: &'static str,
-    x_m: f64,
-    force_kn: f64,
-    ca_pressure_mpa: Option<f64>,
-    settlement_mm: Option<f64>,
-    upper_disp_mm: f64,
-    base_disp_mm: f64,
-    gap_mm: f64,
+/// A row of `static_supports.csv`.
+#[derive(Serialize, serde::Deserialize)]
+pub(super) struct SupportRow {
+    pub(super) kind: String,
+    pub(super) x_m: f64,
+    pub(super) force_kn: f64,
+    pub(super) ca_pressure_mpa: Option<f64>,
+    pub(super) settlement_mm: Option<f64>,
+    pub(super) upper_disp_mm: f64,
+    pub(super) base_disp_mm: f64,
+    pub(super) gap_mm: f64,
 }
 
 fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
@@ -183,7 +186,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         });
         write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(rows)?)?;
         let ca = (0..st.ca_x_m.len()).map(|i| SupportRow {
-            kind: "ca_mortar",
+            kind: "ca_mortar".into(),
             x_m: st.ca_x_m[i],
             force_kn: kn(st.ca_force_n[i]),
             ca_pressure_mpa: Some(mpa(st.ca_pressure_pa[i])),
@@ -193,7 +196,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
             gap_mm: mm((st.ca_base_disp_m[i] - st.ca_slab_disp_m[i]).max(0.0)),
         });
         let sg = (0..st.sg_x_m.len()).map(|i| SupportRow {
-            kind: "subgrade",
+            kind: "subgrade".into(),
             x_m: st.sg_x_m[i],
             force_kn: kn(st.sg_force_n[i]),
             ca_pressure_mpa: None,

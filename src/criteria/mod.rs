@@ -308,6 +308,35 @@ pub struct Criterion {
 }
 
 impl Criterion {
+    /// One-line statement of the criterion for tables and reports: metric, limit (with Q0 and
+    /// speed caps), where it is measured, status and source.
+    pub fn describe(&self) -> String {
+        let u = self.unit.symbol();
+        let caps = if self.speed_caps.is_empty() {
+            String::new()
+        } else {
+            let bands: Vec<String> = self
+                .speed_caps
+                .iter()
+                .map(|k| match k.up_to_km_h {
+                    Some(v) => format!("{} {u} up to {v} km/h", k.limit),
+                    None => format!("{} {u} above", k.limit),
+                })
+                .collect();
+            format!(", capped at {}", bands.join(", "))
+        };
+        let q0 = if self.plus_static_wheel_load { " + Q0" } else { "" };
+        format!(
+            "{}: {} ≤ {} {u}{q0}{caps}; measured at {}; {} — {}",
+            self.id,
+            self.metric.name(),
+            self.limit,
+            self.measured_at,
+            self.status,
+            self.source
+        )
+    }
+
     /// Effective limit in SI at a speed (km/h), given the static wheel load Q0 (N).
     pub fn limit_si(&self, speed_km_h: f64, q0_n: f64) -> f64 {
         let (_, f) = self.unit.si();

@@ -48,6 +48,50 @@ fn joints(layout: &TrackLayout, x0: f64, x1: f64) -> (Vec<f64>, Vec<f64>) {
     (slab, base)
 }
 
+/// Draw a line series with its legend entry: solid for even `i`, dashed for odd `i`.
+fn draw_line<'a, 'b>(
+    ch: &mut ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    i: usize,
+    label: &str,
+    pts: Vec<(f64, f64)>,
+    style: ShapeStyle,
+) -> Res<()> {
+    if i % 2 == 1 {
+        ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
+            .map_err(err)?
+            .label(label.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
+    } else {
+        ch.draw_series(LineSeries::new(pts, style))
+            .map_err(err)?
+            .label(label.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
+    Ok(())
+}
+
+/// The legend box, with a white background.
+fn legend<'a, 'b: 'a>(
+    ch: &mut ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    pos: SeriesLabelPosition,
+) -> Res<()> {
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(pos)
+        .draw()
+        .map_err(err)
+}
+
 fn caption(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Res<()> {
     area.draw(&Text::new(text.to_string(), (20, 14), ("sans-serif", 15).into_font().color(&BLACK))).map_err(err)
 }
@@ -113,17 +157,7 @@ pub fn track_chart(
         for (i, sr) in series.iter().enumerate() {
             let style = ShapeStyle::from(&INK[i % 4]).stroke_width(if i == 0 { 2 } else { 1 });
             let pts: Vec<(f64, f64)> = sr.points.to_vec();
-            if i % 2 == 1 {
-                ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                    .map_err(err)?
-                    .label(sr.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
-            } else {
-                ch.draw_series(LineSeries::new(pts, style))
-                    .map_err(err)?
-                    .label(sr.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-            }
+            draw_line(&mut ch, i, &sr.label, pts, style)?;
         }
         for (name, l) in limits {
             let st = ShapeStyle::from(&BLACK).stroke_width(1);
@@ -132,13 +166,7 @@ pub fn track_chart(
                 .label(name.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 4, y), (x + 8, y), (x + 12, y)], st));
         }
-        ch.configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
+        legend(&mut ch, SeriesLabelPosition::UpperRight)?;
         // Track strip.
         let zmax = settlement_mm.iter().map(|p| p.1).fold(0.0f64, f64::max).max(1.0);
         let mut tc = ChartBuilder::on(&track_area)
@@ -236,27 +264,12 @@ pub fn line_chart(
                     .map_err(err)?
                     .label(sr.label.clone())
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, style.filled()));
-            } else if i % 2 == 1 {
-                ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                    .map_err(err)?
-                    .label(sr.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
             } else {
-                ch.draw_series(LineSeries::new(pts, style))
-                    .map_err(err)?
-                    .label(sr.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                draw_line(&mut ch, i, &sr.label, pts, style)?;
             }
         }
-        ch.configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(err)?;
-        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
-            .map_err(err)?;
+        legend(&mut ch, SeriesLabelPosition::LowerRight)?;
+        caption(&cap, caption_text)?;
         root.present().map_err(err)?;
     }
     Ok(s)
@@ -294,17 +307,7 @@ pub fn envelope_chart(
         for (i, (label, pts)) in curves.iter().enumerate() {
             let style = ShapeStyle::from(&INK[i % 4]).stroke_width(2);
             let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
-            if i % 2 == 1 {
-                ch.draw_series(DashedLineSeries::new(line, 8, 5, style))
-                    .map_err(err)?
-                    .label(label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
-            } else {
-                ch.draw_series(LineSeries::new(line, style))
-                    .map_err(err)?
-                    .label(label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-            }
+            draw_line(&mut ch, i, label, line, style)?;
             for &(x, y, g) in pts {
                 let c = INK[i % 4];
                 match g % 3 {
@@ -335,15 +338,8 @@ pub fn envelope_chart(
                     .legend(move |(x, y)| Cross::new((x + 10, y), 6, st.stroke_width(2))),
             };
         }
-        ch.configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
-        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
-            .map_err(err)?;
+        legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+        caption(&cap, caption_text)?;
         root.present().map_err(err)?;
     }
     Ok(s)
@@ -411,8 +407,7 @@ pub fn heat_map(
                 }
             }
         }
-        cap.draw(&Text::new(caption_text.to_string(), (20, 12), ("sans-serif", 15).into_font().color(&BLACK)))
-            .map_err(err)?;
+        caption(&cap, caption_text)?;
         root.present().map_err(err)?;
     }
     Ok(s)
