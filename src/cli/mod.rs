@@ -18,6 +18,7 @@ mod params;
 mod report;
 mod simulate;
 mod standards;
+mod study;
 
 pub use io::InputError;
 
@@ -40,6 +41,8 @@ enum Command {
     Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
     Standards(standards::StandardsArgs),
+    /// The seed paper's studies (verify, amplitude, wavelength, position) side by side with its numbers.
+    Study(study::StudyArgs),
     /// Charts and an A4 report (report.svg, report.pdf) from the results in a folder.
     Report(report::ReportArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
@@ -85,6 +88,82 @@ impl ModelArgs {
     }
 }
 
+/// Rail surface irregularity and local defects (flags shared by the commands that simulate).
+#[derive(Debug, Clone, clap::Args)]
+pub struct IrregularityArgs {
+    /// Random vertical rail irregularity from a spectrum: german-low, german-high,
+    /// china-ballastless.
+    #[arg(long, value_name = "SPECTRUM")]
+    pub irregularity: Option<String>,
+    /// Seed of the random irregularity (ChaCha8): same seed, same profile.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seed: u64,
+    /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120
+    /// for china-ballastless).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    pub band: Option<Vec<f64>>,
+    /// A dipped welded joint at this position (m).
+    #[arg(long, value_name = "M")]
+    pub dipped_joint: Option<f64>,
+    /// Total dip angle 2α of the joint (rad). The seed prints "5°" for its 100 km/h case, which
+    /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
+    #[arg(long, default_value_t = 0.005, value_name = "RAD")]
+    pub joint_angle: f64,
+    /// Length of each side of the joint's V dip (m).
+    #[arg(long, default_value_t = 0.5, value_name = "M")]
+    pub joint_half_length: f64,
+    /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
+    #[arg(long, value_name = "M")]
+    pub weld: Option<f64>,
+}
+
+impl IrregularityArgs {
+    /// The rail profile for a model, faded in over the 10 m ahead of the leading wheel's start.
+    pub fn profile(&self, model: &Model) -> Result<Option<std::sync::Arc<slabsettle::model::RailProfile>>> {
+        use slabsettle::model::{RailProfile, Spectrum};
+        if self.irregularity.is_none() && self.dipped_joint.is_none() && self.weld.is_none() {
+            return Ok(None);
+        }
+        let l = model.layout.rail_length_m;
+        let mut p = RailProfile::zeros(0.0, l, 0.01);
+        if let Some(name) = &self.irregularity {
+            let sp = Spectrum::from_name(name)?;
+            let band = match &self.band {
+                Some(b) if b.len() == 2 && b[0] > 0.0 && b[1] > b[0] && b.iter().all(|v| v.is_finite()) => (b[0], b[1]),
+                Some(b) => {
+                    return Err(ParamError::new(
+                        "--band",
+                        format!("needs two finite wavelengths 0 < MIN < MAX (m), got {b:?}"),
+                    )
+                    .into())
+                }
+                None => sp.default_band_m(),
+            };
+            let front = model.solver.car_start_m + model.vehicle.wheel_offsets_m()[0];
+            p.add_random(sp, band, self.seed, 2000, (front, front + 10.0));
+        }
+        if let Some(x) = self.dipped_joint {
+            if !(x.is_finite() && x > 0.0 && x < l)
+                || !(self.joint_angle.is_finite() && self.joint_angle > 0.0 && self.joint_angle < 0.1)
+            {
+                return Err(ParamError::new(
+                    "--dipped-joint",
+                    format!("needs a position inside the rail (0, {l:.3}) m and 0 < --joint-angle < 0.1 rad"),
+                )
+                .into());
+            }
+            p.add_dipped_joint(x, self.joint_angle, self.joint_half_length);
+        }
+        if let Some(x) = self.weld {
+            if !(x.is_finite() && x > 0.0 && x < l) {
+                return Err(ParamError::new("--weld", format!("needs a position inside the rail (0, {l:.3}) m")).into());
+            }
+            p.add_weld(x, [(1.0, 0.3e-3), (0.1, 0.2e-3)]);
+        }
+        Ok(Some(std::sync::Arc::new(p)))
+    }
+}
+
 /// Parse the command line and run.
 pub fn run() -> Result<ExitCode> {
     let cli = match Cli::try_parse() {
@@ -102,6 +181,7 @@ pub fn run() -> Result<ExitCode> {
         Command::Standards(a) => standards::run(a),
         Command::Check(a) => check::run(a),
         Command::Report(a) => report::run(a),
+        Command::Study(a) => study::run_study(a),
     }
 }
 

@@ -57,6 +57,8 @@ pub struct SimulateArgs {
     pub record_every: u64,
     #[command(flatten)]
     pub files: ModelArgs,
+    #[command(flatten)]
+    pub rail: super::IrregularityArgs,
 }
 
 /// A row of `timeseries.csv` (read back by `report`).
@@ -153,6 +155,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         settlement,
         self_weight: !a.no_self_weight,
         rigid_track: a.rigid_track,
+        rail_profile: a.rail.profile(&model)?,
         dt_s: a.dt,
     };
     let mut rec = TimeSeriesRecorder::new(a.record_every);

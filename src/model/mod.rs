@@ -2,10 +2,12 @@
 //!
 //! Pure data and geometry: no I/O, no physics integration.
 
+pub mod irregularity;
 pub mod settlement;
 pub mod track;
 pub mod vehicle;
 
+pub use irregularity::{RailProfile, Spectrum};
 pub use settlement::{CosineTrough, Settlement};
 pub use track::{TrackLayout, TrackParams};
 pub use vehicle::VehicleParams;

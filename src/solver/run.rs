@@ -27,6 +27,8 @@ pub struct Scenario {
     pub self_weight: bool,
     /// Rigid track: rail fixed, settlement applied directly as the rail surface profile.
     pub rigid_track: bool,
+    /// Rail surface irregularity / local defects (positive = dip), applied at the wheels.
+    pub rail_profile: Option<std::sync::Arc<crate::model::RailProfile>>,
     /// Time step (s); `None` chooses `solver.dt_safety_factor` × the stability limit, capped at
     /// `solver.max_dt_s`.
     pub dt_s: Option<f64>,
@@ -35,7 +37,7 @@ pub struct Scenario {
 impl Scenario {
     /// A flexible-track scenario with self-weight and an automatic time step.
     pub fn new(speed_m_s: f64, settlement: Settlement) -> Self {
-        Self { speed_m_s, settlement, self_weight: true, rigid_track: false, dt_s: None }
+        Self { speed_m_s, settlement, self_weight: true, rigid_track: false, rail_profile: None, dt_s: None }
     }
 }
 
@@ -376,6 +378,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     };
     // 2. The same with the vehicle standing at its start position: the initial state.
     let mut sys = System::new(model, config_for(sc, true), sc.speed_m_s, x_start, sc.settlement.clone());
+    sys.rail_profile = sc.rail_profile.clone();
     let mut x0 = vec![0.0; sys.dofs.n];
     if let Some((_, sol)) = &static_track {
         x0[..sol.x.len()].copy_from_slice(&sol.x);

@@ -252,6 +252,8 @@ pub struct System<'m> {
     pub settlement: Settlement,
     /// Settlement at the foot of each subgrade spring (m).
     pub z_set_sg: Vec<f64>,
+    /// Rail surface irregularity and local defects under the wheels (Z_0 of the Hertz law).
+    pub rail_profile: Option<std::sync::Arc<crate::model::RailProfile>>,
     /// The CA mortar carries no tension (true with self-weight; the conventional model
     /// without self-weight uses linear springs, as VICT does).
     pub ca_one_sided: bool,
@@ -339,6 +341,7 @@ impl<'m> System<'m> {
             car_x0_m,
             settlement,
             z_set_sg,
+            rail_profile: None,
             ca_one_sided: config.self_weight,
             sg_one_sided,
             wheel_offsets_m: model.vehicle.wheel_offsets_m(),
@@ -657,12 +660,13 @@ impl SecondOrderSystem for System<'_> {
             self.rail_shapes_at_wheels();
             for j in 0..4 {
                 self.zrw[j] = dot(&self.yw[j * nm..(j + 1) * nm], &x[..nm]);
-                self.z0w[j] = 0.0;
+                self.z0w[j] = self.rail_profile.as_ref().map_or(0.0, |p| p.at(self.xw[j]));
             }
         } else {
             for j in 0..4 {
                 self.zrw[j] = 0.0;
-                self.z0w[j] = self.settlement.depth_m(self.xw[j]);
+                self.z0w[j] =
+                    self.settlement.depth_m(self.xw[j]) + self.rail_profile.as_ref().map_or(0.0, |p| p.at(self.xw[j]));
             }
         }
         for j in 0..4 {
