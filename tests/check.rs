@@ -45,6 +45,7 @@ fn check_agrees_with_the_envelope() {
         amp_max_mm: 40.0,
         tol_mm: 0.5,
         check_monotone: 0,
+        rail_profiles: vec![],
     };
     let p = run_envelope(&model, &standard, &cfg, vec![], &|_| {}).unwrap().remove(0);
     assert_eq!(p.status, BisectStatus::Converged);
@@ -56,7 +57,7 @@ fn check_agrees_with_the_envelope() {
         let pts: Vec<(usize, f64, f64)> =
             (0..=200).map(|i| (i + 2, i as f64 * 0.1, c.depth_m(i as f64 * 0.1))).collect();
         let profile = Profile::new(&pts, &ProfileRules::default()).unwrap();
-        let r = run_check(&model, &[standard.clone()], &profile, &[300.0], &Alignment::Offset(offset)).unwrap();
+        let r = run_check(&model, &[standard.clone()], &profile, &[300.0], &Alignment::Offset(offset), &[]).unwrap();
         assert_eq!(r.all_pass, expect_pass, "A = {amp} mm (A* = {} mm): {:#?}", p.allowable_amplitude_mm, r.dynamic);
         if !expect_pass {
             let failing: Vec<_> = r.dynamic.iter().filter(|d| !d.result.pass).map(|d| d.result.id.clone()).collect();

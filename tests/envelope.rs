@@ -19,6 +19,7 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         amp_max_mm: 40.0,
         tol_mm: 0.5,
         check_monotone: 0,
+        rail_profiles: vec![],
     };
     let (model, added) = model_for_grid(&Model::default_model(), &cfg).unwrap();
     assert_eq!(added, 0);

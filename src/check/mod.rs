@@ -157,6 +157,10 @@ pub struct SpeedVerdict {
     pub profile_start_m: f64,
     /// Position 1..8 of the governing alignment (0 for a user offset).
     pub position: u32,
+    /// With several rail irregularity samples: the median over the samples of the value at
+    /// the worst alignment (the `result` is the worst sample).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub median_value: Option<f64>,
 }
 
 /// The whole check.
@@ -229,6 +233,7 @@ pub fn run_check(
     profile: &Profile,
     speeds_km_h: &[f64],
     alignment: &Alignment,
+    rail_profiles: &[std::sync::Arc<crate::model::RailProfile>],
 ) -> Result<CheckResult, SimError> {
     if speeds_km_h.is_empty() || speeds_km_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(ParamError::new("--speeds", format!("need finite speeds > 0 km/h, got {speeds_km_h:?}")).into());
@@ -236,14 +241,21 @@ pub fn run_check(
     let (model, starts) = model_for_profile(model, profile, alignment)?;
     let dynamic_needed = standards.iter().any(|s| !s.criteria.is_empty());
     model.stability(true);
-    let cases: Vec<(f64, u32, f64)> =
-        speeds_km_h.iter().flat_map(|&v| starts.iter().map(move |&(p, x)| (v, p, x))).collect();
+    let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
+        if rail_profiles.is_empty() { vec![None] } else { rail_profiles.iter().map(Some).collect() };
+    let ns = samples.len();
+    let cases: Vec<(f64, u32, f64, usize)> = speeds_km_h
+        .iter()
+        .flat_map(|&v| starts.iter().flat_map(move |&(p, x)| (0..ns).map(move |k| (v, p, x, k))))
+        .collect();
     let runs: Vec<_> = if dynamic_needed {
         cases
             .par_iter()
-            .map(|&(v, p, x)| {
-                let r = simulate(&model, &Scenario::new(kmh_to_m_s(v), profile.placed(x)), &mut ())?;
-                Ok((v, p, x, r))
+            .map(|&(v, p, x, k)| {
+                let mut sc = Scenario::new(kmh_to_m_s(v), profile.placed(x));
+                sc.rail_profile = samples[k].cloned();
+                let r = simulate(&model, &sc, &mut ())?;
+                Ok((v, p, x, k, r))
             })
             .collect::<Result<_, SimError>>()?
     } else {
@@ -253,24 +265,36 @@ pub fn run_check(
     for &v in speeds_km_h {
         for st in standards {
             for (ci, _) in st.criteria.iter().enumerate() {
-                let mut worst: Option<SpeedVerdict> = None;
-                for (rv, p, x, r) in &runs {
+                // Worst alignment per sample, then the worst sample (and the median).
+                let mut per_sample: Vec<Option<SpeedVerdict>> = vec![None; samples.len()];
+                for (rv, p, x, k, r) in &runs {
                     if *rv != v {
                         continue;
                     }
                     let res = evaluate(st, r, v).swap_remove(ci);
                     let m = res.margin.unwrap_or(f64::NEG_INFINITY);
-                    if worst.as_ref().is_none_or(|w| m < w.result.margin.unwrap_or(f64::NEG_INFINITY)) {
-                        worst = Some(SpeedVerdict {
+                    let w = &mut per_sample[*k];
+                    if w.as_ref().is_none_or(|w| m < w.result.margin.unwrap_or(f64::NEG_INFINITY)) {
+                        *w = Some(SpeedVerdict {
                             speed_km_h: v,
                             standard: st.name.clone(),
                             result: res,
                             profile_start_m: *x,
                             position: *p,
+                            median_value: None,
                         });
                     }
                 }
-                dynamic.extend(worst);
+                let mut vals: Vec<f64> = per_sample.iter().flatten().filter_map(|w| w.result.value).collect();
+                vals.sort_by(f64::total_cmp);
+                let median = (vals.len() > 1).then(|| vals[vals.len() / 2]);
+                let worst = per_sample.into_iter().flatten().min_by(|a, b| {
+                    a.result
+                        .margin
+                        .unwrap_or(f64::NEG_INFINITY)
+                        .total_cmp(&b.result.margin.unwrap_or(f64::NEG_INFINITY))
+                });
+                dynamic.extend(worst.map(|w| SpeedVerdict { median_value: median, ..w }));
             }
         }
     }

@@ -47,6 +47,8 @@ pub struct CheckArgs {
     pub report: bool,
     #[command(flatten)]
     pub files: ModelArgs,
+    #[command(flatten)]
+    pub rail: super::IrregularityArgs,
 }
 
 /// Read the profile CSV: (line, chainage m, settlement m) per data row.
@@ -107,7 +109,8 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         None => Alignment::AllPositions,
     };
     let model = a.files.model()?;
-    let r = run_check(&model, &standards, &profile, &a.speeds, &alignment)?;
+    let profiles = a.rail.profiles(&slabsettle::check::model_for_profile(&model, &profile, &alignment)?.0)?;
+    let r = run_check(&model, &standards, &profile, &a.speeds, &alignment, &profiles)?;
     let md = markdown(&a.profile, &standards, &profile, &r);
     print!("{md}");
     write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&r)?.as_bytes())?;
@@ -177,6 +180,10 @@ fn markdown(path: &Path, standards: &[Standard], profile: &Profile, r: &CheckRes
                 format!("position {} (start {:.3} m)", d.position, d.profile_start_m)
             } else {
                 format!("start {:.3} m", d.profile_start_m)
+            };
+            let al = match d.median_value {
+                Some(m) => format!("{al}; median over samples {m:.4} {}", c.unit),
+                None => al,
             };
             let _ = writeln!(
                 s,

@@ -60,6 +60,8 @@ pub struct EnvelopeArgs {
     pub report: bool,
     #[command(flatten)]
     pub files: ModelArgs,
+    #[command(flatten)]
+    pub rail: super::IrregularityArgs,
 }
 
 /// Journal header: identifies the run configuration the recorded points belong to.
@@ -181,10 +183,13 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         amp_max_mm: a.amp_max,
         tol_mm: a.tol,
         check_monotone: a.check_monotone,
+        rail_profiles: Vec::new(),
     };
     cfg.validate()?;
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
+    let mut cfg = cfg;
+    cfg.rail_profiles = a.rail.profiles(&model)?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let hash = fnv1a(
@@ -194,6 +199,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
             &model.vehicle,
             &model.track,
             &model.solver,
+            a.rail.describe(),
             env!("CARGO_PKG_VERSION"),
         ))?
         .as_bytes(),

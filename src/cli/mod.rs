@@ -115,9 +115,44 @@ pub struct IrregularityArgs {
     /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
     #[arg(long, value_name = "M")]
     pub weld: Option<f64>,
+    /// Number of random irregularity samples (seeds seed, seed+1, …): the worst governs
+    /// (envelope, check), and check reports the median too.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub seeds: u64,
 }
 
 impl IrregularityArgs {
+    /// The samples for `--seeds K` (empty for smooth rail).
+    pub fn profiles(&self, model: &Model) -> Result<Vec<std::sync::Arc<slabsettle::model::RailProfile>>> {
+        if self.seeds == 0 || self.seeds > 100 {
+            return Err(ParamError::new("--seeds", format!("must be 1..100, got {}", self.seeds)).into());
+        }
+        let k = if self.irregularity.is_some() { self.seeds } else { 1 };
+        let mut v = Vec::new();
+        for i in 0..k {
+            let one = IrregularityArgs { seed: self.seed + i, ..self.clone() };
+            if let Some(p) = one.profile(model)? {
+                v.push(p);
+            }
+        }
+        Ok(v)
+    }
+
+    /// A description for outputs and the journal's configuration hash.
+    pub fn describe(&self) -> String {
+        format!(
+            "irregularity {:?} seed {} seeds {} band {:?}; dipped joint {:?} ({} rad, {} m); weld {:?}",
+            self.irregularity,
+            self.seed,
+            self.seeds,
+            self.band,
+            self.dipped_joint,
+            self.joint_angle,
+            self.joint_half_length,
+            self.weld
+        )
+    }
+
     /// The rail profile for a model, faded in over the 10 m ahead of the leading wheel's start.
     pub fn profile(&self, model: &Model) -> Result<Option<std::sync::Arc<slabsettle::model::RailProfile>>> {
         use slabsettle::model::{RailProfile, Spectrum};

@@ -33,6 +33,11 @@ pub struct EnvelopeConfig {
     pub tol_mm: f64,
     /// Sample this many amplitudes per point to check that pass/fail is monotone (0 = off).
     pub check_monotone: usize,
+    /// Rail irregularity samples: an amplitude passes only if it passes on every sample (the
+    /// worst sample governs). Empty: smooth rail. Not serialised (the caller records how the
+    /// samples were made).
+    #[serde(skip)]
+    pub rail_profiles: Vec<std::sync::Arc<crate::model::RailProfile>>,
 }
 
 impl Default for EnvelopeConfig {
@@ -45,6 +50,7 @@ impl Default for EnvelopeConfig {
             amp_max_mm: 60.0,
             tol_mm: 0.25,
             check_monotone: 0,
+            rail_profiles: Vec::new(),
         }
     }
 }
@@ -242,13 +248,15 @@ fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {
     Scenario::new(kmh_to_m_s(speed_km_h), settlement)
 }
 
-/// Simulate one amplitude and judge it, stopping the run at the first exceeded limit.
+/// Simulate one amplitude (on every rail irregularity sample) and judge it, stopping a run at
+/// the first exceeded limit; the metrics are those of the worst sample.
 pub fn trial(
     model: &Model,
     standard: &Standard,
     speed_km_h: f64,
     settlement: Settlement,
     amplitude_mm: f64,
+    profiles: &[std::sync::Arc<crate::model::RailProfile>],
 ) -> Result<Trial, SimError> {
     // Geometric (chord) criteria need no simulation.
     if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
@@ -257,23 +265,39 @@ pub fn trial(
     if standard.criteria.is_empty() {
         return Ok(Trial { amplitude_mm, pass: true, failed: None, metrics: None });
     }
-    let sc = scenario(speed_km_h, settlement);
-    let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
-    let r = simulate(model, &sc, &mut watch)?;
-    if let Some(i) = watch.exceeded {
-        return Ok(Trial { amplitude_mm, pass: false, failed: Some(standard.criteria[i].id.clone()), metrics: None });
+    let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
+        if profiles.is_empty() { vec![None] } else { profiles.iter().map(Some).collect() };
+    let mut worst_sample: Option<(f64, Metrics)> = None;
+    let mut failed: Option<(f64, String)> = None;
+    for prof in samples {
+        let mut sc = scenario(speed_km_h, settlement.clone());
+        sc.rail_profile = prof.cloned();
+        let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
+        let r = simulate(model, &sc, &mut watch)?;
+        if let Some(i) = watch.exceeded {
+            return Ok(Trial {
+                amplitude_mm,
+                pass: false,
+                failed: Some(standard.criteria[i].id.clone()),
+                metrics: None,
+            });
+        }
+        let verdicts = evaluate(standard, &r, speed_km_h);
+        let min_margin = verdicts.iter().map(|v| v.margin.unwrap_or(f64::NEG_INFINITY)).fold(f64::INFINITY, f64::min);
+        if let Some(v) = verdicts
+            .iter()
+            .filter(|v| !v.pass)
+            .min_by(|a, b| a.margin.unwrap_or(f64::NEG_INFINITY).total_cmp(&b.margin.unwrap_or(f64::NEG_INFINITY)))
+        {
+            if failed.as_ref().is_none_or(|f| min_margin < f.0) {
+                failed = Some((min_margin, v.id.clone()));
+            }
+        }
+        if worst_sample.as_ref().is_none_or(|w| min_margin < w.0) {
+            worst_sample = Some((min_margin, Metrics::of(&r)));
+        }
     }
-    let verdicts = evaluate(standard, &r, speed_km_h);
-    let worst = verdicts
-        .iter()
-        .filter(|v| !v.pass)
-        .min_by(|a, b| a.margin.unwrap_or(f64::NEG_INFINITY).total_cmp(&b.margin.unwrap_or(f64::NEG_INFINITY)));
-    Ok(Trial {
-        amplitude_mm,
-        pass: worst.is_none(),
-        failed: worst.map(|v| v.id.clone()),
-        metrics: Some(Metrics::of(&r)),
-    })
+    Ok(Trial { amplitude_mm, pass: failed.is_none(), failed: failed.map(|f| f.1), metrics: worst_sample.map(|w| w.1) })
 }
 
 fn trough(model: &Model, wavelength_m: f64, position: u32, amplitude_mm: f64) -> Result<Settlement, SimError> {
@@ -295,7 +319,7 @@ pub fn search_point(
     baseline: Option<&Trial>,
 ) -> Result<PointResult, SimError> {
     let eval = |a: f64| -> Result<(bool, Trial), SimError> {
-        let t = trial(model, standard, speed, trough(model, wavelength, position, a)?, a)?;
+        let t = trial(model, standard, speed, trough(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
         Ok((t.pass, t))
     };
     let b = bisect(cfg.amp_min_mm, cfg.amp_max_mm, cfg.tol_mm, baseline.map(|t| (t.pass, t.clone())), eval)?;
@@ -363,7 +387,7 @@ pub fn run_envelope(
     let baselines: Vec<Option<Trial>> = if cfg.amp_min_mm == 0.0 && !pending.is_empty() {
         cfg.speeds_km_h
             .par_iter()
-            .map(|&s| trial(model, standard, s, Settlement::None, 0.0).map(Some))
+            .map(|&s| trial(model, standard, s, Settlement::None, 0.0, &cfg.rail_profiles).map(Some))
             .collect::<Result<_, _>>()?
     } else {
         vec![None; cfg.speeds_km_h.len()]
