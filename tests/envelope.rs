@@ -53,3 +53,39 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
     }
     assert!(converged >= 6, "most points should converge inside 0–40 mm: {points:#?}");
 }
+
+/// The envelope machinery against a closed form: with a chord-only standard (Japanese
+/// 12.5 mm per 20 m chord) A* must bracket the amplitude whose mid-chord offset reaches the
+/// limit — A for λ ≤ c, (A/2)(1 − cos πc/λ) for λ > c — and pass/fail must be monotone.
+#[test]
+fn chord_only_envelope_matches_the_closed_form() {
+    let standard = Standard::builtin("japan-slab").unwrap().unwrap();
+    let cfg = EnvelopeConfig {
+        speeds_km_h: vec![300.0],
+        wavelengths_m: vec![8.0, 20.0, 30.0],
+        positions: vec![1],
+        amp_min_mm: 0.0,
+        amp_max_mm: 40.0,
+        tol_mm: 0.1,
+        check_monotone: 5,
+        rail_profiles: vec![],
+    };
+    let points = run_envelope(&Model::default_model(), &standard, &cfg, Vec::new(), &|_| {}).unwrap();
+    for p in &points {
+        let c: f64 = 20.0;
+        let factor =
+            if p.wavelength_m <= c { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * c / p.wavelength_m).cos()) };
+        let want = 12.5 / factor;
+        assert_eq!(p.status, BisectStatus::Converged);
+        assert!(
+            p.bracket_lo_mm <= want + 1e-6 && want <= p.bracket_hi_mm + 1e-6,
+            "λ {}: [{}, {}] vs {want}",
+            p.wavelength_m,
+            p.bracket_lo_mm,
+            p.bracket_hi_mm
+        );
+        assert_eq!(p.governing, "chord-20m");
+        assert_eq!(p.monotone, Some(true));
+        assert_eq!(p.monotone_samples.len(), 5);
+    }
+}

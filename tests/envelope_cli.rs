@@ -113,6 +113,33 @@ fn envelope_is_golden_deterministic_and_resumable() {
     assert!(read(&d.join("envelope.csv")) == full, "result after kill -9 and resume differs");
 }
 
+/// A journal killed before its header was complete is started afresh by --resume.
+#[test]
+fn resume_restarts_a_journal_without_header() {
+    let d = tmp("noheader");
+    std::fs::write(d.join("journal.jsonl"), "{\"journal\":\"slabsett").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args([
+            "envelope",
+            "--standard",
+            "japan-slab",
+            "--speeds",
+            "300",
+            "--wavelengths",
+            "20",
+            "--positions",
+            "1",
+            "--resume",
+        ])
+        .args(["--out", d.to_str().unwrap()])
+        .output()
+        .unwrap();
+    ok(&o);
+    let j = std::fs::read_to_string(d.join("journal.jsonl")).unwrap();
+    assert_eq!(j.lines().count(), 2, "{j}");
+    assert!(std::fs::read_to_string(d.join("envelope.csv")).unwrap().contains("chord-20m"));
+}
+
 #[test]
 fn resume_refuses_a_journal_of_another_configuration() {
     let d = tmp("other");

@@ -8,7 +8,9 @@ use slabsettle::solver::{simulate, Model, Scenario};
 
 /// Reference: physics-reference.md §6a (computed): σ = 2.570 mm for the German
 /// low-interference vertical spectrum over 1–120 m. A 4 km random-phase sample (4 000 terms)
-/// must match within 3 % (its sampling error: the longest waves repeat only ~33 times).
+/// must match within 3 %. With fixed amplitudes the sample variance is Σa_k²/2 up to the
+/// window's cross terms, so this checks the amplitude formula sqrt(2 S ΔΩ) (a factor-2 slip
+/// would give 1.82 or 3.63 mm) and the discretisation of the band, not the phases.
 #[test]
 fn sample_standard_deviation_matches_the_spectrum() {
     let mut p = RailProfile::zeros(0.0, 4000.0, 0.25);

@@ -138,7 +138,7 @@ fn markdown(path: &Path, standards: &[Standard], profile: &Profile, r: &CheckRes
     let _ = writeln!(
         s,
         "Profile: {} points over {:.3} m, largest settlement {:.2} mm. Standards: {}. Alignments tried: {} \
-         (profile start on the model, m; position 1–8 across the settlement base section). Model: {} base sections. {} solver runs.\n",
+         (profile start on the model, m; position 1–8 across the settlement base section, about 2.15 m apart — alignments in between are not tried). Model: {} base sections. {} solver runs.\n",
         profile.chainage_m.len(),
         profile.length_m(),
         zmax * 1e3,

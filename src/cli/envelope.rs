@@ -83,8 +83,9 @@ fn fnv1a(bytes: &[u8]) -> String {
 }
 
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
-/// while writing it) and rewriting the file without it.
-fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
+/// while writing it) and rewriting the file without it. `None`: the file has no complete
+/// header line (killed while creating it) and is to be started afresh.
+fn read_journal(path: &Path, hash: &str) -> Result<Option<Vec<PointResult>>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
@@ -96,7 +97,7 @@ fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
         Some(l) => {
             serde_json::from_str(l).map_err(|e| InputError(format!("journal {}: bad header: {e}", path.display())))?
         }
-        None => return Ok(Vec::new()),
+        None => return Ok(None),
     };
     if header.config_hash != hash {
         return Err(InputError(format!(
@@ -116,7 +117,7 @@ fn read_journal(path: &Path, hash: &str) -> Result<Vec<PointResult>> {
     if complete.len() != text.len() {
         std::fs::write(path, complete).with_context(|| format!("cannot repair journal {}", path.display()))?;
     }
-    Ok(points)
+    Ok(Some(points))
 }
 
 #[derive(Serialize)]
@@ -205,8 +206,8 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         .as_bytes(),
     );
     let journal_path = out.join("journal.jsonl");
-    let done = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash)? } else { Vec::new() };
-    let journal = if a.resume && journal_path.exists() {
+    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash)? } else { None };
+    let journal = if resumed.is_some() {
         OpenOptions::new().append(true).open(&journal_path)?
     } else {
         let mut f = File::create(&journal_path).with_context(|| format!("cannot create {}", journal_path.display()))?;
@@ -215,6 +216,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         f.sync_data().ok();
         f
     };
+    let done = resumed.unwrap_or_default();
     let journal = Mutex::new(journal);
     let total = cfg.points().len();
     let pending = total - done.len().min(total);
@@ -335,23 +337,29 @@ fn cell(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
     }
 }
 
+/// Letter of a criterion: dynamic criteria first, then the chords.
 fn letter(standard: &Standard, id: &str) -> String {
     standard
         .criteria
         .iter()
-        .position(|c| c.id == id)
+        .map(|c| &c.id)
+        .chain(standard.chords.iter().map(|c| &c.id))
+        .position(|c| c == id)
         .map(|i| format!("[{}]", (b'a' + i as u8) as char))
         .unwrap_or_default()
 }
 
 fn legend(standard: &Standard) -> String {
-    standard
-        .criteria
+    let dynamic =
+        standard.criteria.iter().map(|c| format!("{} ({} ≤ {} {})", c.id, c.metric.name(), c.limit, c.unit.symbol()));
+    let chords = standard
+        .chords
         .iter()
+        .map(|c| format!("{} (mid-chord offset over {} m ≤ {} {})", c.id, c.chord_m, c.limit, c.unit.symbol()));
+    dynamic
+        .chain(chords)
         .enumerate()
-        .map(|(i, c)| {
-            format!("[{}] {} ({} ≤ {} {})", (b'a' + i as u8) as char, c.id, c.metric.name(), c.limit, c.unit.symbol())
-        })
+        .map(|(i, s)| format!("[{}] {s}", (b'a' + i as u8) as char))
         .collect::<Vec<_>>()
         .join("; ")
 }

@@ -242,6 +242,49 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
             )
             .map_err(anyhow::Error::msg)?,
         );
+        // Utilisation (value / limit) of every criterion at the design point (the position with
+        // the smallest A*) against λ, one chart per speed.
+        let p0 = model.static_wheel_load_n();
+        for &v in &e.grid.speeds_km_h {
+            let lines: Vec<(String, Vec<(f64, f64)>)> = std_pack
+                .criteria
+                .iter()
+                .map(|c| {
+                    let pts = e
+                        .grid
+                        .wavelengths_m
+                        .iter()
+                        .filter_map(|&l| {
+                            let p = e
+                                .points
+                                .iter()
+                                .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
+                                .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))?;
+                            let val = p.at_allowable.as_ref()?.si(c.metric)?;
+                            Some((l, val / c.limit_si(v, p0)))
+                        })
+                        .collect();
+                    (c.id.clone(), pts)
+                })
+                .collect();
+            let series: Vec<Series> = lines.iter().map(|(n, p)| Series { label: n.clone(), points: p }).collect();
+            charts_queue.push(
+                charts::line_chart(
+                    &format!("Metric values at A*, as a fraction of their limits — {v} km/h"),
+                    "settlement wavelength λ (m)",
+                    "value at A* / limit (-)",
+                    &series,
+                    false,
+                    false,
+                    &format!(
+                        "{} at {v} km/h; each λ at its design position (smallest A*); 1 = at the limit.",
+                        std_pack.name
+                    ),
+                    None,
+                )
+                .map_err(anyhow::Error::msg)?,
+            );
+        }
         for &v in &e.grid.speeds_km_h {
             let f = |l: f64, p: u32| {
                 e.points

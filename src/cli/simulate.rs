@@ -150,6 +150,13 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     if let Some(dt) = a.dt {
         finite("--dt", dt)?;
     }
+    if a.rail.seeds != 1 {
+        return Err(ParamError::new(
+            "--seeds",
+            "simulate runs one irregularity sample (--seed N); --seeds K is for envelope and check",
+        )
+        .into());
+    }
     let sc = Scenario {
         speed_m_s: kmh_to_m_s(speed),
         settlement,

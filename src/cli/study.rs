@@ -207,20 +207,29 @@ fn verify(model: &Model) -> Result<(String, String)> {
          Five irregularity samples (seeds 1–5) per band; median and worst.\n\n\
          | quantity | ours 1–120 m, median | ours 1–120 m, worst | ours 2–120 m, median | seed model | seed's FEM ref. [11] |\n|---|---:|---:|---:|---:|---:|"
     );
-    for (name, f, seed, fem) in rows {
+    let mut excess = Vec::new();
+    let mut band_change = Vec::new();
+    for (i, (name, f, seed, fem)) in rows.into_iter().enumerate() {
         let (med, worst) = stat(&runs, &f);
         let (med2, _) = stat(&runs2, &f);
         let _ = writeln!(md, "| {name} | {med:.3} | {worst:.3} | {med2:.3} | {seed} | {fem} |");
         let _ = writeln!(csv, "table 1,{name},{med:.4},{seed},median of 5 seeds (1-120 m)");
+        if i >= 2 {
+            excess.push(100.0 * (med / seed - 1.0));
+            band_change.push(100.0 * (med2 / med - 1.0));
+        }
     }
+    let range = |v: &[f64]| v.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let (e0, e1) = range(&excess);
+    let (b0, b1) = range(&band_change);
     let _ = writeln!(
         md,
         "\nDifferences: the seed does not say where its car body acceleration is measured, nor the wavelength band, sample or generation method of \
          its irregularity, and its vehicle and track data are not fully published. Above the bogie centres (the `china-hsr` measuring point) our \
-         acceleration is higher than the seed's value and at the car body centre lower; the seed's number lies between the two. Our wheel–rail, \
-         fastener and CA forces are 10–65 % higher; leaving out the wavelengths below 2 m lowers them only a little (third column), so the \
-         short-wave content does not explain the gap alone. The seed attributes up to 15 % to the random sample; the remaining difference is \
-         not explained here.\n"
+         acceleration is higher than the seed's value and at the car body centre lower; the seed's number lies between the two. Our medians of the wheel–rail, \
+         fastener and CA forces are {e0:+.0} % to {e1:+.0} % off the seed model's; leaving out the wavelengths below 2 m changes them by \
+         {b0:+.0} % to {b1:+.0} % (third column), so the short-wave content does not explain the gap alone. The seed attributes up to 15 % \
+         to the random sample; the remaining difference is not explained here.\n"
     );
     Ok((csv, md))
 }

@@ -386,6 +386,22 @@ pub fn heat_map(
             let (px, py) = ch.backend_coord(&(0.0, iy as f64 + 0.5));
             root.draw(&Text::new(format!("{w}"), (px - 34, py - 8), font.clone())).map_err(err)?;
         }
+        // Legend: the shade scale.
+        for (k, (label, t)) in [
+            ("A* = 0", 0.0),
+            (&*format!("A* = {:.0} mm", amp_max / 2.0), 0.5),
+            (&*format!("A* ≥ {amp_max:.0} mm"), 1.0),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let g = (70.0 + 180.0 * t) as u8;
+            let x = W as i32 - 420 + 140 * k as i32;
+            root.draw(&Rectangle::new([(x, 42), (x + 22, 58)], RGBColor(g, g, g).filled())).map_err(err)?;
+            root.draw(&Rectangle::new([(x, 42), (x + 22, 58)], BLACK.stroke_width(1))).map_err(err)?;
+            root.draw(&Text::new(label.to_string(), (x + 28, 44), ("sans-serif", 14).into_font().color(&BLACK)))
+                .map_err(err)?;
+        }
         for (iy, &w) in wavelengths.iter().enumerate() {
             for (ix, &p) in positions.iter().enumerate() {
                 if let Some((a, text)) = cell(w, p) {

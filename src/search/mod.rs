@@ -135,6 +135,24 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The value of a criterion's metric in SI units, if recorded here.
+    pub fn si(&self, metric: crate::criteria::Metric) -> Option<f64> {
+        use crate::criteria::Metric::*;
+        Some(match metric {
+            CarBodyAccelBogie => self.car_body_accel_bogie_m_s2,
+            CarBodyAccelCentre => self.car_body_accel_centre_m_s2,
+            WheelLoadReduction => self.wheel_load_reduction,
+            WheelForceMax => self.wheel_force_max_kn * 1e3,
+            FastenerCompression => self.fastener_compression_max_kn * 1e3,
+            FastenerTension => self.fastener_tension_max_kn * 1e3,
+            CaPressure => self.ca_pressure_max_mpa * 1e6,
+            BaseGap => self.base_gap_max_mm * 1e-3,
+            FastenerCompressionStatic => self.fastener_compression_max_static_kn * 1e3,
+            FastenerTensionStatic => self.fastener_tension_max_static_kn * 1e3,
+            CaPressureStatic | BaseGapStatic => return None,
+        })
+    }
+
     /// From a complete run.
     pub fn of(r: &RunResult) -> Self {
         let m = &r.maxima;

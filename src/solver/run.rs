@@ -270,6 +270,18 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
                     format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
                 ));
             }
+            if let Settlement::Cosine(c) = &sc.settlement {
+                let spacing = model.layout.sg_tributary_m.max(model.track.fastener.spacing_m);
+                if c.wavelength_m < 2.0 * spacing {
+                    return Err(ParamError::new(
+                        "wavelength",
+                        format!(
+                            "a {} m trough is shorter than twice the support spacing ({spacing:.3} m): the discrete springs cannot resolve it",
+                            c.wavelength_m
+                        ),
+                    ));
+                }
+            }
             if a < start + front {
                 return Err(ParamError::new(
                     "settlement",
