@@ -14,6 +14,8 @@ use slabsettle::model::{CosineTrough, RailProfile, Settlement, Spectrum};
 use slabsettle::output::kmh_to_m_s;
 use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, StepView};
 
+use slabsettle::report::charts::{self, Series};
+
 use super::io::write_atomic;
 use super::ModelArgs;
 
@@ -67,14 +69,19 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let model = a.files.model()?;
     model.stability(true);
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
-    let (csv, md) = match a.name.as_str() {
+    let (csv, md, charts) = match a.name.as_str() {
         "verify" => verify(&model)?,
         "amplitude" => amplitude(&model)?,
         "wavelength" => wavelength(&model)?,
         _ => position(&model)?,
     };
+    for (i, svg) in charts.iter().enumerate() {
+        write_atomic(&out.join(format!("chart-{:02}.svg", i + 1)), svg.as_bytes())?;
+    }
     let cmd = format!("cargo run --release -- study {}", a.name);
-    let md = format!("{md}\n---\nRegenerate with `{cmd}` (writes `{}`).\n", out.display());
+    let files: Vec<String> = (1..=charts.len()).map(|i| format!("`chart-{i:02}.svg`")).collect();
+    let md =
+        format!("{md}\nCharts: {}.\n\n---\nRegenerate with `{cmd}` (writes `{}`).\n", files.join(", "), out.display());
     write_atomic(&out.join("study.csv"), csv.as_bytes())?;
     write_atomic(&out.join("study.md"), md.as_bytes())?;
     print!("{md}");
@@ -90,7 +97,7 @@ fn header(title: &str, model: &Model) -> String {
     )
 }
 
-fn verify(model: &Model) -> Result<(String, String)> {
+fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut md = header("verification cases (seed §2.2)", model);
     let mut csv = String::from("case,quantity,ours,seed,unit\n");
     // (1) Dipped joint at 100 km/h, with and without self-weight.
@@ -169,6 +176,35 @@ fn verify(model: &Model) -> Result<(String, String)> {
         "The extreme fastener forces sit on the first or last fastener of a slab (0.28 m from its end): the force jumps at the slab joints as in the seed's Fig. 3b. \
          The rail follows the 45 mm trough to within the stiff base's bridging.\n"
     );
+    let forces: Vec<(f64, f64)> =
+        st.fastener_x_m.iter().zip(&st.fastener_force_n).map(|(x, f)| (*x, f / 1e3)).collect();
+    let rail: Vec<(f64, f64)> = st.fastener_x_m.iter().zip(&st.rail_disp_m).map(|(x, z)| (*x, z * 1e3)).collect();
+    let x0 = model.layout.trough_start_for_position(1)?;
+    let win = Some((x0 - 10.0, x0 + 40.0));
+    let charts_out = vec![
+        charts::line_chart(
+            "Static rail displacement, 30 m / 45 mm settlement (seed Fig. 3a)",
+            "position along the track (m)",
+            "rail displacement (mm, positive downward, drawn down)",
+            &[Series { label: "rail (ours)".into(), points: &rail }],
+            true,
+            false,
+            "track at rest without the train; trough from position 1",
+            win,
+        )
+        .map_err(anyhow::Error::msg)?,
+        charts::line_chart(
+            "Static fastener forces, 30 m / 45 mm settlement (seed Fig. 3b)",
+            "fastener position along the track (m)",
+            "fastener force (kN, + compression, − tension)",
+            &[Series { label: "fastener force (ours)".into(), points: &forces }],
+            false,
+            true,
+            "track at rest without the train; the force jumps at the slab joints",
+            win,
+        )
+        .map_err(anyhow::Error::msg)?,
+    ];
     let _ = writeln!(csv, "static 30m/45mm,max rail displacement,{:.3},,mm", zr * 1e3);
     let _ = writeln!(csv, "static 30m/45mm,max fastener compression,{:.3},,kN", fmax / 1e3);
     let _ = writeln!(csv, "static 30m/45mm,max fastener tension,{:.3},,kN", -fmin / 1e3);
@@ -231,10 +267,10 @@ fn verify(model: &Model) -> Result<(String, String)> {
          {b0:+.0} % to {b1:+.0} % (third column), so the short-wave content does not explain the gap alone. The seed attributes up to 15 % \
          to the random sample; the remaining difference is not explained here.\n"
     );
-    Ok((csv, md))
+    Ok((csv, md, charts_out))
 }
 
-fn amplitude(model: &Model) -> Result<(String, String)> {
+fn amplitude(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut md = header("amplitude of the settlement (seed §3.1, Fig. 4–7)", model);
     let cases: Vec<(f64, f64)> =
         [100.0, 200.0, 300.0].iter().flat_map(|&v| [10.0, 20.0, 30.0, 40.0].map(|a| (v, a))).collect();
@@ -273,6 +309,32 @@ fn amplitude(model: &Model) -> Result<(String, String)> {
             v.join(", ")
         }
     };
+    let lines: Vec<(String, Vec<(f64, f64)>)> = [100.0, 200.0, 300.0]
+        .iter()
+        .map(|&v| {
+            let pts = cases
+                .iter()
+                .zip(&runs)
+                .filter(|(c, _)| c.0 == v)
+                .map(|(c, r)| (c.1, r.maxima.car_accel_bogie_m_s2))
+                .collect();
+            (format!("{v} km/h"), pts)
+        })
+        .collect();
+    let mut series: Vec<Series> = lines.iter().map(|(n, p)| Series { label: n.clone(), points: p }).collect();
+    let limit_line = [(10.0, 0.13 * G), (40.0, 0.13 * G)];
+    series.push(Series { label: "0.13 g".into(), points: &limit_line });
+    let chart = charts::line_chart(
+        "Max car body acceleration above the bogies vs settlement amplitude (seed Fig. 5)",
+        "settlement amplitude A (mm)",
+        "max |acceleration| (m/s²)",
+        &series,
+        false,
+        false,
+        "λ = 20 m, trough at position 1, smooth rail",
+        None,
+    )
+    .map_err(anyhow::Error::msg)?;
     let acc_over = list(&|r| r.maxima.car_accel_bogie_m_s2 > 0.13 * G);
     let pd_over = list(&|r| r.maxima.wheel_load_reduction(r.static_wheel_load_n) > 0.6);
     let p_over = list(&|r| r.maxima.wheel_force_max_n > 250e3);
@@ -285,10 +347,10 @@ fn amplitude(model: &Model) -> Result<(String, String)> {
          behaves like a point between the two. PD above 0.6: {pd_over} — unlike the seed, our 40 mm troughs unload a wheel beyond the limit. \
          Wheel force above 250 kN: {p_over}.\n"
     );
-    Ok((csv, md))
+    Ok((csv, md, vec![chart]))
 }
 
-fn wavelength(model: &Model) -> Result<(String, String)> {
+fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut md = header("wavelength of the settlement (seed §3.2, Fig. 8–10)", model);
     let ls = [5.0, 6.0, 7.0, 8.0, 10.0, 15.0, 20.0, 30.0];
     let cases: Vec<(f64, f64)> = [200.0, 300.0].iter().flat_map(|&v| ls.map(|l| (v, l))).collect();
@@ -312,6 +374,41 @@ fn wavelength(model: &Model) -> Result<(String, String)> {
             m.wheel_force_max_n / 1e3
         );
         let _ = writeln!(csv, "{v},{l},{},{pd},{},{gap}", m.car_accel_bogie_m_s2, m.wheel_force_max_n / 1e3);
+    }
+    let mut charts_out = Vec::new();
+    type Getter = fn(&RunResult) -> f64;
+    let figs: [(&str, &str, Getter); 2] = [
+        ("Max car body acceleration above the bogies vs wavelength (seed Fig. 8)", "max |acceleration| (m/s²)", |r| {
+            r.maxima.car_accel_bogie_m_s2
+        }),
+        ("Wheel load reduction rate vs wavelength (seed Fig. 9)", "PD (-)", |r| {
+            r.maxima.wheel_load_reduction(r.static_wheel_load_n)
+        }),
+    ];
+    for (title, ylab, f) in figs {
+        let lines: Vec<(String, Vec<(f64, f64)>)> = [200.0, 300.0]
+            .iter()
+            .map(|&v| {
+                (
+                    format!("{v} km/h"),
+                    cases.iter().zip(&runs).filter(|(c, _)| c.0 == v).map(|(c, r)| (c.1, f(r))).collect(),
+                )
+            })
+            .collect();
+        let series: Vec<Series> = lines.iter().map(|(n, p)| Series { label: n.clone(), points: p }).collect();
+        charts_out.push(
+            charts::line_chart(
+                title,
+                "settlement wavelength λ (m)",
+                ylab,
+                &series,
+                false,
+                false,
+                "A = 20 mm, trough at position 1, smooth rail",
+                None,
+            )
+            .map_err(anyhow::Error::msg)?,
+        );
     }
     let peak = |v: f64, f: &dyn Fn(&RunResult) -> f64| {
         cases
@@ -351,10 +448,10 @@ fn wavelength(model: &Model) -> Result<(String, String)> {
         peak(200.0, &|r| r.maxima.wheel_force_max_n),
         peak(300.0, &|r| r.maxima.wheel_force_max_n),
     );
-    Ok((csv, md))
+    Ok((csv, md, charts_out))
 }
 
-fn position(model: &Model) -> Result<(String, String)> {
+fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut md = header("position of the settlement relative to the joints (seed §3.3, Fig. 12–14, Table 2)", model);
     let seed_t2 = [
         (24.75, 12.58, 47.94, 16.58),
@@ -396,6 +493,28 @@ fn position(model: &Model) -> Result<(String, String)> {
         );
         let _ = writeln!(csv, "{},{c0},{t0},{c1},{t1},{pd},{},{},{},{}", i + 1, s.0, s.1, s.2, s.3);
     }
+    let ours_c: Vec<(f64, f64)> =
+        runs.iter().enumerate().map(|(i, r)| ((i + 1) as f64, r.maxima.fastener_compression_max_n / 1e3)).collect();
+    let ours_t: Vec<(f64, f64)> =
+        runs.iter().enumerate().map(|(i, r)| ((i + 1) as f64, r.maxima.fastener_tension_max_n / 1e3)).collect();
+    let seed_c: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.2)).collect();
+    let seed_t: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.3)).collect();
+    let chart = charts::line_chart(
+        "Max fastener forces during the passage vs trough position (seed Table 2)",
+        "trough position across the base section (1 = section start, 8 = its end)",
+        "fastener force (kN)",
+        &[
+            Series { label: "compression, ours".into(), points: &ours_c },
+            Series { label: "compression, seed".into(), points: &seed_c },
+            Series { label: "tension, ours".into(), points: &ours_t },
+            Series { label: "tension, seed".into(), points: &seed_t },
+        ],
+        false,
+        false,
+        "300 km/h, λ = 20 m, A = 20 mm, smooth rail",
+        None,
+    )
+    .map_err(anyhow::Error::msg)?;
     let arg = |f: &dyn Fn(&RunResult) -> f64| {
         runs.iter().enumerate().max_by(|a, b| f(a.1).total_cmp(&f(b.1))).map_or(0, |(i, _)| i + 1)
     };
@@ -415,5 +534,5 @@ fn position(model: &Model) -> Result<(String, String)> {
         arg(&|r| r.static_track.as_ref().map_or(0.0, |s| s.maxima.fastener_tension_max_n)),
         arg(&|r| r.maxima.fastener_tension_max_n),
     );
-    Ok((csv, md))
+    Ok((csv, md, vec![chart]))
 }
