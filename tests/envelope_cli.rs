@@ -181,3 +181,42 @@ fn standard_with_unknown_metric_is_rejected() {
             && String::from_utf8_lossy(&o.stdout).contains("en14363")
     );
 }
+
+/// With rail irregularity samples the envelope stays deterministic across thread counts, and
+/// the journal of one irregularity configuration is not resumed under another.
+#[test]
+fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
+    let args = [
+        "envelope",
+        "--speeds",
+        "300",
+        "--wavelengths",
+        "20",
+        "--positions",
+        "1,8",
+        "--amp-max",
+        "30",
+        "--tol",
+        "3",
+        "--irregularity",
+        "china-ballastless",
+        "--seeds",
+        "2",
+    ];
+    let run = |d: &Path, threads: &str, extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .args(args)
+            .args(["--out", d.to_str().unwrap()])
+            .args(extra)
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap()
+    };
+    let (a, b) = (tmp("irr-a"), tmp("irr-b"));
+    ok(&run(&a, "2", &[]));
+    ok(&run(&b, "1", &[]));
+    assert!(read(&a.join("envelope.csv")) == read(&b.join("envelope.csv")), "1 vs 2 threads differ with irregularity");
+    let o = run(&a, "2", &["--resume", "--seed", "5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
+}
