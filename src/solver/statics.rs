@@ -29,11 +29,8 @@ pub struct StaticSolution {
 /// How springs enter the tangent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum ActiveSet {
-    /// Springs in compression now (Δ > 0); `boundary` also counts Δ = 0 as active.
-    Current {
-        /// Count springs exactly at zero extension as active.
-        boundary: bool,
-    },
+    /// Springs in compression now, or within [`KINK_M`] of their kink (so Δ = 0 counts too).
+    Current,
     /// Every support spring active and the Hertz springs linearised at the static wheel load
     /// (the stiffest state: used for the stability limit).
     All,
@@ -189,7 +186,7 @@ pub(crate) fn spring_stiffness(sys: &System, active: ActiveSet) -> SpringStiffne
     let m = sys.model;
     let is_active = |e: f64| match active {
         ActiveSet::All => true,
-        ActiveSet::Current { boundary } => e > 0.0 || (boundary && e == 0.0) || e > -KINK_M,
+        ActiveSet::Current => e > -KINK_M,
     };
     let ca = (0..sys.f_ca.len())
         .map(|c| if !sys.ca_one_sided || is_active(sys.zs_ca[c] - sys.zb_ca[c]) { m.kca } else { INACTIVE * m.kca })
@@ -213,7 +210,7 @@ pub(crate) fn spring_stiffness(sys: &System, active: ActiveSet) -> SpringStiffne
         for j in 0..4 {
             hertz[j] = match active {
                 ActiveSet::All => k0,
-                ActiveSet::Current { .. } => {
+                ActiveSet::Current => {
                     let kt = m.hertz.stiffness_n_per_m(sys.delta[j]);
                     if sys.delta[j] < 0.1 * m.hertz.compression_m(p0) {
                         kt.max(k0)
@@ -586,7 +583,7 @@ pub fn solve_static_with(sys: &mut System, t: f64, x0: Vec<f64>, low_rank: bool)
         if res <= tol {
             return Ok(StaticSolution { x, residual_n: res, iterations: it });
         }
-        let active = ActiveSet::Current { boundary: it == 0 };
+        let active = ActiveSet::Current;
         let low_rank = basis.and_then(|b| b.step(sys, active, &f));
         let dx = if let Some(dx) = low_rank {
             dx
