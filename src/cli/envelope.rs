@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use slabsettle::criteria::Standard;
 use slabsettle::search::bisect::BisectStatus;
-use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
+use slabsettle::search::{cell_text, model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 use slabsettle::solver::Model;
 
 use super::io::{csv_bytes, write_atomic, InputError};
@@ -326,29 +326,6 @@ fn write_outputs(
     Ok(())
 }
 
-/// Cell text: A* with the governing criterion's letter, or the out-of-bracket statement.
-fn cell(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
-    let mark = letter(standard, &p.governing);
-    let flag = if p.monotone == Some(false) { " (non-monotone)" } else { "" };
-    match p.status {
-        BisectStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
-        BisectStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
-        BisectStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
-    }
-}
-
-/// Letter of a criterion: dynamic criteria first, then the chords.
-fn letter(standard: &Standard, id: &str) -> String {
-    standard
-        .criteria
-        .iter()
-        .map(|c| &c.id)
-        .chain(standard.chords.iter().map(|c| &c.id))
-        .position(|c| c == id)
-        .map(|i| format!("[{}]", (b'a' + i as u8) as char))
-        .unwrap_or_default()
-}
-
 fn legend(standard: &Standard) -> String {
     let dynamic =
         standard.criteria.iter().map(|c| format!("{} ({} ≤ {} {})", c.id, c.metric.name(), c.limit, c.unit.symbol()));
@@ -399,7 +376,7 @@ fn minimum_cell(
     match pts
         .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
     {
-        Some(p) => (cell(standard, cfg, p), p.position),
+        Some(p) => (cell_text(standard, cfg, p), p.position),
         None => ("-".into(), 0),
     }
 }
@@ -452,7 +429,7 @@ fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usi
                 let c = points
                     .iter()
                     .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map_or("-".to_string(), |q| cell(standard, cfg, q));
+                    .map_or("-".to_string(), |q| cell_text(standard, cfg, q));
                 let _ = write!(s, " {c} |");
             }
             let (c, pos) = minimum_cell(standard, cfg, points, v, l);

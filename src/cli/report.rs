@@ -11,8 +11,7 @@ use slabsettle::check::CheckResult;
 use slabsettle::criteria::Standard;
 use slabsettle::report::charts::{self, Series};
 use slabsettle::report::{document_svg, pdf, Page};
-use slabsettle::search::bisect::BisectStatus;
-use slabsettle::search::{EnvelopeConfig, PointResult};
+use slabsettle::search::{cell_text, EnvelopeConfig, PointResult};
 use slabsettle::solver::Model;
 
 use super::io::{write_atomic, InputError};
@@ -176,7 +175,6 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
             ),
         );
     }
-    let letter = |id: &str| std_pack.criteria.iter().position(|c| c.id == id);
     let mut charts_queue: Vec<String> = Vec::new();
     if let Some(e) = &env {
         page.y += 10.0;
@@ -192,7 +190,7 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
                     .iter()
                     .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
                     .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm));
-                r.push(p.map_or("-".into(), |p| cell(p, &e.grid, &letter)));
+                r.push(p.map_or("-".into(), |p| cell_text(&std_pack, &e.grid, p)));
             }
             rows.push(r);
         }
@@ -224,7 +222,13 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
                             .iter()
                             .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
                             .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))
-                            .map(|p| (l, p.allowable_amplitude_mm, letter(&p.governing).unwrap_or(crit_names.len())))
+                            .map(|p| {
+                                (
+                                    l,
+                                    p.allowable_amplitude_mm,
+                                    std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len()),
+                                )
+                            })
                     })
                     .collect();
                 (format!("{v} km/h"), pts)
@@ -290,7 +294,7 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
                 e.points
                     .iter()
                     .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map(|q| (q.allowable_amplitude_mm, cell(q, &e.grid, &letter)))
+                    .map(|q| (q.allowable_amplitude_mm, cell_text(&std_pack, &e.grid, q)))
             };
             charts_queue.push(
                 charts::heat_map(
@@ -587,13 +591,4 @@ fn flush_if_needed(page: Page, pages: &mut Vec<Page>, title: &str, need: f64) ->
 
 fn verdict(pass: bool) -> String {
     if pass { "PASS" } else { "FAIL" }.to_string()
-}
-
-fn cell(p: &PointResult, g: &EnvelopeConfig, letter: &dyn Fn(&str) -> Option<usize>) -> String {
-    let l = letter(&p.governing).map(|i| format!(" [{}]", (b'a' + i as u8) as char)).unwrap_or_default();
-    match p.status {
-        BisectStatus::Converged => format!("{:.2}{l}", p.allowable_amplitude_mm),
-        BisectStatus::FailsAtMin => format!("fails{l}"),
-        BisectStatus::PassesAtMax => format!("≥ {}", g.amp_max_mm),
-    }
 }

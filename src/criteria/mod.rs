@@ -532,6 +532,16 @@ impl Standard {
         Ok(())
     }
 
+    /// Index of a criterion by id: the dynamic criteria first, then the chords.
+    pub fn criterion_index(&self, id: &str) -> Option<usize> {
+        self.criteria.iter().map(|c| &c.id).chain(self.chords.iter().map(|c| &c.id)).position(|c| c == id)
+    }
+
+    /// Letter tag of a criterion in tables, `[a]`, `[b]`, … (empty for an unknown id).
+    pub fn letter(&self, id: &str) -> String {
+        self.criterion_index(id).map(|i| format!("[{}]", (b'a' + i as u8) as char)).unwrap_or_default()
+    }
+
     /// A built-in pack by name, or a file path.
     pub fn builtin(name: &str) -> Option<Result<Self, ParamError>> {
         BUILTIN.iter().find(|(n, _)| *n == name).map(|(n, t)| Self::from_toml(t, &format!("{n} (built in)")))

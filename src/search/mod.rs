@@ -224,6 +224,18 @@ pub struct PointResult {
     pub monotone: Option<bool>,
 }
 
+/// Table cell of a grid point: A* with the governing criterion's letter, or the
+/// out-of-bracket statement.
+pub fn cell_text(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
+    let mark = standard.letter(&p.governing);
+    let flag = if p.monotone == Some(false) { " (non-monotone)" } else { "" };
+    match p.status {
+        BisectStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
+        BisectStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
+        BisectStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
+    }
+}
+
 /// The model extended, if needed, so that every trough of the grid fits with the run-out
 /// behind it; returns the model and how many base sections were added.
 pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usize), ParamError> {
