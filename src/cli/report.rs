@@ -9,6 +9,7 @@ use serde::Deserialize;
 
 use slabsettle::check::CheckResult;
 use slabsettle::criteria::Standard;
+use slabsettle::model::CosineTrough;
 use slabsettle::report::charts::{self, Series};
 use slabsettle::report::{document_svg, pdf, Page};
 use slabsettle::search::{cell_text, EnvelopeConfig, PointResult};
@@ -331,11 +332,12 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
             summary["wavelength_m"].as_f64().unwrap_or(1.0),
             summary["amplitude_mm"].as_f64().unwrap_or(0.0),
         );
+        // Depth in mm: the shape is linear in the amplitude, so pass it in mm.
+        let trough = CosineTrough { start_m: x0t, wavelength_m: lt, amplitude_m: at };
         let sett: Vec<(f64, f64)> = (0..=2000)
             .map(|i| {
                 let x = i as f64 * model.layout.rail_length_m / 2000.0;
-                let s = x - x0t;
-                (x, if s > 0.0 && s < lt { 0.5 * at * (1.0 - (std::f64::consts::TAU * s / lt).cos()) } else { 0.0 })
+                (x, trough.depth_m(x))
             })
             .collect();
         let centre: Vec<(f64, f64)> = ts.iter().map(|r| (r.car_x_m, r.car_accel_centre_m_s2)).collect();

@@ -10,8 +10,9 @@ use std::sync::Arc;
 use anyhow::Result;
 use rayon::prelude::*;
 
-use slabsettle::model::{CosineTrough, RailProfile, Settlement, Spectrum};
+use slabsettle::model::{RailProfile, Settlement, Spectrum};
 use slabsettle::output::kmh_to_m_s;
+use slabsettle::search::trough_at_position;
 use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, StepView};
 
 use slabsettle::report::charts::{self, Series};
@@ -35,11 +36,7 @@ pub struct StudyArgs {
 const G: f64 = 9.80665;
 
 fn trough(model: &Model, position: u32, wavelength: f64, amplitude_mm: f64) -> Result<Settlement> {
-    Ok(Settlement::Cosine(CosineTrough {
-        start_m: model.layout.trough_start_for_position(position)?,
-        wavelength_m: wavelength,
-        amplitude_m: amplitude_mm / 1e3,
-    }))
+    Ok(trough_at_position(model, wavelength, position, amplitude_mm)?)
 }
 
 fn run(model: &Model, speed_kmh: f64, s: Settlement) -> Result<RunResult> {

@@ -330,7 +330,14 @@ pub fn trial(
     Ok(Trial { amplitude_mm, pass: failed.is_none(), failed: failed.map(|f| f.1), metrics: worst_sample.map(|w| w.1) })
 }
 
-fn trough(model: &Model, wavelength_m: f64, position: u32, amplitude_mm: f64) -> Result<Settlement, SimError> {
+/// A cosine trough of `amplitude_mm` and `wavelength_m` starting at trough position 1..8
+/// (no settlement at zero amplitude).
+pub fn trough_at_position(
+    model: &Model,
+    wavelength_m: f64,
+    position: u32,
+    amplitude_mm: f64,
+) -> Result<Settlement, SimError> {
     if amplitude_mm == 0.0 {
         return Ok(Settlement::None);
     }
@@ -349,7 +356,8 @@ pub fn search_point(
     baseline: Option<&Trial>,
 ) -> Result<PointResult, SimError> {
     let eval = |a: f64| -> Result<(bool, Trial), SimError> {
-        let t = trial(model, standard, speed, trough(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
+        let t =
+            trial(model, standard, speed, trough_at_position(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
         Ok((t.pass, t))
     };
     let b = bisect(cfg.amp_min_mm, cfg.amp_max_mm, cfg.tol_mm, baseline.map(|t| (t.pass, t.clone())), eval)?;
