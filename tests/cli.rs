@@ -148,10 +148,19 @@ fn trough_outside_the_model_is_rejected() {
 
 #[test]
 fn time_step_above_the_stability_limit_is_refused() {
-    assert_bad_input(&["simulate", "--dt", "1e-3"], "above the stability limit 5.746e-5 s");
-    // Between the damped limit and the undamped 2/ω_max = 6.06e-5 s: refused too (a run at
-    // 5.8e-5 s diverges; 5.745e-5 s is stable).
-    assert_bad_input(&["simulate", "--dt", "5.9e-5"], "above the stability limit");
+    // The limit the library computes (damped, min over modes of Ω_crit(ξ)/ω) is the one stated.
+    let (omega_max, limit) = slabsettle::solver::Model::default_model().stability(true);
+    assert!(limit < 2.0 / omega_max, "damping lowers the limit below 2/ω_max");
+    assert_bad_input(&["simulate", "--dt", "1e-3"], &format!("above the stability limit {limit:.3e} s"));
+    // Between the damped limit and the undamped 2/ω_max: refused too.
+    let band = format!("{:e}", 0.5 * (limit + 2.0 / omega_max));
+    assert_bad_input(&["simulate", "--dt", &band], "above the stability limit");
+    // Just below it the explicit run stays stable (no divergence, exit 0).
+    let out = tmp("dt-ok");
+    let dt = format!("{:e}", 0.99 * limit);
+    let r =
+        run(&["simulate", "--amplitude", "20", "--dt", &dt, "--record-every", "50", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(0), "dt = 0.99 × limit must run: {}", stderr(&r));
 }
 
 #[test]
