@@ -12,7 +12,7 @@ use crate::criteria::{evaluate, evaluate_chords, CriterionResult, Standard};
 use crate::error::{ParamError, SimError};
 use crate::model::Settlement;
 use crate::output::kmh_to_m_s;
-use crate::solver::run::car_path;
+use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, Scenario};
 
 /// A validation failure of a profile, with the line of the input file it concerns.
@@ -195,35 +195,16 @@ pub fn model_for_profile(
     profile: &Profile,
     alignment: &Alignment,
 ) -> Result<(Model, Vec<(u32, f64)>), ParamError> {
-    let mut track = model.track.clone();
-    for _ in 0..40 {
-        let m = if track == model.track {
-            model.clone()
-        } else {
-            Model::new(model.vehicle.clone(), track.clone(), model.solver.clone())?
-        };
-        let base0 = m.layout.base_start_m[m.layout.settlement_section];
-        let starts: Vec<(u32, f64)> = match alignment {
-            Alignment::AllPositions => {
-                (1..=8).map(|p| m.layout.trough_start_for_position(p).map(|x| (p, x))).collect::<Result<_, _>>()?
-            }
-            Alignment::Offset(o) => vec![(0, base0 + o)],
-        };
-        let fits = starts.iter().all(|&(_, x)| car_path(&m, &Scenario::new(1.0, profile.placed(x))).is_ok());
-        if fits {
-            return Ok((m, starts));
+    let base0 = model.layout.base_start_m[model.layout.settlement_section];
+    let starts: Vec<(u32, f64)> = match alignment {
+        Alignment::AllPositions => {
+            (1..=8).map(|p| model.layout.trough_start_for_position(p).map(|x| (p, x))).collect::<Result<_, _>>()?
         }
-        if let Some(&(_, x)) = starts.first() {
-            let sc = Scenario::new(1.0, profile.placed(x));
-            if let Err(e) = car_path(&m, &sc) {
-                if !e.message.contains("lengthen the model") {
-                    return Err(ParamError::new("--offset", e.message));
-                }
-            }
-        }
-        track.layout.base_sections += 1;
-    }
-    Err(ParamError::new("profile", "the profile does not fit on the model even with 40 extra base sections"))
+        Alignment::Offset(o) => vec![(0, base0 + o)],
+    };
+    let scenarios: Vec<Scenario> = starts.iter().map(|&(_, x)| Scenario::new(1.0, profile.placed(x))).collect();
+    let (m, _) = extend_model_to_fit(model, &scenarios)?;
+    Ok((m, starts))
 }
 
 /// Check a profile at several speeds against several standards.

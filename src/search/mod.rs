@@ -10,9 +10,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::criteria::{evaluate, evaluate_chords, LimitWatch, Standard};
 use crate::error::{ParamError, SimError};
-use crate::model::{CosineTrough, Settlement, TrackParams};
+use crate::model::{CosineTrough, Settlement};
 use crate::output::{kmh_to_m_s, kn, mm, mpa};
-use crate::solver::run::car_path;
+use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, RunResult, Scenario};
 use bisect::{bisect, BisectStatus};
 
@@ -239,39 +239,15 @@ pub fn cell_text(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> 
 /// The model extended, if needed, so that every trough of the grid fits with the run-out
 /// behind it; returns the model and how many base sections were added.
 pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usize), ParamError> {
-    let mut track: TrackParams = model.track.clone();
-    let mut added = 0;
-    loop {
-        let m = if added == 0 {
-            model.clone()
-        } else {
-            Model::new(model.vehicle.clone(), track.clone(), model.solver.clone())?
-        };
-        let mut fits = true;
-        for &l in &cfg.wavelengths_m {
-            for &p in &cfg.positions {
-                let x0 = m.layout.trough_start_for_position(p)?;
-                let sc = Scenario::new(
-                    1.0,
-                    Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: l, amplitude_m: 0.01 }),
-                );
-                if car_path(&m, &sc).is_err() {
-                    fits = false;
-                }
-            }
+    let mut scenarios = Vec::new();
+    for &l in &cfg.wavelengths_m {
+        for &p in &cfg.positions {
+            let x0 = model.layout.trough_start_for_position(p)?;
+            let trough = CosineTrough { start_m: x0, wavelength_m: l, amplitude_m: 0.01 };
+            scenarios.push(Scenario::new(1.0, Settlement::Cosine(trough)));
         }
-        if fits {
-            return Ok((m, added));
-        }
-        if added >= 20 {
-            return Err(ParamError::new(
-                "--wavelengths",
-                "the longest trough does not fit even with 20 extra base sections",
-            ));
-        }
-        added += 1;
-        track.layout.base_sections += 1;
     }
+    extend_model_to_fit(model, &scenarios)
 }
 
 fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {

@@ -255,19 +255,19 @@ fn config_for(sc: &Scenario, vehicle: bool) -> Config {
     Config { flexible_track: !sc.rigid_track, vehicle, self_weight: sc.self_weight }
 }
 
-/// Planned car-body path (start, end) in m, validated against the model extent.
-pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> {
+/// Planned car-body path (start, end) and the rail length the run needs (m): everything is
+/// checked except whether the model is long enough (see [`car_path`]).
+pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamError> {
     let s = &model.solver;
     let offs = model.vehicle.wheel_offsets_m();
     let (front, rear) = (offs[0], offs[3]);
-    let l = model.layout.rail_length_m;
     let start = s.car_start_m;
     let end = match sc.settlement.extent_m() {
         Some((a, b)) => {
-            if a < 0.0 || b > l {
+            if a < 0.0 {
                 return Err(ParamError::new(
                     "settlement",
-                    format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
+                    format!("the trough [{a:.3}, {b:.3}] m starts before the rail (x = 0)"),
                 ));
             }
             if let Settlement::Cosine(c) = &sc.settlement {
@@ -312,8 +312,21 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
             format!("the run would end (car centre {end:.3} m) before it starts ({start:.3} m)"),
         ));
     }
-    if end + front > l - s.rail_end_clearance_m {
-        let need = end + front + s.rail_end_clearance_m;
+    Ok((start, end, end + front + s.rail_end_clearance_m))
+}
+
+/// Planned car-body path (start, end) in m, validated against the model extent.
+pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> {
+    let (start, end, need) = plan_path(model, sc)?;
+    let l = model.layout.rail_length_m;
+    if let Some((a, b)) = sc.settlement.extent_m().filter(|e| e.1 > l) {
+        return Err(ParamError::new(
+            "settlement",
+            format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
+        ));
+    }
+    if need > l {
+        let s = &model.solver;
         return Err(ParamError::new(
             "settlement",
             format!(
@@ -321,13 +334,32 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
                  wheel at {:.3} m, beyond the modelled rail ({l:.3} m less {} m clearance); move the trough or \
                  lengthen the model (track.layout.base_sections; about {:.1} m of rail is needed)",
                 s.run_out_m,
-                end + front,
+                need - s.rail_end_clearance_m,
                 s.rail_end_clearance_m,
                 need
             ),
         ));
     }
     Ok((start, end))
+}
+
+/// The model lengthened by whole base sections at its end (the settlement positions stay
+/// where they are) just enough for every scenario's run; returns it with the number of
+/// sections added. Errors other than the length (a trough behind the train, …) are returned.
+pub fn extend_model_to_fit(model: &Model, scenarios: &[Scenario]) -> Result<(Model, usize), ParamError> {
+    let mut need = 0.0f64;
+    for sc in scenarios {
+        need = need.max(plan_path(model, sc)?.2);
+    }
+    let l = model.layout.rail_length_m;
+    if need <= l {
+        return Ok((model.clone(), 0));
+    }
+    let section = l / model.layout.n_bases as f64;
+    let added = ((need - l) / section).ceil() as usize;
+    let mut track = model.track.clone();
+    track.layout.base_sections += added;
+    Ok((Model::new(model.vehicle.clone(), track, model.solver.clone())?, added))
 }
 
 impl Model {
