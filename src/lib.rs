@@ -7,7 +7,7 @@
 //! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
 //! * [`criteria`]: design standards as data and their evaluation;
-//! * [`search`]: bisection and the allowable-settlement envelope;
+//! * [`search`]: the first-exceedance search and the allowable-settlement envelope;
 //! * [`check`]: a measured settlement profile against standards;
 //! * [`report`]: charts (SVG), A4 report pages and the PDF;
 //! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).

@@ -7,7 +7,7 @@ use std::process::{Command, Output};
 use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
 use slabsettle::criteria::Standard;
 use slabsettle::model::{CosineTrough, Settlement};
-use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::march::SearchStatus;
 use slabsettle::search::{run_envelope, EnvelopeConfig};
 use slabsettle::solver::Model;
 
@@ -46,9 +46,10 @@ fn check_agrees_with_the_envelope() {
         tol_mm: 0.5,
         check_monotone: 0,
         rail_profiles: vec![],
+        ..EnvelopeConfig::default()
     };
     let p = run_envelope(&model, &standard, &cfg, vec![], &|_| {}).unwrap().remove(0);
-    assert_eq!(p.status, BisectStatus::Converged);
+    assert_eq!(p.status, SearchStatus::Converged);
     let offset = p.trough_start_m - model.layout.base_start_m[model.layout.settlement_section];
     for (amp, expect_pass) in
         [(p.allowable_amplitude_mm - cfg.tol_mm, true), (p.allowable_amplitude_mm + cfg.tol_mm, false)]

@@ -1,10 +1,9 @@
-//! The envelope's answers re-checked by direct simulation (issue "Design standards as data,
-//! and the allowable-settlement envelope", acceptance 1): at A* every criterion passes, at
-//! A* + tolerance the governing one fails.
+//! The envelope's answers re-checked by direct simulation: at A* every criterion passes, at the
+//! first failure (within the tolerance above A*) the governing one fails.
 
 use slabsettle::criteria::{evaluate, Standard};
 use slabsettle::model::{CosineTrough, Settlement};
-use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::march::SearchStatus;
 use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig};
 use slabsettle::solver::{simulate, Model, Scenario};
 
@@ -20,6 +19,7 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         tol_mm: 0.5,
         check_monotone: 0,
         rail_profiles: vec![],
+        ..EnvelopeConfig::default()
     };
     let (model, added) = model_for_grid(&Model::default_model(), &cfg).unwrap();
     assert_eq!(added, 0);
@@ -36,16 +36,17 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
             let r = simulate(&model, &sc, &mut ()).unwrap();
             evaluate(&standard, &r, p.speed_km_h)
         };
-        if p.status != BisectStatus::Converged {
+        if p.status != SearchStatus::Converged {
             continue;
         }
         converged += 1;
         assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm);
         let at = judge(p.allowable_amplitude_mm);
         assert!(at.iter().all(|c| c.pass), "{p:?}: at A* {at:?}");
-        let above = judge(p.allowable_amplitude_mm + cfg.tol_mm);
+        // The first failure found lies within tol above A*, and the governing criterion fails there.
+        let above = judge(p.bracket_hi_mm);
         let gov = above.iter().find(|c| c.id == p.governing).expect("governing criterion");
-        assert!(!gov.pass, "{p:?}: at A* + tol the governing criterion passes: {gov:?}");
+        assert!(!gov.pass, "{p:?}: at the first failure the governing criterion passes: {gov:?}");
         // The metrics recorded at A* are those of the run at A*.
         let m = p.at_allowable.unwrap();
         let acc = at.iter().find(|c| c.metric == "car_body_accel_bogie").unwrap().value.unwrap() * 9.80665;
@@ -69,6 +70,7 @@ fn chord_only_envelope_matches_the_closed_form() {
         tol_mm: 0.1,
         check_monotone: 5,
         rail_profiles: vec![],
+        ..EnvelopeConfig::default()
     };
     let points = run_envelope(&Model::default_model(), &standard, &cfg, Vec::new(), &|_| {}).unwrap();
     for p in &points {
@@ -76,7 +78,7 @@ fn chord_only_envelope_matches_the_closed_form() {
         let factor =
             if p.wavelength_m <= c { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * c / p.wavelength_m).cos()) };
         let want = 12.5 / factor;
-        assert_eq!(p.status, BisectStatus::Converged);
+        assert_eq!(p.status, SearchStatus::Converged);
         assert!(
             p.bracket_lo_mm <= want + 1e-6 && want <= p.bracket_hi_mm + 1e-6,
             "λ {}: [{}, {}] vs {want}",

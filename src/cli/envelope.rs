@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
 use slabsettle::criteria::Standard;
-use slabsettle::search::bisect::BisectStatus;
+use slabsettle::search::march::SearchStatus;
 use slabsettle::search::{cell_text, model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 use slabsettle::solver::Model;
 
@@ -43,10 +43,16 @@ pub struct EnvelopeArgs {
     /// Largest amplitude of the search bracket (mm).
     #[arg(long, default_value_t = 60.0, value_name = "MM")]
     pub amp_max: f64,
-    /// Bisection tolerance on the amplitude (mm).
+    /// Width of the final bracket around A* (mm): A* passes, A* + tol fails.
     #[arg(long, default_value_t = 0.25, value_name = "MM")]
     pub tol: f64,
-    /// Also sample N amplitudes per point and flag points where pass/fail is not monotone.
+    /// Longest step of the upward march for the first exceedance (mm); the step shrinks with
+    /// the worst margin. A failure window narrower than the step can be missed. Default 2.5, or
+    /// --tol if that is larger.
+    #[arg(long, value_name = "MM")]
+    pub max_step: Option<f64>,
+    /// Also sample N equally spaced amplitudes per point: flags points where pass/fail is not
+    /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub check_monotone: usize,
     /// Output folder (default `reports/<standard name>`).
@@ -131,6 +137,8 @@ struct Row<'a> {
     status: &'a str,
     bracket_lo_mm: f64,
     bracket_hi_mm: f64,
+    max_step_mm: f64,
+    min_step_mm: f64,
     trough_start_m: f64,
     monotone: &'a str,
     car_body_accel_centre_m_s2: Option<f64>,
@@ -146,11 +154,11 @@ struct Row<'a> {
     fastener_tension_max_static_kn: Option<f64>,
 }
 
-fn status_name(s: BisectStatus) -> &'static str {
+fn status_name(s: SearchStatus) -> &'static str {
     match s {
-        BisectStatus::Converged => "converged",
-        BisectStatus::FailsAtMin => "fails_at_min",
-        BisectStatus::PassesAtMax => "passes_at_max",
+        SearchStatus::Converged => "converged",
+        SearchStatus::FailsAtMin => "fails_at_min",
+        SearchStatus::PassesAtMax => "passes_at_max",
     }
 }
 
@@ -183,8 +191,10 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         amp_min_mm: a.amp_min,
         amp_max_mm: a.amp_max,
         tol_mm: a.tol,
+        max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
         rail_profiles: Vec::new(),
+        ..EnvelopeConfig::default()
     };
     cfg.validate()?;
     let base = a.files.model()?;
@@ -291,6 +301,8 @@ fn write_outputs(
             status: status_name(p.status),
             bracket_lo_mm: p.bracket_lo_mm,
             bracket_hi_mm: p.bracket_hi_mm,
+            max_step_mm: p.max_step_mm,
+            min_step_mm: p.min_step_mm,
             trough_start_m: p.trough_start_m,
             monotone: match p.monotone {
                 None => "",
@@ -395,12 +407,16 @@ fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usi
     }
     let _ = writeln!(
         s,
-        "\nSearch: bisection of the amplitude A of a cosine trough in [{}, {}] mm to {} mm, keeping pass(lo) and fail(hi); \
-         A* is the largest amplitude found to pass. The letter marks the criterion that fails just above A*. \
+        "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
+         keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
+         it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the worst margin \
+         shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
+         be missed. The letter marks the criterion that fails just above A*. \
          Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
          (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
         cfg.amp_min_mm,
-        cfg.amp_max_mm,
+        cfg.amp_min_mm,
+        cfg.max_step_mm,
         cfg.tol_mm,
         model.layout.n_bases,
         model.layout.rail_length_m,

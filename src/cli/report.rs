@@ -200,10 +200,11 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
         page.para(
             14.0,
             &format!(
-                "Bisection in [{}, {}] mm to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: passes at the bracket maximum.",
+                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then bisection of the first failing interval to {} mm, bracket up to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
                 e.grid.amp_min_mm,
-                e.grid.amp_max_mm,
+                e.grid.max_step_mm,
                 e.grid.tol_mm,
+                e.grid.amp_max_mm,
                 e.points.len(),
                 e.solver_runs
             ),

@@ -1,9 +1,13 @@
-//! The allowable-settlement envelope: for every speed × wavelength × trough position, bisect
-//! the largest settlement amplitude for which every criterion of a standard holds.
+//! The allowable-settlement envelope: for every speed × wavelength × trough position, the
+//! allowable amplitude A* of a cosine trough: the **first exceedance**, the largest amplitude
+//! such that every amplitude in [amp-min, A*] keeps every criterion of a standard within its
+//! limit. The response is not monotone in the amplitude, so A* is found by a margin-guided
+//! march upward from the bracket minimum followed by a bisection of the first failing interval
+//! ([`march`]), never by a bisection of the whole bracket.
 //!
 //! Pure computation: progress and the journal are the caller's (through `on_point`).
 
-pub mod bisect;
+pub mod march;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -14,7 +18,7 @@ use crate::model::{CosineTrough, Settlement};
 use crate::output::{kmh_to_m_s, kn, mm, mpa};
 use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, RunResult, Scenario};
-use bisect::{bisect, BisectStatus};
+use march::{first_exceedance, MarchSettings, Probe, SearchStatus};
 
 /// The grid and the search bracket.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,9 +33,17 @@ pub struct EnvelopeConfig {
     pub amp_min_mm: f64,
     /// Largest amplitude of the bracket (mm). Default 60.
     pub amp_max_mm: f64,
-    /// Bisection tolerance on the amplitude (mm). Default 0.25.
+    /// Width of the final bracket around A* (mm). Default 0.25.
     pub tol_mm: f64,
-    /// Sample this many amplitudes per point to check that pass/fail is monotone (0 = off).
+    /// Longest step of the upward march (mm). Default 2.5: the narrowest failure window
+    /// measured on the default grid (350 km/h, λ 5 m) is sampled at this spacing.
+    #[serde(default = "default_max_step")]
+    pub max_step_mm: f64,
+    /// Fraction of the margin-predicted distance to failure taken as a march step. Default 0.5.
+    #[serde(default = "default_margin_safety")]
+    pub margin_safety: f64,
+    /// Also sample this many equally spaced amplitudes per point (0 = off): a sample below A*
+    /// that fails lowers A* to the first failure and is flagged.
     pub check_monotone: usize,
     /// Rail irregularity samples: an amplitude passes only if it passes on every sample (the
     /// worst sample governs). Empty: smooth rail. Not serialised (the caller records how the
@@ -49,13 +61,34 @@ impl Default for EnvelopeConfig {
             amp_min_mm: 0.0,
             amp_max_mm: 60.0,
             tol_mm: 0.25,
+            max_step_mm: default_max_step(),
+            margin_safety: default_margin_safety(),
             check_monotone: 0,
             rail_profiles: Vec::new(),
         }
     }
 }
 
+fn default_max_step() -> f64 {
+    2.5
+}
+
+fn default_margin_safety() -> f64 {
+    0.5
+}
+
 impl EnvelopeConfig {
+    /// The march settings of this configuration.
+    pub fn march(&self) -> MarchSettings {
+        MarchSettings {
+            min: self.amp_min_mm,
+            max: self.amp_max_mm,
+            tol: self.tol_mm,
+            max_step: self.max_step_mm,
+            margin_safety: self.margin_safety,
+        }
+    }
+
     /// Reject an impossible grid or bracket, naming the flag.
     pub fn validate(&self) -> Result<(), ParamError> {
         let list = |name: &str, v: &[f64]| -> Result<(), ParamError> {
@@ -88,6 +121,18 @@ impl EnvelopeConfig {
             return Err(ParamError::new(
                 "--tol",
                 format!("must be > 0 and smaller than the bracket, got {} mm", self.tol_mm),
+            ));
+        }
+        if !(self.max_step_mm.is_finite() && self.max_step_mm >= self.tol_mm) {
+            return Err(ParamError::new(
+                "--max-step",
+                format!("must be at least the tolerance --tol = {} mm, got {} mm", self.tol_mm, self.max_step_mm),
+            ));
+        }
+        if !(self.margin_safety > 0.0 && self.margin_safety <= 1.0) {
+            return Err(ParamError::new(
+                "margin_safety",
+                format!("must be in (0, 1], got {}", self.margin_safety),
             ));
         }
         Ok(())
@@ -180,6 +225,10 @@ pub struct Trial {
     pub amplitude_mm: f64,
     /// Every criterion holds.
     pub pass: bool,
+    /// Worst relative margin (limit − value)/limit over every criterion, chords included
+    /// (`None` when the run stopped early at a failure or nothing was evaluated).
+    #[serde(default)]
+    pub margin: Option<f64>,
     /// The criterion that failed (the first exceeded during the run, or the most exceeded at
     /// its end); `None` on a pass.
     pub failed: Option<String>,
@@ -201,15 +250,24 @@ pub struct PointResult {
     /// Trough start x0 (m).
     pub trough_start_m: f64,
     /// How the search ended.
-    pub status: BisectStatus,
-    /// Allowable amplitude A* (mm): the largest amplitude found to pass (the bracket minimum
-    /// if none passes, its maximum if all pass).
+    pub status: SearchStatus,
+    /// Allowable amplitude A* (mm), the first exceedance: every probe in [amp-min, A*] passed
+    /// (the bracket minimum if it fails, the maximum if every probe passed).
     pub allowable_amplitude_mm: f64,
     /// Bracket: A* passes, `bracket_hi_mm` fails (equal to A* when the search did not
     /// converge).
     pub bracket_lo_mm: f64,
-    /// Smallest amplitude found to fail (mm).
+    /// The first amplitude found to fail (mm).
     pub bracket_hi_mm: f64,
+    /// Longest march step allowed (mm).
+    #[serde(default)]
+    pub max_step_mm: f64,
+    /// Shortest march step taken (mm): below `max_step_mm` where the margin bound shortened it.
+    #[serde(default)]
+    pub min_step_mm: f64,
+    /// Every probe of the search in the order made: (amplitude mm, pass).
+    #[serde(default)]
+    pub probes: Vec<(f64, bool)>,
     /// Criterion that fails just above A* ("none" if everything passes up to the maximum).
     pub governing: String,
     /// Solver runs for this point (the shared zero-amplitude run counts for every point).
@@ -219,7 +277,8 @@ pub struct PointResult {
     /// Monotonicity samples (amplitude mm, pass), if requested.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub monotone_samples: Vec<(f64, bool)>,
-    /// `Some(false)` when the samples show pass after fail (bisection unreliable here).
+    /// `Some(false)` when the samples show pass after fail (the response is not monotone in
+    /// the amplitude here; A* is still the first exceedance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub monotone: Option<bool>,
 }
@@ -230,9 +289,9 @@ pub fn cell_text(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> 
     let mark = standard.letter(&p.governing);
     let flag = if p.monotone == Some(false) { " (non-monotone)" } else { "" };
     match p.status {
-        BisectStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
-        BisectStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
-        BisectStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
+        SearchStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
+        SearchStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
+        SearchStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
     }
 }
 
@@ -266,14 +325,18 @@ pub fn trial(
 ) -> Result<Trial, SimError> {
     // Geometric (chord) criteria need no simulation.
     if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
-        return Ok(Trial { amplitude_mm, pass: false, failed: Some(f.id), metrics: None });
+        return Ok(Trial { amplitude_mm, pass: false, margin: None, failed: Some(f.id), metrics: None });
     }
+    let chord_margin =
+        evaluate_chords(standard, &settlement).iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);
     if standard.criteria.is_empty() {
-        return Ok(Trial { amplitude_mm, pass: true, failed: None, metrics: None });
+        let margin = chord_margin.is_finite().then_some(chord_margin);
+        return Ok(Trial { amplitude_mm, pass: true, margin, failed: None, metrics: None });
     }
     let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
         if profiles.is_empty() { vec![None] } else { profiles.iter().map(Some).collect() };
     let mut worst_sample: Option<(f64, Metrics)> = None;
+    let mut worst_margin = chord_margin;
     let mut failed: Option<(f64, String)> = None;
     for prof in samples {
         let mut sc = scenario(speed_km_h, settlement.clone());
@@ -284,12 +347,14 @@ pub fn trial(
             return Ok(Trial {
                 amplitude_mm,
                 pass: false,
+                margin: None,
                 failed: Some(standard.criteria[i].id.clone()),
                 metrics: None,
             });
         }
         let verdicts = evaluate(standard, &r, speed_km_h);
         let min_margin = verdicts.iter().map(|v| v.margin.unwrap_or(f64::NEG_INFINITY)).fold(f64::INFINITY, f64::min);
+        worst_margin = worst_margin.min(min_margin);
         if let Some(v) = verdicts
             .iter()
             .filter(|v| !v.pass)
@@ -303,7 +368,13 @@ pub fn trial(
             worst_sample = Some((min_margin, Metrics::of(&r)));
         }
     }
-    Ok(Trial { amplitude_mm, pass: failed.is_none(), failed: failed.map(|f| f.1), metrics: worst_sample.map(|w| w.1) })
+    Ok(Trial {
+        amplitude_mm,
+        pass: failed.is_none(),
+        margin: (failed.is_none() && worst_margin.is_finite()).then_some(worst_margin),
+        failed: failed.map(|f| f.1),
+        metrics: worst_sample.map(|w| w.1),
+    })
 }
 
 /// A cosine trough of `amplitude_mm` and `wavelength_m` starting at trough position 1..8
@@ -321,8 +392,9 @@ pub fn trough_at_position(
     Ok(Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m, amplitude_m: amplitude_mm / 1e3 }))
 }
 
-/// Search one grid point. `baseline` is the trial at the bracket minimum when it is shared
-/// (zero amplitude: the same for every wavelength and position at a speed).
+/// Search one grid point for its first exceedance. `baseline` is the trial at the bracket
+/// minimum when it is shared (zero amplitude: the same for every wavelength and position at a
+/// speed).
 pub fn search_point(
     model: &Model,
     standard: &Standard,
@@ -331,34 +403,55 @@ pub fn search_point(
     (speed, wavelength, position): (f64, f64, u32),
     baseline: Option<&Trial>,
 ) -> Result<PointResult, SimError> {
-    let eval = |a: f64| -> Result<(bool, Trial), SimError> {
+    let eval = |a: f64| -> Result<Probe<Trial>, SimError> {
         let t =
             trial(model, standard, speed, trough_at_position(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
-        Ok((t.pass, t))
+        Ok(Probe { pass: t.pass, margin: t.margin, payload: t })
     };
-    let b = bisect(cfg.amp_min_mm, cfg.amp_max_mm, cfg.tol_mm, baseline.map(|t| (t.pass, t.clone())), eval)?;
-    let runs = b.evaluations + u32::from(baseline.is_some());
-    let (governing, at_allowable) = match b.status {
-        BisectStatus::FailsAtMin => {
-            let t = b.at_hi.as_ref().expect("failed trial");
-            (t.failed.clone().unwrap_or_default(), t.metrics)
-        }
-        BisectStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref().and_then(|t| t.metrics)),
-        BisectStatus::Converged => (
-            b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(),
-            b.at_lo.as_ref().and_then(|t| t.metrics),
-        ),
-    };
+    let known = baseline.map(|t| Probe { pass: t.pass, margin: t.margin, payload: t.clone() });
+    let mut b = first_exceedance(&cfg.march(), known, eval)?;
+    let mut runs = b.evaluations + u32::from(baseline.is_some());
     let mut monotone_samples = Vec::new();
     let mut monotone = None;
     if cfg.check_monotone > 0 {
         let n = cfg.check_monotone;
+        let mut first_fail: Option<f64> = None;
         for i in 0..n {
             let a = cfg.amp_min_mm + (i + 1) as f64 / n as f64 * (cfg.amp_max_mm - cfg.amp_min_mm);
-            monotone_samples.push((a, eval(a)?.0));
+            let p = eval(a)?;
+            runs += 1;
+            monotone_samples.push((a, p.pass));
+            if !p.pass && first_fail.is_none() {
+                first_fail = Some(a);
+            }
         }
         monotone = Some(monotone_samples.windows(2).all(|w| w[0].1 || !w[1].1));
+        // A sample below A* that fails: the march stepped over a failure window. A* becomes the
+        // first exceedance below that sample (march again on the shortened bracket).
+        if let Some(a_fail) = first_fail.filter(|a| *a < b.lo) {
+            let mut s = cfg.march();
+            s.max = a_fail;
+            let known = baseline.map(|t| Probe { pass: t.pass, margin: t.margin, payload: t.clone() });
+            // The march reaches the failing sample at the latest (runs are deterministic).
+            let b2 = first_exceedance(&s, known, eval)?;
+            runs += b2.evaluations;
+            let mut probes = b.probes.clone();
+            probes.extend(b2.probes.iter().cloned());
+            b = b2;
+            b.probes = probes;
+        }
     }
+    let (governing, at_allowable) = match b.status {
+        SearchStatus::FailsAtMin => {
+            let t = b.at_hi.as_ref().expect("failed trial");
+            (t.failed.clone().unwrap_or_default(), t.metrics)
+        }
+        SearchStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref().and_then(|t| t.metrics)),
+        SearchStatus::Converged => (
+            b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(),
+            b.at_lo.as_ref().and_then(|t| t.metrics),
+        ),
+    };
     Ok(PointResult {
         index,
         speed_km_h: speed,
@@ -369,8 +462,11 @@ pub fn search_point(
         allowable_amplitude_mm: b.lo,
         bracket_lo_mm: b.lo,
         bracket_hi_mm: b.hi,
+        max_step_mm: cfg.max_step_mm,
+        min_step_mm: b.min_step,
+        probes: b.probes,
         governing,
-        runs: runs + monotone_samples.len() as u32,
+        runs,
         at_allowable,
         monotone_samples,
         monotone,

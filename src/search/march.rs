@@ -1,0 +1,272 @@
+//! The first exceedance of a pass/fail predicate that need **not** be monotone.
+//!
+//! The allowable amplitude A* is defined as the *first exceedance*: the largest amplitude such
+//! that every amplitude in [min, A*] passes. The dynamic response of the track is not monotone
+//! in the settlement amplitude (the wheel unloading PD can rise above its limit between 20 and
+//! 40 mm and fall below it again at 60 mm), so a bisection on [min, max] can land on a passing
+//! amplitude above a failing window and report an unsafe value. This search never looks above
+//! the first failure it has found:
+//!
+//! 1. It marches upward from `min`. After a passing probe with worst relative margin m, the
+//!    next step is at most `max_step`, and, once two passing probes give the rate r at which the
+//!    worst margin falls with the amplitude, at most `margin_safety · m / r`: a comfortable pass
+//!    allows a long step, a tight one forces a short step. Steps are never shorter than `tol`.
+//! 2. At the first failing probe it bisects the interval between the last pass and that failure
+//!    to `tol` (a midpoint that fails becomes the new upper end, so the first failure stays the
+//!    one found).
+//!
+//! **What it can miss.** A window of failure that lies wholly between two consecutive passing
+//! probes is not seen. Such a window is narrower than the step taken there, which is at most
+//! `max_step` and, close to a limit, at most `margin_safety · m / r`: for the criterion to climb
+//! from margin m to failure inside the step h, its margin must fall faster than m / h, i.e. more
+//! than 1 / `margin_safety` (default 2) times the rate r observed just before. Windows wider than
+//! `max_step` are always found.
+
+use serde::{Deserialize, Serialize};
+
+/// How a search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SearchStatus {
+    /// pass on every probe up to `lo`, fail at `hi`, hi − lo ≤ tol.
+    Converged,
+    /// Even the smallest argument fails: no allowable value (lo = hi = min).
+    FailsAtMin,
+    /// Every probe up to and including the largest argument passes: the allowable value is at
+    /// least max (lo = hi = max).
+    PassesAtMax,
+}
+
+/// Settings of the search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarchSettings {
+    /// Bottom of the bracket.
+    pub min: f64,
+    /// Top of the bracket.
+    pub max: f64,
+    /// Width of the final bracket, and the shortest step.
+    pub tol: f64,
+    /// Longest step of the march.
+    pub max_step: f64,
+    /// Fraction of the margin-predicted distance to failure taken as the step (0 < s ≤ 1).
+    pub margin_safety: f64,
+}
+
+/// What one probe says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe<T> {
+    /// Every criterion holds.
+    pub pass: bool,
+    /// Worst relative margin (limit − value)/limit over the criteria, when known.
+    pub margin: Option<f64>,
+    /// Caller's data.
+    pub payload: T,
+}
+
+/// Result of a search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarchResult<T> {
+    /// How it ended.
+    pub status: SearchStatus,
+    /// Largest argument such that every probe in [min, lo] passed (min when nothing passes).
+    pub lo: f64,
+    /// The first failure found (max when everything passes).
+    pub hi: f64,
+    /// Predicate evaluations (a supplied `known_min` is not counted).
+    pub evaluations: u32,
+    /// The probe at `lo` (None for FailsAtMin).
+    pub at_lo: Option<T>,
+    /// The probe at `hi` (None for PassesAtMax).
+    pub at_hi: Option<T>,
+    /// Every probe in the order made: (argument, pass).
+    pub probes: Vec<(f64, bool)>,
+    /// Shortest march step taken (before the bisection); `max_step` when none was shortened.
+    pub min_step: f64,
+}
+
+/// Find the first exceedance in [min, max] (see the module documentation).
+///
+/// `eval(a)` returns the probe at `a`; `known_min` may supply the probe at `min` when it is
+/// already known (shared between searches). Never evaluates an argument above the first
+/// failure found, and never evaluates `max` before every smaller march step has passed.
+pub fn first_exceedance<T: Clone, E>(
+    s: &MarchSettings,
+    known_min: Option<Probe<T>>,
+    mut eval: impl FnMut(f64) -> Result<Probe<T>, E>,
+) -> Result<MarchResult<T>, E> {
+    assert!(
+        s.max > s.min && s.tol > 0.0 && s.max_step >= s.tol && s.margin_safety > 0.0 && s.margin_safety <= 1.0,
+        "first_exceedance needs max > min, max_step >= tol > 0 and 0 < margin_safety <= 1"
+    );
+    let mut evaluations = 0;
+    let mut probes = Vec::new();
+    let first = match known_min {
+        Some(k) => k,
+        None => {
+            evaluations += 1;
+            eval(s.min)?
+        }
+    };
+    probes.push((s.min, first.pass));
+    if !first.pass {
+        return Ok(MarchResult {
+            status: SearchStatus::FailsAtMin,
+            lo: s.min,
+            hi: s.min,
+            evaluations,
+            at_lo: None,
+            at_hi: Some(first.payload),
+            probes,
+            min_step: s.max_step,
+        });
+    }
+    // March.
+    let (mut lo, mut at_lo) = (s.min, first.payload);
+    let mut margin_lo = first.margin;
+    let mut prev: Option<(f64, f64)> = None; // (argument, margin) of the pass before `lo`
+    let mut min_step = s.max_step;
+    let (mut hi, mut at_hi) = loop {
+        let mut h = s.max_step;
+        if let (Some(m), Some((ap, mp))) = (margin_lo, prev) {
+            let rate = (mp - m) / (lo - ap);
+            if rate > 0.0 && m.is_finite() {
+                h = h.min(s.margin_safety * m.max(0.0) / rate);
+            }
+        }
+        h = h.max(s.tol);
+        min_step = min_step.min(h);
+        let a = if lo + h >= s.max { s.max } else { lo + h };
+        evaluations += 1;
+        let p = eval(a)?;
+        probes.push((a, p.pass));
+        if !p.pass {
+            break (a, p.payload);
+        }
+        if a >= s.max {
+            return Ok(MarchResult {
+                status: SearchStatus::PassesAtMax,
+                lo: s.max,
+                hi: s.max,
+                evaluations,
+                at_lo: Some(p.payload),
+                at_hi: None,
+                probes,
+                min_step,
+            });
+        }
+        prev = margin_lo.map(|m| (lo, m));
+        lo = a;
+        at_lo = p.payload;
+        margin_lo = p.margin;
+    };
+    // Bisect the first failing interval.
+    while hi - lo > s.tol {
+        let mid = 0.5 * (lo + hi);
+        evaluations += 1;
+        let p = eval(mid)?;
+        probes.push((mid, p.pass));
+        if p.pass {
+            lo = mid;
+            at_lo = p.payload;
+        } else {
+            hi = mid;
+            at_hi = p.payload;
+        }
+    }
+    Ok(MarchResult {
+        status: SearchStatus::Converged,
+        lo,
+        hi,
+        evaluations,
+        at_lo: Some(at_lo),
+        at_hi: Some(at_hi),
+        probes,
+        min_step,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn settings(tol: f64, max_step: f64) -> MarchSettings {
+        MarchSettings { min: 0.0, max: 60.0, tol, max_step, margin_safety: 0.5 }
+    }
+
+    /// A synthetic criterion: value v(a) against limit 1, margin 1 − v.
+    fn probe(v: f64) -> Result<Probe<()>, ()> {
+        Ok(Probe { pass: v <= 1.0, margin: Some(1.0 - v), payload: () })
+    }
+
+    proptest! {
+        /// A failure window [w0, w0 + w] between two passing regions (the criterion is 0.5
+        /// outside and 1.5 inside; no margin warns of it) is found whenever it is at least as
+        /// wide as the step bound, and the result brackets its start within tol.
+        #[test]
+        fn finds_a_window_wider_than_the_step(
+            w0 in 0.5f64..55.0, extra in 0.0f64..3.0, max_step in 0.5f64..5.0, tol in 0.01f64..0.5,
+        ) {
+            let w = max_step + extra;
+            let tol = tol.min(max_step);
+            let r = first_exceedance(&settings(tol, max_step), None, |a| {
+                probe(if a >= w0 && a <= w0 + w { 1.5 } else { 0.5 })
+            })
+            .unwrap();
+            prop_assert_eq!(r.status, SearchStatus::Converged);
+            prop_assert!(r.lo < w0 && w0 <= r.hi, "lo {} w0 {} hi {}", r.lo, w0, r.hi);
+            prop_assert!(r.hi - r.lo <= tol);
+            // Nothing above the first failure was probed.
+            prop_assert!(r.probes.iter().all(|&(a, _)| a <= w0 + max_step + 1e-12));
+        }
+
+        /// On a monotone threshold the first exceedance is the threshold.
+        #[test]
+        fn brackets_a_threshold(th in 0.0f64..60.0, tol in 0.01f64..1.0) {
+            let r = first_exceedance(&settings(tol, 2.5), None, |a| probe(0.5 + a / (2.0 * th.max(1e-9)))).unwrap();
+            prop_assert_eq!(r.status, SearchStatus::Converged);
+            prop_assert!(r.lo <= th && th < r.hi + 1e-12, "lo {} th {} hi {}", r.lo, th, r.hi);
+            prop_assert!(r.hi - r.lo <= tol);
+        }
+
+        /// The margin bound shortens the steps as the criterion approaches its limit: on a
+        /// linear criterion the last passing probe before the threshold lies within
+        /// (1 − margin_safety)-fractions of the remaining distance, so the march does not
+        /// overshoot by more than the step it allowed.
+        #[test]
+        fn margin_shortens_the_step(th in 10.0f64..50.0) {
+            let r = first_exceedance(&settings(0.05, 5.0), None, |a| probe(a / th)).unwrap();
+            prop_assert!(r.min_step < 5.0);
+            prop_assert!(r.lo <= th && th < r.hi + 1e-12);
+        }
+    }
+
+    #[test]
+    fn out_of_range_is_reported_not_clamped() {
+        let r = first_exceedance(&settings(0.25, 2.5), None, |_| probe(0.1)).unwrap();
+        assert_eq!(r.status, SearchStatus::PassesAtMax);
+        assert_eq!((r.lo, r.hi), (60.0, 60.0));
+        let r = first_exceedance(&settings(0.25, 2.5), None, |_| probe(2.0)).unwrap();
+        assert_eq!(r.status, SearchStatus::FailsAtMin);
+        assert_eq!(r.evaluations, 1);
+    }
+
+    /// The 350 km/h, λ 7 m, position 2 shape: pass at 15, fail from 20 to 40, pass at 60. The
+    /// bracket maximum must never be probed before the window, and the window's start is found.
+    #[test]
+    fn never_probes_the_maximum_first() {
+        let pd = |a: f64| if a < 18.0 { 0.5 + a / 180.0 } else if a <= 45.0 { 1.1 } else { 0.95 };
+        let r = first_exceedance(&settings(0.25, 2.5), None, |a| probe(pd(a))).unwrap();
+        assert_eq!(r.status, SearchStatus::Converged);
+        assert!(r.lo < 18.0 && r.hi >= 18.0 && r.hi - r.lo <= 0.25, "{r:?}");
+        assert!(r.probes.iter().all(|&(a, _)| a <= 20.5), "{:?}", r.probes);
+    }
+
+    #[test]
+    fn known_min_is_not_counted() {
+        let k = Probe { pass: true, margin: Some(0.9), payload: () };
+        let r = first_exceedance(&settings(1.0, 2.0), Some(k), |a| probe(a / 10.0)).unwrap();
+        assert_eq!(r.probes[0], (0.0, true));
+        assert_eq!(r.evaluations as usize, r.probes.len() - 1);
+    }
+}
