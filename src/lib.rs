@@ -7,6 +7,7 @@
 //! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
 //! * [`criteria`]: design standards as data and their evaluation;
+//! * [`study`]: the studies as functions returning their rows (convergence);
 //! * [`search`]: the first-exceedance search and the allowable-settlement envelope;
 //! * [`check`]: a measured settlement profile against standards;
 //! * [`report`]: charts (SVG), A4 report pages and the PDF;
@@ -23,5 +24,6 @@ pub mod output;
 pub mod report;
 pub mod search;
 pub mod solver;
+pub mod study;
 
 pub use error::{ParamError, SimError};

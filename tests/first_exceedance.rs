@@ -12,7 +12,11 @@ use slabsettle::solver::{simulate, Model, Scenario};
 fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> bool {
     let sc = Scenario::new(
         p.speed_km_h / 3.6,
-        Settlement::Cosine(CosineTrough { start_m: p.trough_start_m, wavelength_m: p.wavelength_m, amplitude_m: a_mm / 1e3 }),
+        Settlement::Cosine(CosineTrough {
+            start_m: p.trough_start_m,
+            wavelength_m: p.wavelength_m,
+            amplitude_m: a_mm / 1e3,
+        }),
     );
     let r = simulate(model, &sc, &mut ()).unwrap();
     evaluate(standard, &r, p.speed_km_h).iter().all(|c| c.pass)
@@ -26,9 +30,13 @@ fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> boo
 fn non_monotone_point_reports_the_first_exceedance() {
     let model = Model::default_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
-    let cfg = EnvelopeConfig { speeds_km_h: vec![350.0], wavelengths_m: vec![7.0], positions: vec![2], ..Default::default() };
+    let cfg =
+        EnvelopeConfig { speeds_km_h: vec![350.0], wavelengths_m: vec![7.0], positions: vec![2], ..Default::default() };
     let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
-    eprintln!("350/7/2: A* = {} mm, first failure {} mm, {} runs, probes {:?}", p.allowable_amplitude_mm, p.bracket_hi_mm, p.runs, p.probes);
+    eprintln!(
+        "350/7/2: A* = {} mm, first failure {} mm, {} runs, probes {:?}",
+        p.allowable_amplitude_mm, p.bracket_hi_mm, p.runs, p.probes
+    );
     assert_eq!(p.status, SearchStatus::Converged);
     assert!(p.allowable_amplitude_mm < 20.0, "{p:?}");
     assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm);
@@ -47,12 +55,17 @@ fn no_sample_below_the_allowable_amplitude_fails() {
     let model = Model::default_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
     for (v, l, pos) in [(350.0, 5.0, 7), (300.0, 10.0, 4), (300.0, 8.0, 4), (200.0, 5.0, 6)] {
-        let cfg = EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
+        let cfg =
+            EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
         let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
         eprintln!("{v}/{l}/{pos}: A* = {} mm ({:?}), {} runs", p.allowable_amplitude_mm, p.status, p.runs);
         let mut a = 1.25;
         while a < p.allowable_amplitude_mm {
-            assert!(passes(&model, &standard, &p, a), "{v}/{l}/{pos}: {a} mm fails below A* = {}", p.allowable_amplitude_mm);
+            assert!(
+                passes(&model, &standard, &p, a),
+                "{v}/{l}/{pos}: {a} mm fails below A* = {}",
+                p.allowable_amplitude_mm
+            );
             a += 2.5;
         }
     }

@@ -130,11 +130,11 @@ struct Snapshot {
 }
 
 impl Observer for Snapshot {
-    fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
+    fn on_step(&mut self, s: &StepView<'_>) -> ControlFlow<()> {
         if self.taken.is_none() && s.t_s >= self.t {
-            self.taken = Some((s.system.f_f.clone(), s.system.p));
+            self.taken = Some((s.fastener_force_n.to_vec(), s.wheel_force_n));
         }
-        self.wheel.push(s.system.p);
+        self.wheel.push(s.wheel_force_n);
         ControlFlow::Continue(())
     }
 }

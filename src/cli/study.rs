@@ -23,8 +23,8 @@ use super::ModelArgs;
 /// Arguments of `study`.
 #[derive(Debug, clap::Args)]
 pub struct StudyArgs {
-    /// verify, amplitude, wavelength or position.
-    #[arg(value_parser = ["verify", "amplitude", "wavelength", "position"])]
+    /// verify, amplitude, wavelength, position or convergence.
+    #[arg(value_parser = ["verify", "amplitude", "wavelength", "position", "convergence"])]
     pub name: String,
     /// Output folder (default `reports/studies/NAME`).
     #[arg(long, value_name = "DIR")]
@@ -50,12 +50,12 @@ struct AtPeak {
 }
 
 impl Observer for AtPeak {
-    fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
-        let p = s.system.p.iter().cloned().fold(f64::MIN, f64::max);
+    fn on_step(&mut self, s: &StepView<'_>) -> ControlFlow<()> {
+        let p = s.wheel_force_n.iter().cloned().fold(f64::MIN, f64::max);
         if s.counted && p > self.p {
             self.p = p;
             self.forces.clear();
-            self.forces.extend_from_slice(&s.system.f_f);
+            self.forces.extend_from_slice(s.fastener_force_n);
         }
         ControlFlow::Continue(())
     }
@@ -70,6 +70,7 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         "verify" => verify(&model)?,
         "amplitude" => amplitude(&model)?,
         "wavelength" => wavelength(&model)?,
+        "convergence" => convergence(&model)?,
         _ => position(&model)?,
     };
     for (i, svg) in charts.iter().enumerate() {
@@ -532,4 +533,93 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
         arg(&|r| r.maxima.fastener_tension_max_n),
     );
     Ok((csv, md, vec![chart]))
+}
+
+/// Default against refined discretisation at the grid points that decide the envelope.
+fn convergence(model: &Model) -> Result<(String, String, Vec<String>)> {
+    use slabsettle::study::convergence::{self as cv, Tolerance, METRICS};
+    let cases = cv::default_cases();
+    let fine = cv::refined(&model.solver);
+    let rows = cv::run(model, &cases)?;
+    let mut csv = String::from("speed_km_h,wavelength_m,position,amplitude_mm");
+    for (name, unit, _) in METRICS {
+        let _ = write!(csv, ",{name}_default_{unit},{name}_refined_{unit}");
+    }
+    csv.push_str(",worst_metric,worst_fraction_of_tolerance,pass\n");
+    let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
+    let _ = writeln!(
+        md,
+        "Every reported metric of the default discretisation against a refined one, at 2 speeds × 6 wavelengths × \
+         3 trough positions × 2 amplitudes (72 cases). Default: {:?}, rail modes per bay {}, finite elements per spring \
+         interval {}, time step {:.1e} s. Refined: rail modes per bay {}, elements per interval {}, time step {:.1e} s \
+         (every body at twice the resolution, half the step). Acceptance: car body accelerations, PD and wheel forces \
+         within 1 %; fastener forces and CA pressure within 2 %; base gap within 0.05 mm. Values are the maxima of the \
+         passage (wheel force min: the smallest).\n",
+        model.solver.discretisation,
+        model.solver.rail_modes_per_bay,
+        model.solver.fe_subdivisions,
+        model.solver.max_dt_s,
+        fine.rail_modes_per_bay,
+        fine.fe_subdivisions,
+        fine.max_dt_s
+    );
+    md.push_str("| v (km/h) | λ (m) | pos | A (mm) |");
+    for (name, unit, tol) in METRICS {
+        let t = match tol {
+            Tolerance::Relative(t) => format!("{:.0} %", t * 100.0),
+            Tolerance::Absolute(t) => format!("{t} {unit}"),
+        };
+        let _ = write!(md, " {name} ({unit}; ≤ {t}) |");
+    }
+    md.push_str(" worst |\n|---:|---:|---:|---:|");
+    for _ in METRICS {
+        md.push_str("---:|");
+    }
+    md.push_str("---|\n");
+    let mut fails = 0;
+    let mut worst_rows: Vec<(f64, usize)> = Vec::new();
+    for (ri, r) in rows.iter().enumerate() {
+        let c = r.case;
+        let v = r.values();
+        let d = r.relative();
+        let (ratio, wi) = r.worst_ratio();
+        worst_rows.push((ratio, ri));
+        let pass = ratio <= 1.0;
+        fails += usize::from(!pass);
+        let _ = write!(csv, "{},{},{},{}", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        let _ = write!(md, "| {} | {} | {} | {} |", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        for i in 0..METRICS.len() {
+            let _ = write!(csv, ",{},{}", v[i].0, v[i].1);
+            let diff = match METRICS[i].2 {
+                Tolerance::Relative(_) => format!("{:+.2} %", 100.0 * (v[i].0 - v[i].1) / v[i].1.abs().max(1e-12)),
+                Tolerance::Absolute(_) => format!("{:+.3}", v[i].0 - v[i].1),
+            };
+            let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
+            let _ = d;
+        }
+        let _ = writeln!(csv, ",{},{ratio},{pass}", METRICS[wi].0);
+        let _ = writeln!(md, " {} {:.2}{} |", METRICS[wi].0, ratio, if pass { "" } else { " **FAIL**" });
+    }
+    worst_rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let _ = writeln!(
+        md,
+        "\nEach cell: the default value and (in brackets) its difference from the refined value. Worst: the metric \
+         closest to its tolerance, as a fraction of it (≤ 1 passes).\n\n**{} of {} rows within the acceptance.** \
+         The three worst rows: {}.\n",
+        rows.len() - fails,
+        rows.len(),
+        worst_rows
+            .iter()
+            .take(3)
+            .map(|&(ratio, i)| {
+                let c = rows[i].case;
+                format!(
+                    "{} km/h λ {} m pos {} A {} mm ({:.2})",
+                    c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm, ratio
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    Ok((csv, md, Vec::new()))
 }

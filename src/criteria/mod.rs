@@ -636,7 +636,7 @@ impl LimitWatch {
 
 impl Observer for LimitWatch {
     #[inline]
-    fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
+    fn on_step(&mut self, s: &StepView<'_>) -> ControlFlow<()> {
         if !s.counted {
             return ControlFlow::Continue(());
         }

@@ -255,7 +255,15 @@ mod tests {
     /// bracket maximum must never be probed before the window, and the window's start is found.
     #[test]
     fn never_probes_the_maximum_first() {
-        let pd = |a: f64| if a < 18.0 { 0.5 + a / 180.0 } else if a <= 45.0 { 1.1 } else { 0.95 };
+        let pd = |a: f64| {
+            if a < 18.0 {
+                0.5 + a / 180.0
+            } else if a <= 45.0 {
+                1.1
+            } else {
+                0.95
+            }
+        };
         let r = first_exceedance(&settings(0.25, 2.5), None, |a| probe(pd(a))).unwrap();
         assert_eq!(r.status, SearchStatus::Converged);
         assert!(r.lo < 18.0 && r.hi >= 18.0 && r.hi - r.lo <= 0.25, "{r:?}");

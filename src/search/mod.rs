@@ -130,10 +130,7 @@ impl EnvelopeConfig {
             ));
         }
         if !(self.margin_safety > 0.0 && self.margin_safety <= 1.0) {
-            return Err(ParamError::new(
-                "margin_safety",
-                format!("must be in (0, 1], got {}", self.margin_safety),
-            ));
+            return Err(ParamError::new("margin_safety", format!("must be in (0, 1], got {}", self.margin_safety)));
         }
         Ok(())
     }

@@ -5,10 +5,31 @@ use serde::{Deserialize, Serialize};
 use crate::error::ParamError;
 use crate::model::{at_least, positive};
 
+/// How the slabs and concrete bases are discretised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Discretisation {
+    /// Beam finite elements with a node at every spring, Newmark time step with only the
+    /// fasteners explicit (spring forces converge by construction; see docs/convergence.md).
+    FiniteElement,
+    /// The paper's free–free modal expansion (eq. 3–6) with Zhai's explicit method (default).
+    Modal,
+}
+
 /// Solver parameters. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverParams {
+    /// Slab and base discretisation: `modal` (default: the paper's free–free modes,
+    /// `slab_modes`/`base_modes`, with Zhai's explicit integrator) or `finite_element` (beam
+    /// elements with a node at every spring and a Newmark step; see docs/convergence.md).
+    pub discretisation: Discretisation,
+    /// Finite elements per interval between two spring nodes (default 1: the element is then
+    /// exact for the static response to the spring forces; 2 halves every element).
+    pub fe_subdivisions: usize,
+    /// Finite-element solver: a step in which a CA mortar spring opens or closes is redone in
+    /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 4.
+    pub ca_substeps: usize,
     /// Rail modes per fastener bay; NM = this × number of fasteners. Default 2 (384 modes on
     /// the default track; physics reference §10 case 3: one mode per bay errs by ~1.2 %).
     pub rail_modes_per_bay: usize,
@@ -21,7 +42,10 @@ pub struct SolverParams {
     /// Automatic time step = this × the damped stability limit (see `solver::stability`).
     /// Default 0.8: margin for the Hertz stiffness above the static wheel load.
     pub dt_safety_factor: f64,
-    /// Upper bound of the automatic time step (s). Default 1e-4.
+    /// Upper bound of the automatic time step (s). Default 1e-4 (the modal discretisation's
+    /// stability limit is lower, 5.8e-5 s). The finite-element solver needs 5e-5 s or less
+    /// for converged wheel forces over deep troughs (the mortar's contact events ring near
+    /// 700 Hz): set it with the discretisation (docs/convergence.md).
     pub max_dt_s: f64,
     /// Car-body centre position at t = 0 (m). Default 25.
     pub car_start_m: f64,
@@ -52,6 +76,9 @@ pub struct SolverParams {
 impl Default for SolverParams {
     fn default() -> Self {
         Self {
+            discretisation: Discretisation::Modal,
+            fe_subdivisions: 1,
+            ca_substeps: 1,
             rail_modes_per_bay: 2,
             slab_modes: 8,
             base_modes: 14,
@@ -76,6 +103,24 @@ impl SolverParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         at_least("solver.rail_modes_per_bay", self.rail_modes_per_bay, 1)?;
         at_least("solver.slab_modes", self.slab_modes, 2)?;
+        if !(1..=4).contains(&self.fe_subdivisions) {
+            return Err(ParamError::new(
+                "solver.fe_subdivisions",
+                format!("must be an integer 1..4, got {}", self.fe_subdivisions),
+            ));
+        }
+        if !(1..=16).contains(&self.ca_substeps) {
+            return Err(ParamError::new(
+                "solver.ca_substeps",
+                format!("must be an integer 1..16, got {}", self.ca_substeps),
+            ));
+        }
+        if !(1..=16).contains(&self.rail_modes_per_bay) {
+            return Err(ParamError::new(
+                "solver.rail_modes_per_bay",
+                format!("must be an integer 1..16, got {}", self.rail_modes_per_bay),
+            ));
+        }
         at_least("solver.base_modes", self.base_modes, 2)?;
         if self.slab_modes > 30 || self.base_modes > 30 {
             return Err(ParamError::new(

@@ -5,6 +5,8 @@
 
 pub mod config;
 pub mod contact;
+pub mod fe;
+pub mod fe_track;
 pub mod integrator;
 pub mod linalg;
 pub mod modes;

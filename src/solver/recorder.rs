@@ -47,21 +47,20 @@ impl TimeSeriesRecorder {
 }
 
 impl Observer for TimeSeriesRecorder {
-    fn on_step(&mut self, s: &StepView<'_, '_>) -> ControlFlow<()> {
+    fn on_step(&mut self, s: &StepView<'_>) -> ControlFlow<()> {
         self.count += 1;
         if (self.count - 1) % self.every != 0 {
             return ControlFlow::Continue(());
         }
-        let sys = s.system;
         self.samples.push(TimeSample {
             t_s: s.t_s,
             car_x_m: s.car_x_m,
             car_accel_centre_m_s2: s.car_accel_centre_m_s2,
             car_accel_front_m_s2: s.car_accel_bogie_m_s2[0],
             car_accel_rear_m_s2: s.car_accel_bogie_m_s2[1],
-            wheel_force_n: sys.p,
-            car_disp_m: s.x[sys.dofs.vehicle],
-            rail_disp_wheel1_m: sys.zrw[0],
+            wheel_force_n: s.wheel_force_n,
+            car_disp_m: s.car_disp_m,
+            rail_disp_wheel1_m: s.rail_disp_wheel_m[0],
             fastener_compression_n: s.step_track.fastener_compression_max_n,
             fastener_tension_n: s.step_track.fastener_tension_max_n,
         });

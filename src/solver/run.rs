@@ -6,9 +6,10 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use super::fe_track::{explicit_limit, FeConfig, FeTrack};
 use super::integrator::{SecondOrderSystem, Zhai, ZhaiParams};
 use super::stability::stability;
-use super::statics::{solve_static, StaticSolution};
+use super::statics::solve_static;
 use super::system::{Config, Model, System};
 use crate::error::{ParamError, SimError};
 use crate::model::Settlement;
@@ -76,6 +77,22 @@ impl Maxima {
         }
     }
 
+    /// Take one counted step into the maxima.
+    fn add(&mut self, ac: f64, ab: [f64; 2], p: &[f64; 4], track: Option<&TrackMaxima>) {
+        self.car_accel_centre_m_s2 = self.car_accel_centre_m_s2.max(ac.abs());
+        self.car_accel_bogie_m_s2 = self.car_accel_bogie_m_s2.max(ab[0].abs()).max(ab[1].abs());
+        for &f in p {
+            self.wheel_force_max_n = self.wheel_force_max_n.max(f);
+            self.wheel_force_min_n = self.wheel_force_min_n.min(f);
+        }
+        if let Some(tm) = track {
+            self.fastener_compression_max_n = self.fastener_compression_max_n.max(tm.fastener_compression_max_n);
+            self.fastener_tension_max_n = self.fastener_tension_max_n.max(tm.fastener_tension_max_n);
+            self.ca_pressure_max_pa = self.ca_pressure_max_pa.max(tm.ca_pressure_max_pa);
+            self.base_gap_max_m = self.base_gap_max_m.max(tm.base_gap_max_m);
+        }
+    }
+
     /// Wheel load reduction rate PD = (P0 − P_min)/P0.
     pub fn wheel_load_reduction(&self, p0_n: f64) -> f64 {
         (p0_n - self.wheel_force_min_n) / p0_n
@@ -96,24 +113,75 @@ pub struct TrackMaxima {
     pub base_gap_max_m: f64,
 }
 
-fn track_maxima(sys: &System) -> TrackMaxima {
-    let m = sys.model;
-    let mut t = TrackMaxima {
+/// Spring quantities of a track state (either discretisation), by name.
+pub(crate) struct TrackFields<'a> {
+    pub zr_f: &'a [f64],
+    pub zs_f: &'a [f64],
+    pub f_f: &'a [f64],
+    pub zs_ca: &'a [f64],
+    pub zb_ca: &'a [f64],
+    pub f_ca: &'a [f64],
+    pub zb_sg: &'a [f64],
+    pub f_sg: &'a [f64],
+    pub z_set_sg: &'a [f64],
+}
+
+impl<'a> TrackFields<'a> {
+    fn of_system(sys: &'a System) -> Self {
+        Self {
+            zr_f: &sys.zr_f,
+            zs_f: &sys.zs_f,
+            f_f: &sys.f_f,
+            zs_ca: &sys.zs_ca,
+            zb_ca: &sys.zb_ca,
+            f_ca: &sys.f_ca,
+            zb_sg: &sys.zb_sg,
+            f_sg: &sys.f_sg,
+            z_set_sg: &sys.z_set_sg,
+        }
+    }
+
+    fn of_fe(t: &'a FeTrack) -> Self {
+        Self {
+            zr_f: &t.zr_f,
+            zs_f: &t.zs_f,
+            f_f: &t.f_f,
+            zs_ca: &t.zs_ca,
+            zb_ca: &t.zb_ca,
+            f_ca: &t.f_ca,
+            zb_sg: &t.zb_sg,
+            f_sg: &t.f_sg,
+            z_set_sg: &t.z_set_sg,
+        }
+    }
+}
+
+/// Fasteners, CA springs and subgrade springs outside the rail-end zones
+/// (`solver.end_zone_m`): the ones the track maxima look at.
+pub fn track_windows(model: &Model) -> [std::ops::Range<usize>; 3] {
+    let l = &model.layout;
+    let (lo, hi) = (model.solver.end_zone_m, l.rail_length_m - model.solver.end_zone_m);
+    let range = |xs: &[f64]| xs.partition_point(|&x| x < lo)..xs.partition_point(|&x| x <= hi);
+    [range(&l.fastener_x_m), range(&l.ca_x_m), range(&l.sg_x_m)]
+}
+
+fn track_maxima(model: &Model, t: &TrackFields, win: &[std::ops::Range<usize>; 3]) -> TrackMaxima {
+    let mut m = TrackMaxima {
         fastener_compression_max_n: 0.0,
         fastener_tension_max_n: 0.0,
         ca_pressure_max_pa: 0.0,
         base_gap_max_m: 0.0,
     };
-    for &f in &sys.f_f {
-        t.fastener_compression_max_n = t.fastener_compression_max_n.max(f);
-        t.fastener_tension_max_n = t.fastener_tension_max_n.max(-f);
+    for &f in &t.f_f[win[0].clone()] {
+        m.fastener_compression_max_n = m.fastener_compression_max_n.max(f);
+        m.fastener_tension_max_n = m.fastener_tension_max_n.max(-f);
     }
-    let fmax = sys.f_ca.iter().cloned().fold(0.0, f64::max);
-    t.ca_pressure_max_pa = fmax / m.ca_area_m2;
-    for j in 0..sys.f_sg.len() {
-        t.base_gap_max_m = t.base_gap_max_m.max(sys.z_set_sg[j] - sys.zb_sg[j]);
+    let fmax = t.f_ca[win[1].clone()].iter().cloned().fold(0.0, f64::max);
+    m.ca_pressure_max_pa = fmax / model.ca_area_m2;
+    for j in win[2].clone() {
+        m.base_gap_max_m = m.base_gap_max_m.max(t.z_set_sg[j] - t.zb_sg[j]);
     }
-    t
+    m
 }
 
 /// The track at rest on the settled subgrade without the train (the seed's "without train
@@ -157,34 +225,34 @@ pub struct StaticTrack {
 }
 
 impl StaticTrack {
-    fn from_system(sys: &System, sol: &StaticSolution) -> Self {
-        let l = &sys.model.layout;
-        let area = sys.model.ca_area_m2;
+    fn from_fields(model: &Model, t: &TrackFields, residual_n: f64) -> Self {
+        let l = &model.layout;
+        let area = model.ca_area_m2;
         Self {
             fastener_x_m: l.fastener_x_m.clone(),
-            rail_disp_m: sys.zr_f.clone(),
-            slab_disp_m: sys.zs_f.clone(),
-            fastener_force_n: sys.f_f.clone(),
+            rail_disp_m: t.zr_f.to_vec(),
+            slab_disp_m: t.zs_f.to_vec(),
+            fastener_force_n: t.f_f.to_vec(),
             ca_x_m: l.ca_x_m.clone(),
-            ca_force_n: sys.f_ca.clone(),
-            ca_pressure_pa: sys.f_ca.iter().map(|f| f / area).collect(),
-            ca_slab_disp_m: sys.zs_ca.clone(),
-            ca_base_disp_m: sys.zb_ca.clone(),
+            ca_force_n: t.f_ca.to_vec(),
+            ca_pressure_pa: t.f_ca.iter().map(|f| f / area).collect(),
+            ca_slab_disp_m: t.zs_ca.to_vec(),
+            ca_base_disp_m: t.zb_ca.to_vec(),
             sg_x_m: l.sg_x_m.clone(),
-            sg_force_n: sys.f_sg.clone(),
-            sg_settlement_m: sys.z_set_sg.clone(),
-            sg_base_disp_m: sys.zb_sg.clone(),
-            sg_gap_m: sys.z_set_sg.iter().zip(&sys.zb_sg).map(|(z, b)| (z - b).max(0.0)).collect(),
-            maxima: track_maxima(sys),
-            residual_n: sol.residual_n,
-            subgrade_reaction_sum_n: sys.f_sg.iter().sum(),
+            sg_force_n: t.f_sg.to_vec(),
+            sg_settlement_m: t.z_set_sg.to_vec(),
+            sg_base_disp_m: t.zb_sg.to_vec(),
+            sg_gap_m: t.z_set_sg.iter().zip(t.zb_sg).map(|(z, b)| (z - b).max(0.0)).collect(),
+            maxima: track_maxima(model, t, &track_windows(model)),
+            residual_n,
+            subgrade_reaction_sum_n: t.f_sg.iter().sum(),
         }
     }
 }
 
 /// What an observer sees after each time step.
 #[derive(Debug)]
-pub struct StepView<'a, 'm> {
+pub struct StepView<'a> {
     /// Time (s).
     pub t_s: f64,
     /// Car-body centre position (m).
@@ -193,10 +261,14 @@ pub struct StepView<'a, 'm> {
     pub car_accel_centre_m_s2: f64,
     /// Car body vertical acceleration above the front and rear bogie centres (m/s²).
     pub car_accel_bogie_m_s2: [f64; 2],
-    /// The system with this step's forces in its scratch buffers.
-    pub system: &'a System<'m>,
-    /// Generalised displacements.
-    pub x: &'a [f64],
+    /// Wheel–rail forces, wheel 1 (leading) to 4 (N).
+    pub wheel_force_n: [f64; 4],
+    /// Rail displacement under the wheels (m).
+    pub rail_disp_wheel_m: [f64; 4],
+    /// Car body vertical displacement (m).
+    pub car_disp_m: f64,
+    /// Fastener forces, compression positive (N); empty on rigid track.
+    pub fastener_force_n: &'a [f64],
     /// Maxima so far (only steps after the settle time count).
     pub maxima: &'a Maxima,
     /// Track maxima of this step alone (zero on rigid track).
@@ -209,13 +281,13 @@ pub struct StepView<'a, 'm> {
 /// exceeded).
 pub trait Observer {
     /// Called after every step.
-    fn on_step(&mut self, step: &StepView<'_, '_>) -> ControlFlow<()>;
+    fn on_step(&mut self, step: &StepView<'_>) -> ControlFlow<()>;
 }
 
 /// The observer that does nothing.
 impl Observer for () {
     #[inline]
-    fn on_step(&mut self, _step: &StepView<'_, '_>) -> ControlFlow<()> {
+    fn on_step(&mut self, _step: &StepView<'_>) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
 }
@@ -367,6 +439,9 @@ impl Model {
     /// linearised system (vehicle at its start) for flexible or rigid track; computed on first
     /// use and shared by every run of the model.
     pub fn stability(&self, flexible_track: bool) -> (f64, f64) {
+        if let (true, Some(fe)) = (flexible_track, self.fe.as_ref()) {
+            return *fe.limit.get_or_init(|| explicit_limit(self, fe));
+        }
         *self.stability_cache[usize::from(flexible_track)].get_or_init(|| {
             let cfg = Config { flexible_track, vehicle: true, self_weight: true };
             let mut sys = System::new(self, cfg, 1.0, self.solver.car_start_m, Settlement::None);
@@ -410,6 +485,11 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         }
         None => (model.solver.dt_safety_factor * limit).min(model.solver.max_dt_s),
     };
+    if !sc.rigid_track {
+        if let Some(fe) = model.fe.as_ref() {
+            return simulate_fe(model, fe, sc, observer, (x_start, x_end), dt, (omega, limit), clock);
+        }
+    }
 
     // 1. The track alone at rest on the settled subgrade.
     let static_track = if sc.rigid_track {
@@ -418,7 +498,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         let mut sys = System::new(model, config_for(sc, false), sc.speed_m_s, x_start, sc.settlement.clone());
         let n0 = sys.dofs.n;
         let sol = solve_static(&mut sys, 0.0, vec![0.0; n0])?;
-        Some((StaticTrack::from_system(&sys, &sol), sol))
+        Some((StaticTrack::from_fields(model, &TrackFields::of_system(&sys), sol.residual_n), sol))
     };
     // 2. The same with the vehicle standing at its start position: the initial state.
     let mut sys = System::new(model, config_for(sc, true), sc.speed_m_s, x_start, sc.settlement.clone());
@@ -443,6 +523,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     let blow_up_n = 20.0 * model.static_wheel_load_n();
     let mut stopped = false;
     let flexible = !sc.rigid_track;
+    let win = track_windows(model);
     for _ in 0..n_steps {
         zhai.step(&mut sys);
         let t = zhai.t;
@@ -460,28 +541,20 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
                 ),
             });
         }
-        let tm = if flexible { track_maxima(&sys) } else { TrackMaxima::default() };
+        let tm =
+            if flexible { track_maxima(model, &TrackFields::of_system(&sys), &win) } else { TrackMaxima::default() };
         if counted {
-            mx.car_accel_centre_m_s2 = mx.car_accel_centre_m_s2.max(ac.abs());
-            mx.car_accel_bogie_m_s2 = mx.car_accel_bogie_m_s2.max(af.abs()).max(ar.abs());
-            for &p in &sys.p {
-                mx.wheel_force_max_n = mx.wheel_force_max_n.max(p);
-                mx.wheel_force_min_n = mx.wheel_force_min_n.min(p);
-            }
-            if flexible {
-                mx.fastener_compression_max_n = mx.fastener_compression_max_n.max(tm.fastener_compression_max_n);
-                mx.fastener_tension_max_n = mx.fastener_tension_max_n.max(tm.fastener_tension_max_n);
-                mx.ca_pressure_max_pa = mx.ca_pressure_max_pa.max(tm.ca_pressure_max_pa);
-                mx.base_gap_max_m = mx.base_gap_max_m.max(tm.base_gap_max_m);
-            }
+            mx.add(ac, [af, ar], &sys.p, flexible.then_some(&tm));
         }
         let view = StepView {
             t_s: t,
             car_x_m: sys.car_position_m(t),
             car_accel_centre_m_s2: ac,
             car_accel_bogie_m_s2: [af, ar],
-            system: &sys,
-            x: &zhai.x,
+            wheel_force_n: sys.p,
+            rail_disp_wheel_m: sys.zrw,
+            car_disp_m: zhai.x[o],
+            fastener_force_n: &sys.f_f,
             maxima: &mx,
             step_track: tm,
             counted,
@@ -510,6 +583,100 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         omega_max_rad_s: omega,
         steps: zhai.steps,
         duration_s: zhai.t,
+        stopped_early: stopped,
+        run_time_s: clock.elapsed().as_secs_f64(),
+        car_path_m: (x_start, x_end),
+    })
+}
+
+/// The run on the finite-element track (see [`super::fe_track`]).
+#[allow(clippy::too_many_arguments)]
+fn simulate_fe<O: Observer>(
+    model: &Model,
+    fe: &super::fe::FeData,
+    sc: &Scenario,
+    observer: &mut O,
+    (x_start, x_end): (f64, f64),
+    dt: f64,
+    (omega, limit): (f64, f64),
+    clock: Instant,
+) -> Result<RunResult, SimError> {
+    let duration = (x_end - x_start) / sc.speed_m_s;
+    // 1. The track alone at rest on the settled subgrade.
+    let cfg0 = FeConfig { self_weight: sc.self_weight, vehicle: false };
+    let mut tr0 = FeTrack::new(model, fe, cfg0, sc.speed_m_s, x_start, &sc.settlement);
+    let info0 = tr0.solve_static()?;
+    let static_track = StaticTrack::from_fields(model, &TrackFields::of_fe(&tr0), info0.residual_n);
+    // 2. The same with the vehicle standing at its start: the initial state.
+    let cfg = FeConfig { self_weight: sc.self_weight, vehicle: true };
+    let mut tr = FeTrack::new(model, fe, cfg, sc.speed_m_s, x_start, &sc.settlement);
+    tr.rail_profile = sc.rail_profile.clone();
+    tr.warm_start_from(&tr0);
+    drop(tr0);
+    let info = tr.solve_static()?;
+    // 3. The dynamic run.
+    let sub = model.solver.ca_substeps;
+    tr.start_dynamics(dt, sub, model.solver.freeze_ahead_m)?;
+    let n_ticks = (duration / dt).ceil() as u64 * sub as u64;
+    let settle = model.solver.settle_time_s;
+    let blow_up_n = 20.0 * model.static_wheel_load_n();
+    let win = track_windows(model);
+    let mut mx = Maxima::empty();
+    let mut stopped = false;
+    while tr.ticks() < n_ticks {
+        tr.step();
+        let t = tr.t;
+        let (ac, ab) = tr.car_accelerations();
+        let pmax = tr.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if !(pmax.is_finite() && pmax < blow_up_n && ac.is_finite()) {
+            return Err(SimError::Unstable {
+                time_s: t,
+                what: format!(
+                    "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
+                ),
+            });
+        }
+        let counted = t >= settle;
+        let tm = track_maxima(model, &TrackFields::of_fe(&tr), &win);
+        if counted {
+            mx.add(ac, ab, &tr.p, Some(&tm));
+        }
+        let view = StepView {
+            t_s: t,
+            car_x_m: tr.car_x0_m + tr.speed_m_s * t,
+            car_accel_centre_m_s2: ac,
+            car_accel_bogie_m_s2: ab,
+            wheel_force_n: tr.p,
+            rail_disp_wheel_m: tr.zrw,
+            car_disp_m: tr.xv[0],
+            fastener_force_n: &tr.f_f,
+            maxima: &mx,
+            step_track: tm,
+            counted,
+        };
+        if observer.on_step(&view).is_break() {
+            stopped = true;
+            break;
+        }
+    }
+    if !(mx.fastener_compression_max_n < blow_up_n
+        && mx.fastener_tension_max_n < blow_up_n
+        && mx.car_accel_bogie_m_s2.is_finite()
+        && mx.ca_pressure_max_pa.is_finite())
+    {
+        return Err(SimError::Unstable { time_s: tr.t, what: format!("track forces diverged ({mx:?}); reduce --dt") });
+    }
+    Ok(RunResult {
+        maxima: mx,
+        static_iterations: [info0.iterations, info.iterations],
+        static_residual_n: info.residual_n,
+        static_track: Some(static_track),
+        static_wheel_load_n: model.static_wheel_load_n(),
+        dt_s: dt,
+        dt_limit_s: limit,
+        omega_max_rad_s: omega,
+        steps: tr.steps,
+        duration_s: tr.t,
         stopped_early: stopped,
         run_time_s: clock.elapsed().as_secs_f64(),
         car_path_m: (x_start, x_end),

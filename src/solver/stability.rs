@@ -72,6 +72,49 @@ pub fn omega_crit(xi: f64) -> f64 {
     lo
 }
 
+/// Spectral radius of Newmark's average-acceleration rule (β = ¼, γ = ½) with the force of
+/// ẍ + 2ξẋ + x = 0 evaluated explicitly at the predictors x̃ = x + Δt v + Δt²/4 a,
+/// ṽ = v + Δt/2 a (the explicit part of the implicit–explicit partition), at Ω = ωΔt.
+pub fn spectral_radius_predictor(xi: f64, big_omega: f64) -> f64 {
+    let h = big_omega;
+    let mut cols = [[0.0; 3]; 3];
+    for (j, e) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].iter().enumerate() {
+        let (d, v, a) = (e[0], e[1], e[2]);
+        let dp = d + h * v + h * h / 4.0 * a;
+        let vp = v + h / 2.0 * a;
+        let a1 = -dp - 2.0 * xi * vp;
+        cols[j] = [dp + h * h / 4.0 * a1, vp + h / 2.0 * a1, a1];
+    }
+    let m = Matrix3::new(
+        cols[0][0], cols[1][0], cols[2][0], cols[0][1], cols[1][1], cols[2][1], cols[0][2], cols[1][2], cols[2][2],
+    );
+    m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// Ω_crit(ξ) of [`spectral_radius_predictor`]: 2 without damping, lower with it.
+pub fn omega_crit_predictor(xi: f64) -> f64 {
+    let unstable = |h: f64| spectral_radius_predictor(xi, h) > 1.0 + 1e-9;
+    // March up to the first unstable Ω (the radius is not monotone near the limit), then bisect.
+    let mut lo = 0.0;
+    let mut hi = 0.01;
+    while hi < 2.0 + 1e-9 && !unstable(hi) {
+        lo = hi;
+        hi += 0.01;
+    }
+    if hi >= 2.0 + 1e-9 {
+        return 2.0;
+    }
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if unstable(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,5 +128,15 @@ mod tests {
             assert!((got - want).abs() < 2e-3, "ξ = {xi}: {got}");
         }
         assert!(spectral_radius(0.0, 1.0) < 1.0 + 1e-12);
+    }
+
+    /// The predictor-explicit Newmark rule: Ω_crit = 2 undamped; with ξ = 0.2 the limit falls
+    /// (values from an independent numerical amplification-matrix scan: 1.9027 at ξ = 0.05,
+    /// 1.6403 at ξ = 0.2, resolution 0.001).
+    #[test]
+    fn predictor_newmark_limits() {
+        assert!((omega_crit_predictor(0.0) - 2.0).abs() < 1e-6);
+        assert!((omega_crit_predictor(0.05) - 1.9027).abs() < 2e-3, "{}", omega_crit_predictor(0.05));
+        assert!((omega_crit_predictor(0.2) - 1.6403).abs() < 2e-3, "{}", omega_crit_predictor(0.2));
     }
 }

@@ -96,6 +96,8 @@ pub struct Model {
     pub csg: f64,
     /// Area of one CA spring: half-width × tributary length (m²).
     pub ca_area_m2: f64,
+    /// Finite-element slabs and bases (`solver.discretisation = finite_element`).
+    pub fe: Option<super::fe::FeData>,
 }
 
 impl Model {
@@ -121,7 +123,7 @@ impl Model {
         let nm = solver.rail_modes_per_bay * layout.n_fasteners();
         let (ns, nb) = (solver.slab_modes, solver.base_modes);
         let g = solver.gravity_m_s2;
-        let rail_omega2 = (1..=nm).map(|k| rail.omega_sq(k)).collect();
+        let rail_omega2: Vec<f64> = (1..=nm).map(|k| rail.omega_sq(k)).collect();
         let rail_grav = (1..=nm).map(|k| rail.gravity_load(k, g)).collect();
         let mut rail_fast = Vec::with_capacity(layout.n_fasteners() * nm);
         for &x in &layout.fastener_x_m {
@@ -147,6 +149,16 @@ impl Model {
         let ca = &track.ca_mortar;
         let sg = &track.subgrade;
         let ca_area = ca.half_width_m * layout.ca_tributary_m;
+        let fe = (solver.discretisation == super::config::Discretisation::FiniteElement).then(|| {
+            let mesh = super::fe::SectionMesh::new(&layout, slab_m, slab_ei, base_m, base_ei, solver.fe_subdivisions);
+            super::fe::FeData::new(
+                mesh,
+                &rail_fast,
+                layout.n_fasteners(),
+                &rail_omega2,
+                track.fastener.stiffness_n_per_m,
+            )
+        });
         let sg_area = sg.half_width_m * layout.sg_tributary_m;
         Ok(Self {
             hertz: Hertz::conical(vehicle.wheel_radius_m),
@@ -157,6 +169,7 @@ impl Model {
             ksg: sg.stiffness_n_per_m3 * sg_area,
             csg: sg.damping_n_s_per_m3 * sg_area,
             ca_area_m2: ca_area,
+            fe,
             vehicle,
             track,
             solver,

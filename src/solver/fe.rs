@@ -1,0 +1,505 @@
+//! Finite-element slabs and concrete base sections: Euler–Bernoulli beam elements (cubic
+//! Hermite shape functions) with a node at every spring (fastener, CA mortar, subgrade) and at
+//! both free ends of each body.
+//!
+//! The paper (Zhang, Burrow & Zhou) writes the slabs and bases as free–free beams expanded in
+//! their own modes (eq. 3–6). Their modal sums converge slowly for the forces of stiff
+//! discrete springs: the CA mortar (≈ 2.2 GN/m per spring) localises the slab's deflection
+//! over ≈ 0.34 m, shorter than a fastener bay, which a handful of free–free modes cannot
+//! represent. With a node at every spring the beam element is exact for the static response to
+//! the spring forces and the consistent self-weight load (the Hermite cubic is the exact
+//! solution of EI w'''' = 0 between loads), so the spring forces converge by construction.
+//! The mass is lumped (HRZ: m h/2 per end, rotary m h³/78), which keeps the mass matrix
+//! diagonal for the time-step loop.
+//!
+//! Displacements are positive downward, rotations θ = dw/dx.
+
+/// A symmetric positive definite band matrix (lower band with the diagonal) and its in-place
+/// Cholesky factorisation L Lᵀ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Order.
+    pub n: usize,
+    /// Half bandwidth: entries (i, j) with |i − j| ≤ w.
+    pub w: usize,
+    /// Row i holds columns i − w ..= i at `a[i (w + 1) + (j + w − i)]`.
+    pub a: Vec<f64>,
+    /// After `factor`: Lᵀ by rows (row i holds L(i + k, i) at `ut[i (w + 1) + k]`, k = 1..=w)
+    /// and 1/L(i, i) at k = 0, for a backward sweep made of dot products.
+    pub ut: Vec<f64>,
+}
+
+impl Band {
+    /// A zero matrix.
+    pub fn zeros(n: usize, w: usize) -> Self {
+        Self { n, w, a: vec![0.0; n * (w + 1)], ut: Vec::new() }
+    }
+
+    #[inline]
+    fn idx(&self, i: usize, j: usize) -> usize {
+        debug_assert!(j <= i && i - j <= self.w);
+        i * (self.w + 1) + (j + self.w - i)
+    }
+
+    /// Entry (i, j) of the symmetric matrix.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        if i - j > self.w {
+            0.0
+        } else {
+            self.a[self.idx(i, j)]
+        }
+    }
+
+    /// Add v to entry (i, j) (and, by symmetry, (j, i)).
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        assert!(i - j <= self.w, "entry ({i}, {j}) outside the band {}", self.w);
+        let k = self.idx(i, j);
+        self.a[k] += v;
+    }
+
+    /// y += A x for the (unfactored) symmetric matrix.
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        let w = self.w;
+        for i in 0..self.n {
+            let j0 = i.saturating_sub(w);
+            let row = &self.a[i * (w + 1) + (j0 + w - i)..(i + 1) * (w + 1)];
+            let mut s = 0.0;
+            for (k, &aij) in row.iter().enumerate() {
+                let j = j0 + k;
+                s += aij * x[j];
+                if j < i {
+                    y[j] += aij * x[i];
+                }
+            }
+            y[i] += s;
+        }
+    }
+
+    /// Factorise in place (A = L Lᵀ). Fails with the row at which A is not positive definite.
+    pub fn factor(&mut self) -> Result<(), usize> {
+        let w = self.w;
+        let wp = w + 1;
+        for i in 0..self.n {
+            let j0 = i.saturating_sub(w);
+            for j in j0..=i {
+                // s = a_ij − Σ_{k < j} L_ik L_jk over the common band.
+                let k0 = j0.max(j.saturating_sub(w));
+                let mut s = self.a[i * wp + (j + w - i)];
+                for k in k0..j {
+                    s -= self.a[i * wp + (k + w - i)] * self.a[j * wp + (k + w - j)];
+                }
+                if j == i {
+                    if !(s > 0.0) || !s.is_finite() {
+                        return Err(i);
+                    }
+                    self.a[i * wp + w] = s.sqrt();
+                } else {
+                    self.a[i * wp + (j + w - i)] = s / self.a[j * wp + w];
+                }
+            }
+        }
+        let mut ut = vec![0.0; self.n * wp];
+        for i in 0..self.n {
+            ut[i * wp] = 1.0 / self.a[i * wp + w];
+            for k in 1..=w.min(self.n - 1 - i) {
+                ut[i * wp + k] = self.a[(i + k) * wp + (w - k)];
+            }
+        }
+        self.ut = ut;
+        Ok(())
+    }
+
+    /// Solve A x = b in place with `self` factorised and `a` the matrix before factorisation,
+    /// with one step of iterative refinement (the CA springs make the matrix stiff: ~1e10).
+    pub fn solve_refined(&self, a: &Band, b: &mut [f64], work: &mut Vec<f64>) {
+        work.clear();
+        work.extend_from_slice(b);
+        self.solve(b);
+        let mut ax = vec![0.0; self.n];
+        a.mul_add(b, &mut ax);
+        for (w, y) in work.iter_mut().zip(&ax) {
+            *w -= y;
+        }
+        self.solve(work);
+        for (x, d) in b.iter_mut().zip(work.iter()) {
+            *x += d;
+        }
+    }
+
+    /// Solve A x = b in place with the factorised matrix (two sweeps of dot products).
+    #[inline]
+    pub fn solve(&self, b: &mut [f64]) {
+        let w = self.w;
+        let wp = w + 1;
+        let n = self.n;
+        assert!(b.len() == n && self.ut.len() == n * wp, "solve needs a factorised matrix of order {n}");
+        for i in 0..n {
+            let j0 = i.saturating_sub(w);
+            let row = &self.a[i * wp + (j0 + w - i)..i * wp + w];
+            let mut s = b[i];
+            for (l, x) in row.iter().zip(&b[j0..i]) {
+                s -= l * x;
+            }
+            b[i] = s * self.ut[i * wp];
+        }
+        for i in (0..n).rev() {
+            let k1 = w.min(n - 1 - i);
+            let row = &self.ut[i * wp + 1..i * wp + 1 + k1];
+            let mut s = b[i];
+            for (l, x) in row.iter().zip(&b[i + 1..i + 1 + k1]) {
+                s -= l * x;
+            }
+            b[i] = s * self.ut[i * wp];
+        }
+    }
+}
+
+/// Stiffness of a Hermite beam element of length h (dofs w1, θ1, w2, θ2).
+pub fn beam_stiffness(ei: f64, h: f64) -> [[f64; 4]; 4] {
+    let c = ei / (h * h * h);
+    [
+        [12.0 * c, 6.0 * h * c, -12.0 * c, 6.0 * h * c],
+        [6.0 * h * c, 4.0 * h * h * c, -6.0 * h * c, 2.0 * h * h * c],
+        [-12.0 * c, -6.0 * h * c, 12.0 * c, -6.0 * h * c],
+        [6.0 * h * c, 2.0 * h * h * c, -6.0 * h * c, 4.0 * h * h * c],
+    ]
+}
+
+/// Spring points closer than this (m) share a finite-element node, placed at the first of
+/// them: the spring then acts at most this far from its nominal position (1 % of the 0.31 m
+/// spring spacing).
+pub const MERGE_M: f64 = 0.03;
+
+/// One beam body of a section (a slab or the base) for the mesh builder.
+struct Body {
+    /// Start in section coordinates (m).
+    start_m: f64,
+    mass_per_length_kg_per_m: f64,
+    ei_n_m2: f64,
+    /// Points that need a node, from the body's start (m).
+    points_m: Vec<f64>,
+}
+
+/// The finite-element mesh of one base section with its slabs (all sections are alike).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionMesh {
+    /// Degrees of freedom (2 per node).
+    pub n: usize,
+    /// Half bandwidth of the stiffness matrix.
+    pub w: usize,
+    /// Beam stiffness (no springs), unfactored.
+    pub k_beam: Band,
+    /// Lumped mass per dof (kg, kg·m²).
+    pub mass: Vec<f64>,
+    /// Consistent self-weight load per unit gravity (kg·m/s² per m/s²: multiply by g).
+    pub weight: Vec<f64>,
+    /// Translational dof of each fastener of the section, slab by slab.
+    pub fastener_dof: Vec<usize>,
+    /// (slab dof, base dof) of each CA spring, slab by slab.
+    pub ca_dofs: Vec<(usize, usize)>,
+    /// Base dof of each subgrade spring.
+    pub sg_dof: Vec<usize>,
+    /// Node positions in section coordinates (m) and body (0.. slabs, slabs = the base).
+    pub nodes: Vec<(f64, usize)>,
+}
+
+impl SectionMesh {
+    /// Build the mesh of one section. `subdivide` ≥ 1 splits every element into that many.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        layout: &crate::model::TrackLayout,
+        slab_mass_kg_per_m: f64,
+        slab_ei_n_m2: f64,
+        base_mass_kg_per_m: f64,
+        base_ei_n_m2: f64,
+        subdivide: usize,
+    ) -> Self {
+        let spb = layout.slabs_per_base;
+        let pitch = if spb > 1 { layout.slab_start_m[1] - layout.slab_start_m[0] } else { layout.slab_length_m };
+        let mut bodies = Vec::new();
+        for s in 0..spb {
+            let mut pts: Vec<f64> = vec![0.0, layout.slab_length_m];
+            pts.extend(&layout.fastener_local_m);
+            pts.extend(&layout.ca_local_m);
+            bodies.push(Body {
+                start_m: s as f64 * pitch,
+                mass_per_length_kg_per_m: slab_mass_kg_per_m,
+                ei_n_m2: slab_ei_n_m2,
+                points_m: pts,
+            });
+        }
+        let mut pts: Vec<f64> = vec![0.0, layout.base_length_m];
+        pts.extend(&layout.ca_base_local_m);
+        pts.extend(&layout.sg_local_m);
+        bodies.push(Body {
+            start_m: 0.0,
+            mass_per_length_kg_per_m: base_mass_kg_per_m,
+            ei_n_m2: base_ei_n_m2,
+            points_m: pts,
+        });
+        // Node positions per body: sorted; points closer than `MERGE_M` share one node (the
+        // first), so that no element is so short that its stiffness ruins the conditioning
+        // (CA and subgrade points of the default base lie 1.5 mm to 3 cm apart); subdivided.
+        let tol = MERGE_M;
+        let mut body_nodes: Vec<Vec<f64>> = Vec::new();
+        for b in &bodies {
+            let mut p = b.points_m.clone();
+            p.sort_by(f64::total_cmp);
+            // dedup_by keeps the first of a run; compare with the kept node, not the neighbour.
+            let mut kept: Vec<f64> = Vec::new();
+            for x in p {
+                if kept.last().is_none_or(|&k| x - k >= tol) {
+                    kept.push(x);
+                }
+            }
+            let p = kept;
+            let mut q = vec![p[0]];
+            for w in p.windows(2) {
+                for k in 1..=subdivide {
+                    q.push(w[0] + (w[1] - w[0]) * k as f64 / subdivide as f64);
+                }
+            }
+            body_nodes.push(q.into_iter().map(|x| b.start_m + x).collect());
+        }
+        // Global order: by position, slabs before the base at equal positions.
+        let mut nodes: Vec<(f64, usize, usize)> = Vec::new(); // (x, body, local index)
+        for (bi, ns) in body_nodes.iter().enumerate() {
+            for (k, &x) in ns.iter().enumerate() {
+                nodes.push((x, bi, k));
+            }
+        }
+        nodes.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut gidx: Vec<Vec<usize>> = body_nodes.iter().map(|v| vec![0; v.len()]).collect();
+        for (g, &(_, bi, k)) in nodes.iter().enumerate() {
+            gidx[bi][k] = g;
+        }
+        let n = 2 * nodes.len();
+        let mut w = 1;
+        for gi in &gidx {
+            for e in gi.windows(2) {
+                w = w.max(2 * e[0].abs_diff(e[1]) + 1);
+            }
+        }
+        let mut k_beam = Band::zeros(n, w);
+        let mut mass = vec![0.0; n];
+        let mut weight = vec![0.0; n];
+        for (bi, b) in bodies.iter().enumerate() {
+            for (e, xs) in gidx[bi].windows(2).zip(body_nodes[bi].windows(2)) {
+                let h = xs[1] - xs[0];
+                let ke = beam_stiffness(b.ei_n_m2, h);
+                let d = [2 * e[0], 2 * e[0] + 1, 2 * e[1], 2 * e[1] + 1];
+                for r in 0..4 {
+                    for c in 0..=r {
+                        k_beam.add(d[r], d[c], ke[r][c]);
+                    }
+                }
+                let m = b.mass_per_length_kg_per_m;
+                for (end, &node) in e.iter().enumerate() {
+                    mass[2 * node] += m * h / 2.0;
+                    mass[2 * node + 1] += m * h * h * h / 78.0;
+                    weight[2 * node] += m * h / 2.0;
+                    weight[2 * node + 1] += if end == 0 { m * h * h / 12.0 } else { -m * h * h / 12.0 };
+                }
+            }
+        }
+        let find = |bi: usize, x_local: f64| -> usize {
+            let x = bodies[bi].start_m + x_local;
+            // The node at or just before x (within MERGE_M).
+            let k = body_nodes[bi]
+                .iter()
+                .rposition(|&p| p <= x + 1e-9 && x - p < tol + 1e-9)
+                .expect("node at every spring");
+            2 * gidx[bi][k]
+        };
+        let mut fastener_dof = Vec::new();
+        let mut ca_dofs = Vec::new();
+        for s in 0..spb {
+            for &x in &layout.fastener_local_m {
+                fastener_dof.push(find(s, x));
+            }
+            for &x in &layout.ca_local_m {
+                ca_dofs.push((find(s, x), find(spb, s as f64 * pitch + x)));
+            }
+        }
+        let sg_dof = layout.sg_local_m.iter().map(|&x| find(spb, x)).collect();
+        let nodes = nodes.iter().map(|&(x, b, _)| (x, b)).collect();
+        Self { n, w, k_beam, mass, weight, fastener_dof, ca_dofs, sg_dof, nodes }
+    }
+}
+
+/// Static response of one section with a given set of springs: the factorised stiffness, the
+/// displacements under a unit load at each fastener (columns) and the fastener compliance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionStatic {
+    /// Stiffness (beams + active springs).
+    pub k: Band,
+    /// Its factorisation.
+    pub factor: Band,
+    /// Column j (length n): displacements under a unit downward load at fastener j.
+    pub cols: Vec<f64>,
+    /// Compliance at the fasteners, row-major (per × per, m/N).
+    pub g: Vec<f64>,
+}
+
+impl SectionStatic {
+    /// From a factorised stiffness and the fastener dofs.
+    pub fn new(k: Band, fastener_dof: &[usize]) -> Result<Self, usize> {
+        let mut factor = k.clone();
+        factor.factor()?;
+        let n = factor.n;
+        let mut work = Vec::new();
+        let per = fastener_dof.len();
+        let mut cols = vec![0.0; per * n];
+        let mut g = vec![0.0; per * per];
+        for (j, &d) in fastener_dof.iter().enumerate() {
+            let c = &mut cols[j * n..(j + 1) * n];
+            c[d] = 1.0;
+            factor.solve_refined(&k, c, &mut work);
+            for (i, &di) in fastener_dof.iter().enumerate() {
+                g[i * per + j] = c[di];
+            }
+        }
+        Ok(Self { k, factor, cols, g })
+    }
+}
+
+/// The finite-element part of a model: the section mesh, the rail's static compliance at the
+/// fasteners, and caches shared by every run.
+#[derive(Debug, Clone)]
+pub struct FeData {
+    /// Mesh of one base section with its slabs.
+    pub mesh: SectionMesh,
+    /// H_r = Y Ω⁻² Yᵀ: static rail displacement at fastener i under a unit load at fastener j
+    /// (rail alone, simply supported, retained modes), row-major (m/N).
+    pub hr: Vec<f64>,
+    /// Cholesky factor of H_r + I/k_p (the rail on its fasteners over rigid slabs).
+    pub rail_on_rigid_supports: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    /// Static response of a section with every spring in contact (built on first use).
+    pub all_active: std::sync::OnceLock<SectionStatic>,
+    /// (ω, Δt limit) of the explicit part (built on first use).
+    pub limit: std::sync::OnceLock<(f64, f64)>,
+}
+
+impl FeData {
+    /// From the mesh and the rail tables (`rail_fast`: fastener × mode, row-major).
+    pub fn new(mesh: SectionMesh, rail_fast: &[f64], n_fasteners: usize, rail_omega2: &[f64], kp: f64) -> Self {
+        let nm = rail_omega2.len();
+        let nf = n_fasteners;
+        let mut scaled = vec![0.0; nf * nm];
+        for i in 0..nf {
+            for k in 0..nm {
+                scaled[i * nm + k] = rail_fast[i * nm + k] / rail_omega2[k];
+            }
+        }
+        let mut hr = vec![0.0; nf * nf];
+        for i in 0..nf {
+            for j in 0..=i {
+                let a = &scaled[i * nm..(i + 1) * nm];
+                let b = &rail_fast[j * nm..(j + 1) * nm];
+                let v: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+                hr[i * nf + j] = v;
+                hr[j * nf + i] = v;
+            }
+        }
+        let mut a = nalgebra::DMatrix::from_row_slice(nf, nf, &hr);
+        for i in 0..nf {
+            a[(i, i)] += 1.0 / kp;
+        }
+        let rail_on_rigid_supports = a.cholesky().expect("H_r + I/k_p is positive definite");
+        Self {
+            mesh,
+            hr,
+            rail_on_rigid_supports,
+            all_active: std::sync::OnceLock::new(),
+            limit: std::sync::OnceLock::new(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{TrackLayout, TrackParams};
+
+    #[test]
+    fn band_cholesky_solves_a_random_spd_band() {
+        let (n, w) = (40, 5);
+        let mut a = Band::zeros(n, w);
+        let mut dense = vec![vec![0.0; n]; n];
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..n {
+            for j in i.saturating_sub(w)..i {
+                let v = rnd();
+                a.add(i, j, v);
+                dense[i][j] = v;
+                dense[j][i] = v;
+            }
+            a.add(i, i, 4.0);
+            dense[i][i] = 4.0;
+        }
+        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut b = vec![0.0; n];
+        a.mul_add(&x, &mut b);
+        for i in 0..n {
+            let want: f64 = (0..n).map(|j| dense[i][j] * x[j]).sum();
+            assert!((b[i] - want).abs() < 1e-12);
+        }
+        a.factor().unwrap();
+        a.solve(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
+        }
+    }
+
+    /// A cantilever-free check of the element: a simply supported span of 4 elements under a
+    /// central point load has the closed-form midspan deflection P L³ / (48 EI).
+    #[test]
+    fn hermite_beam_is_exact_for_a_point_load() {
+        let (ei, l, p) = (2.0e7, 5.0, 1.0e4);
+        let ne = 4;
+        let h = l / ne as f64;
+        let n = 2 * (ne + 1);
+        let mut k = Band::zeros(n, 3);
+        for e in 0..ne {
+            let ke = beam_stiffness(ei, h);
+            let d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
+            for r in 0..4 {
+                for c in 0..=r {
+                    k.add(d[r], d[c], ke[r][c]);
+                }
+            }
+        }
+        // Supports: penalty springs on w at both ends.
+        k.add(0, 0, 1e16);
+        k.add(n - 2, n - 2, 1e16);
+        k.factor().unwrap();
+        let mut f = vec![0.0; n];
+        f[2 * (ne / 2)] = p;
+        k.solve(&mut f);
+        let want = p * l.powi(3) / (48.0 * ei);
+        assert!((f[2 * (ne / 2)] - want).abs() < 1e-9 * want, "{} vs {want}", f[2 * (ne / 2)]);
+    }
+
+    #[test]
+    fn default_section_mesh() {
+        let t = TrackParams::default();
+        let l = TrackLayout::new(&t).unwrap();
+        let m = SectionMesh::new(&l, 570.0, 2.47e7, 1125.0, 1.1e8, 1);
+        assert_eq!(m.fastener_dof.len(), 24);
+        assert_eq!(m.ca_dofs.len(), 48);
+        assert_eq!(m.sg_dof.len(), 48);
+        // Mass and weight add up to the bodies' masses.
+        let tm: f64 = (0..m.n).step_by(2).map(|i| m.mass[i]).sum();
+        let want = 3.0 * 570.0 * l.slab_length_m + 1125.0 * l.base_length_m;
+        assert!((tm - want).abs() < 1e-9 * want);
+        let tw: f64 = (0..m.n).step_by(2).map(|i| m.weight[i]).sum();
+        assert!((tw - want).abs() < 1e-9 * want);
+        assert!(m.w <= 12, "bandwidth {}", m.w);
+    }
+}

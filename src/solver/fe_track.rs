@@ -1,0 +1,1287 @@
+//! The coupled system with finite-element slabs and bases ([`super::fe`]): its static
+//! equilibrium and its time step.
+//!
+//! **Unknowns.** The rail is the paper's simply supported modal beam (eq. 2, mass-normalised
+//! modes q_k); each base section with its slabs is a finite-element body (nodal w, θ); the
+//! vehicle has Zhai's 10 degrees of freedom. Springs: fasteners between rail and slab (eq. 7),
+//! CA mortar between slab and base (eq. 7, no tension), subgrade between base and the settled
+//! ground (eq. 8, no tension), Hertz contact between wheels and rail.
+//!
+//! **Static equilibrium** (the track at rest on the settled subgrade, with or without the
+//! vehicle standing on it). The vehicle is statically determinate on its suspension, so every
+//! wheel carries P0. The fastener forces f are the unknowns of a dense system of the size of
+//! the fastener count: with the rail's static compliance at the fasteners H_r = Y Ω⁻² Yᵀ (exact
+//! for the retained modes) and each section's compliance G_s at its fasteners (banded
+//! factorisation), compatibility of the fasteners reads (I/k_p + H_r + G) f = z_r⁰ − u_f⁰. The
+//! one-sided springs are found by a primal–dual active-set iteration (each iterate linear and
+//! solved exactly), which ends when no spring changes state.
+//!
+//! **Time step.** Newmark's average-acceleration rule (β = ¼, γ = ½, unconditionally stable and
+//! without numerical damping) for every body's own stiffness — the rail's modal stiffness ω_k²,
+//! the beam elements together with the CA mortar and subgrade springs and dampers, the vehicle
+//! suspension — and for the four Hertz contacts, which are solved together with the rail and
+//! the vehicle by a 4 × 4 Newton iteration each step. Only the fastener forces are explicit,
+//! evaluated from the Newmark predictors (the implicit–explicit partition of Hughes & Liu): the
+//! step is then limited only by the fastener springs and dampers on the masses they connect
+//! (see [`explicit_limit`]), not by the stiffest beam mode or contact, and it is chosen for
+//! accuracy. One-sided springs are switched within the step until their state agrees with the
+//! solution at its end.
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+use super::fe::{Band, FeData, SectionStatic};
+use super::railfft::RailDftBuffers;
+use super::stability::omega_crit_predictor;
+use super::system::Model;
+use crate::error::SimError;
+use crate::model::{RailProfile, Settlement};
+
+type M10 = SMatrix<f64, 10, 10>;
+type V10 = SVector<f64, 10>;
+
+/// Highest frequency (rad/s) of the explicit part (fastener springs on the rail modes and the
+/// lumped slab nodes) and the stability limit of the time step (s) with the fastener damping.
+pub fn explicit_limit(model: &Model, fe: &FeData) -> (f64, f64) {
+    let nf = model.layout.n_fasteners();
+    let nm = model.nm;
+    let per = fe.mesh.fastener_dof.len();
+    // Flexibility of the masses seen by the fastener forces: Y Yᵀ (unit modal masses) plus
+    // the slab node masses.
+    let y = &model.rail_fast;
+    let mut flex = DMatrix::<f64>::zeros(nf, nf);
+    for i in 0..nf {
+        for j in 0..=i {
+            let s: f64 = (0..nm).map(|k| y[i * nm + k] * y[j * nm + k]).sum();
+            flex[(i, j)] = s;
+            flex[(j, i)] = s;
+        }
+        flex[(i, i)] += 1.0 / fe.mesh.mass[fe.mesh.fastener_dof[i % per]];
+    }
+    let lam = flex.symmetric_eigenvalues().iter().cloned().fold(0.0, f64::max);
+    let omega = (model.kp * lam).sqrt();
+    let xi = model.cp * lam / (2.0 * omega);
+    (omega, omega_crit_predictor(xi) / omega)
+}
+
+/// Which loads and springs a scenario has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeConfig {
+    /// Track layers carry their self-weight (else the conventional linear model).
+    pub self_weight: bool,
+    /// The vehicle stands on / runs over the track.
+    pub vehicle: bool,
+}
+
+/// Static solve statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeStaticInfo {
+    /// Largest residual force of the equilibrium equations (N).
+    pub residual_n: f64,
+    /// Active-set iterations.
+    pub iterations: usize,
+}
+
+/// One scenario on the finite-element track: state, scratch buffers and outputs.
+#[derive(Debug, Clone)]
+pub struct FeTrack<'m> {
+    /// The model.
+    pub model: &'m Model,
+    fe: &'m FeData,
+    cfg: FeConfig,
+    n_sec: usize,
+    nd: usize,
+    sw: f64,
+    /// Settlement at each subgrade spring (m).
+    pub z_set_sg: Vec<f64>,
+    ca_one_sided: bool,
+    sg_one_sided: Vec<bool>,
+    /// CA springs in contact.
+    pub ca_active: Vec<bool>,
+    /// Subgrade springs in contact.
+    pub sg_active: Vec<bool>,
+    /// Rail modal displacements, velocities, accelerations.
+    pub q: Vec<f64>,
+    qv: Vec<f64>,
+    qa: Vec<f64>,
+    /// Section nodal displacements (section-major), velocities, accelerations.
+    pub u: Vec<f64>,
+    uv: Vec<f64>,
+    ua: Vec<f64>,
+    /// Vehicle displacements, velocities, accelerations ([`super::system`] order).
+    pub xv: [f64; 10],
+    vv: [f64; 10],
+    /// Vehicle accelerations.
+    pub av: [f64; 10],
+    // ---- outputs (the names of `System`) ----
+    /// Rail displacement at the fasteners (m).
+    pub zr_f: Vec<f64>,
+    vr_f: Vec<f64>,
+    /// Slab displacement at the fasteners (m).
+    pub zs_f: Vec<f64>,
+    vs_f: Vec<f64>,
+    /// Fastener forces, compression positive (N).
+    pub f_f: Vec<f64>,
+    /// Slab / base displacement at the CA springs (m).
+    pub zs_ca: Vec<f64>,
+    /// Base displacement at the CA springs (m).
+    pub zb_ca: Vec<f64>,
+    /// CA forces, compression positive (N).
+    pub f_ca: Vec<f64>,
+    /// Base displacement at the subgrade springs (m).
+    pub zb_sg: Vec<f64>,
+    /// Subgrade forces (N).
+    pub f_sg: Vec<f64>,
+    /// Wheel positions (m).
+    pub xw: [f64; 4],
+    /// Rail displacement under the wheels (m).
+    pub zrw: [f64; 4],
+    /// Rail surface profile under the wheels (m).
+    pub z0w: [f64; 4],
+    /// Hertz compressions (m).
+    pub delta: [f64; 4],
+    /// Wheel–rail forces (N).
+    pub p: [f64; 4],
+    // ---- scenario ----
+    /// Train speed (m/s).
+    pub speed_m_s: f64,
+    /// Car-body centre at t = 0 (m).
+    pub car_x0_m: f64,
+    wheel_offsets_m: [f64; 4],
+    /// Rail irregularity / defects under the wheels.
+    pub rail_profile: Option<std::sync::Arc<RailProfile>>,
+    // ---- time stepping ----
+    /// Time step (s).
+    pub dt: f64,
+    /// Time (s).
+    pub t: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Per time-step size (0: the step, 1: the substep used while CA springs switch).
+    sd: [StepData; 2],
+    cur: usize,
+    substeps: u64,
+    /// Elapsed time in substeps.
+    ticks: u64,
+    pending_small: u64,
+    snap: Option<Box<Snapshot>>,
+    rail_w: Vec<f64>,
+    av_inv: M10,
+    kv: M10,
+    cv: M10,
+    fv: V10,
+    freeze_ahead_m: f64,
+    active_sections: usize,
+    rail_buf: Option<RailDftBuffers>,
+    yw: Vec<f64>,
+    tmp_q: Vec<f64>,
+    tmp_qv: Vec<f64>,
+    rhs: Vec<f64>,
+    d_old: Vec<f64>,
+    /// Active-set iterations that did not settle within a step (kept as the last iterate).
+    pub unsettled_steps: u64,
+    /// CA springs that changed state (count over the run).
+    pub ca_flips: u64,
+    /// Steps redone in substeps because CA springs switched.
+    pub substepped: u64,
+    last_residual_n: f64,
+}
+
+/// Factorisations and constants of one time-step size.
+#[derive(Debug, Clone, Default)]
+struct StepData {
+    dt: f64,
+    keff: Vec<Band>,
+    valid: Vec<bool>,
+    rail_w: Vec<f64>,
+    av_inv: M10,
+}
+
+/// The state before a step, to redo it in substeps.
+#[derive(Debug, Clone)]
+struct Snapshot {
+    q: Vec<f64>,
+    qv: Vec<f64>,
+    qa: Vec<f64>,
+    u: Vec<f64>,
+    uv: Vec<f64>,
+    ua: Vec<f64>,
+    xv: [f64; 10],
+    vv: [f64; 10],
+    av: [f64; 10],
+    delta: [f64; 4],
+    ca_active: Vec<bool>,
+    sg_active: Vec<bool>,
+    active_sections: usize,
+}
+
+impl<'m> FeTrack<'m> {
+    /// A scenario; `car_x0_m` places the vehicle (ignored without one).
+    pub fn new(
+        model: &'m Model,
+        fe: &'m FeData,
+        cfg: FeConfig,
+        speed_m_s: f64,
+        car_x0_m: f64,
+        settlement: &Settlement,
+    ) -> Self {
+        let l = &model.layout;
+        let n_sec = l.n_bases;
+        let nd = fe.mesh.n;
+        let nf = l.n_fasteners();
+        let nca = l.ca_x_m.len();
+        let nsg = l.sg_x_m.len();
+        let nm = model.nm;
+        let z_set_sg: Vec<f64> = l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect();
+        let sg_one_sided = z_set_sg.iter().map(|&z| cfg.self_weight || z > 0.0).collect();
+        Self {
+            model,
+            fe,
+            cfg,
+            n_sec,
+            nd,
+            sw: if cfg.self_weight { 1.0 } else { 0.0 },
+            z_set_sg,
+            ca_one_sided: cfg.self_weight,
+            sg_one_sided,
+            ca_active: vec![true; nca],
+            sg_active: vec![true; nsg],
+            q: vec![0.0; nm],
+            qv: vec![0.0; nm],
+            qa: vec![0.0; nm],
+            u: vec![0.0; n_sec * nd],
+            uv: vec![0.0; n_sec * nd],
+            ua: vec![0.0; n_sec * nd],
+            xv: [0.0; 10],
+            vv: [0.0; 10],
+            av: [0.0; 10],
+            zr_f: vec![0.0; nf],
+            vr_f: vec![0.0; nf],
+            zs_f: vec![0.0; nf],
+            vs_f: vec![0.0; nf],
+            f_f: vec![0.0; nf],
+            zs_ca: vec![0.0; nca],
+            zb_ca: vec![0.0; nca],
+            f_ca: vec![0.0; nca],
+            zb_sg: vec![0.0; nsg],
+            f_sg: vec![0.0; nsg],
+            xw: [0.0; 4],
+            zrw: [0.0; 4],
+            z0w: [0.0; 4],
+            delta: [0.0; 4],
+            p: [0.0; 4],
+            speed_m_s,
+            car_x0_m,
+            wheel_offsets_m: model.vehicle.wheel_offsets_m(),
+            rail_profile: None,
+            dt: 0.0,
+            t: 0.0,
+            steps: 0,
+            sd: [StepData::default(), StepData::default()],
+            cur: 0,
+            substeps: 1,
+            ticks: 0,
+            pending_small: 0,
+            snap: None,
+            rail_w: vec![0.0; nm],
+            av_inv: M10::zeros(),
+            kv: M10::zeros(),
+            cv: M10::zeros(),
+            fv: V10::zeros(),
+            freeze_ahead_m: f64::INFINITY,
+            active_sections: n_sec,
+            rail_buf: model.rail_dft.as_ref().map(|d| d.buffers()),
+            yw: vec![0.0; 4 * nm],
+            tmp_q: vec![0.0; nm],
+            tmp_qv: vec![0.0; nm],
+            rhs: vec![0.0; nd],
+            d_old: vec![0.0; nd],
+            unsettled_steps: 0,
+            ca_flips: 0,
+            substepped: 0,
+            last_residual_n: f64::NAN,
+        }
+    }
+
+    /// Start from another scenario's static state (same model and settlement), e.g. the track
+    /// without the vehicle as the first iterate of the state with it.
+    pub fn warm_start_from(&mut self, other: &FeTrack<'_>) {
+        self.ca_active.copy_from_slice(&other.ca_active);
+        self.sg_active.copy_from_slice(&other.sg_active);
+    }
+
+    /// Rail at the fasteners from rail coordinates (dense or FFT).
+    fn rail_at_fasteners(&mut self, q: &[f64], qd: &[f64]) {
+        let m = self.model;
+        let nm = m.nm;
+        match (&m.rail_dft, &mut self.rail_buf) {
+            (Some(dft), Some(buf)) => dft.forward(buf, q, qd, &mut self.zr_f, &mut self.vr_f),
+            _ => {
+                for i in 0..self.zr_f.len() {
+                    let row = &m.rail_fast[i * nm..(i + 1) * nm];
+                    self.zr_f[i] = row.iter().zip(q).map(|(a, b)| a * b).sum();
+                    self.vr_f[i] = row.iter().zip(qd).map(|(a, b)| a * b).sum();
+                }
+            }
+        }
+    }
+
+    /// out += scale Σ_i f_i Y_k(x_i) (rail modal loads of fastener forces).
+    fn rail_loads_add(&mut self, scale: f64, out: &mut [f64]) {
+        let m = self.model;
+        let nm = m.nm;
+        match (&m.rail_dft, &mut self.rail_buf) {
+            (Some(dft), Some(buf)) => dft.backward_add(buf, &self.f_f, scale, out),
+            _ => {
+                for i in 0..self.f_f.len() {
+                    let fi = scale * self.f_f[i];
+                    for (o, y) in out.iter_mut().zip(&m.rail_fast[i * nm..(i + 1) * nm]) {
+                        *o += fi * y;
+                    }
+                }
+            }
+        }
+    }
+
+    fn wheel_positions(&mut self, t: f64) {
+        let xc = self.car_x0_m + self.speed_m_s * t;
+        for j in 0..4 {
+            self.xw[j] = xc + self.wheel_offsets_m[j];
+            self.z0w[j] = self.rail_profile.as_ref().map_or(0.0, |p| p.at(self.xw[j]));
+        }
+    }
+
+    /// Y_k(x_w) for the four wheels (Chebyshev recurrence, as in `System`).
+    fn rail_shapes_at_wheels(&mut self) {
+        let m = self.model;
+        let nm = m.nm;
+        let amp = m.rail.amplitude();
+        let mut two_c = [0.0; 4];
+        let mut sm2 = [0.0; 4];
+        let mut sm1 = [0.0; 4];
+        for j in 0..4 {
+            let th = std::f64::consts::PI * self.xw[j] / m.rail.length_m;
+            let (s1, c1) = th.sin_cos();
+            two_c[j] = 2.0 * c1;
+            sm1[j] = s1;
+            self.yw[j * nm] = amp * s1;
+        }
+        for k in 1..nm {
+            for j in 0..4 {
+                let s = two_c[j] * sm1[j] - sm2[j];
+                self.yw[j * nm + k] = amp * s;
+                sm2[j] = sm1[j];
+                sm1[j] = s;
+            }
+        }
+    }
+
+    /// Section stiffness with the active springs, plus `mass_fac` × the mass and the spring
+    /// dampers times `cfac`, factorised.
+    fn section_matrix(&self, s: usize, mass_fac: f64, cfac: f64) -> Result<Band, usize> {
+        let mut k = self.section_stiffness(s, mass_fac, cfac, false);
+        k.factor()?;
+        Ok(k)
+    }
+
+    /// The same, not factorised.
+    fn section_stiffness(&self, s: usize, mass_fac: f64, cfac: f64, fasteners: bool) -> Band {
+        let m = self.model;
+        let mesh = &self.fe.mesh;
+        let mut k = mesh.k_beam.clone();
+        if mass_fac != 0.0 {
+            for (i, mi) in mesh.mass.iter().enumerate() {
+                k.add(i, i, mass_fac * mi);
+            }
+        }
+        let nca = mesh.ca_dofs.len();
+        let nsg = mesh.sg_dof.len();
+        let (kc, kg) = (m.kca + cfac * m.cca, m.ksg + cfac * m.csg);
+        for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+            if self.ca_active[s * nca + c] {
+                k.add(ds, ds, kc);
+                k.add(db, db, kc);
+                k.add(ds, db, -kc);
+            }
+        }
+        for (j, &db) in mesh.sg_dof.iter().enumerate() {
+            if self.sg_active[s * nsg + j] {
+                k.add(db, db, kg);
+            }
+        }
+        if fasteners {
+            for &d in &mesh.fastener_dof {
+                k.add(d, d, m.kp);
+            }
+        }
+        k
+    }
+
+    fn all_active(&self, s: usize) -> bool {
+        let nca = self.fe.mesh.ca_dofs.len();
+        let nsg = self.fe.mesh.sg_dof.len();
+        self.ca_active[s * nca..(s + 1) * nca].iter().all(|&a| a)
+            && self.sg_active[s * nsg..(s + 1) * nsg].iter().all(|&a| a)
+    }
+
+    /// Static response of section s (free, or `held` by its fasteners to a fixed rail) to unit
+    /// loads at the fasteners, with the current active set.
+    fn section_static(&self, s: usize, held: bool) -> Result<SectionStatic, SimError> {
+        let k = self.section_stiffness(s, 0.0, 0.0, held);
+        SectionStatic::new(k, &self.fe.mesh.fastener_dof).map_err(|row| SimError::StaticNotConverged {
+            iterations: 0,
+            residual_n: f64::NAN,
+            reason: format!("base section {} has lost its support (stiffness singular at dof {row})", s + 1),
+        })
+    }
+
+    /// Solve the static equilibrium (with the vehicle if the configuration has one, standing
+    /// at `car_x0_m`), filling the state and the outputs. The active-set iteration starts from
+    /// the current contact state; should it cycle, the settlement is applied in increments
+    /// (8, then 32), each started from the contact state of the previous one.
+    pub fn solve_static(&mut self) -> Result<FeStaticInfo, SimError> {
+        let (ca0, sg0) = (self.ca_active.clone(), self.sg_active.clone());
+        let first = self.solve_static_once();
+        if !matches!(first, Err(SimError::StaticNotConverged { .. })) || self.z_set_sg.iter().all(|&z| z == 0.0) {
+            return first;
+        }
+        let full = self.z_set_sg.clone();
+        let mut total = match &first {
+            Err(SimError::StaticNotConverged { iterations, .. }) => *iterations,
+            _ => 0,
+        };
+        let mut last = first;
+        for n in [8usize, 32] {
+            self.ca_active.copy_from_slice(&ca0);
+            self.sg_active.copy_from_slice(&sg0);
+            let mut ok = true;
+            for k in 1..=n {
+                let f = k as f64 / n as f64;
+                for (z, zf) in self.z_set_sg.iter_mut().zip(&full) {
+                    *z = zf * f;
+                }
+                if k == n {
+                    self.z_set_sg.copy_from_slice(&full);
+                }
+                match self.solve_static_once() {
+                    Ok(info) => total += info.iterations,
+                    Err(e) => {
+                        if let SimError::StaticNotConverged { iterations, .. } = &e {
+                            total += iterations;
+                        }
+                        last = Err(e);
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            self.z_set_sg.copy_from_slice(&full);
+            if ok {
+                let mut info = last_info(self)?;
+                info.iterations = total;
+                return Ok(info);
+            }
+        }
+        last
+    }
+
+    /// One active-set iteration from the current contact state.
+    fn solve_static_once(&mut self) -> Result<FeStaticInfo, SimError> {
+        let m = self.model;
+        let fe = self.fe;
+        let mesh = &fe.mesh;
+        let (nd, n_sec, nm) = (self.nd, self.n_sec, m.nm);
+        let nf = self.zr_f.len();
+        let per = mesh.fastener_dof.len();
+        let nca = mesh.ca_dofs.len();
+        let nsg = mesh.sg_dof.len();
+        let g = m.solver.gravity_m_s2;
+        let p0 = m.static_wheel_load_n();
+        // The free rail (no fasteners) under its weight and the wheel loads.
+        let mut q0: Vec<f64> = (0..nm).map(|k| self.sw * m.rail_grav[k]).collect();
+        if self.cfg.vehicle {
+            self.wheel_positions(0.0);
+            self.rail_shapes_at_wheels();
+            for j in 0..4 {
+                for k in 0..nm {
+                    q0[k] += p0 * self.yw[j * nm + k];
+                }
+            }
+        }
+        for k in 0..nm {
+            q0[k] /= m.rail_omega2[k];
+        }
+        let zero = vec![0.0; nm];
+        self.rail_at_fasteners(&q0, &zero);
+        // The rail on rigid supports (slabs held fixed): (H_r + I/k_p) f* = z_r⁰, z_r* = f*/k_p.
+        // The free rail's deflection z_r⁰ is huge (a 120 m span under its weight); working
+        // with corrections to this supported state keeps every number of the order of the
+        // result.
+        let z0 = nalgebra::DVector::from_column_slice(&self.zr_f);
+        let fstar = fe.rail_on_rigid_supports.solve(&z0);
+        let zstar = &fstar / m.kp;
+        let mut secs: Vec<Option<SectionStatic>> = vec![None; n_sec];
+        let mut u0 = vec![0.0; n_sec * nd];
+        let mut f = vec![0.0; nf];
+        let max_it = m.solver.static_max_iterations;
+        let mut iterations = 0;
+        let mut converged = false;
+        let mut work = Vec::new();
+        // Sections are taken free (their supports alone carry them) unless a slab or base has
+        // lost every support in an iterate; then they are held by their fasteners.
+        let mut held = false;
+        while iterations < max_it {
+            iterations += 1;
+            // Sections: factorisation, unit-load columns and the response to their weight.
+            let mut singular = false;
+            for s in 0..n_sec {
+                if secs[s].is_none() {
+                    let r = if self.all_active(s) && !held {
+                        Ok(fe
+                            .all_active
+                            .get_or_init(|| self.section_static(s, false).expect("all-active section"))
+                            .clone())
+                    } else {
+                        self.section_static(s, held)
+                    };
+                    match r {
+                        Ok(x) => secs[s] = Some(x),
+                        Err(e) if held => return Err(e),
+                        Err(_) => {
+                            singular = true;
+                            break;
+                        }
+                    }
+                }
+                let ss = secs[s].as_ref().expect("set");
+                let r = &mut u0[s * nd..(s + 1) * nd];
+                for i in 0..nd {
+                    r[i] = self.sw * g * mesh.weight[i];
+                }
+                for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                    if self.sg_active[s * nsg + j] {
+                        r[db] += m.ksg * self.z_set_sg[s * nsg + j];
+                    }
+                }
+                ss.factor.solve_refined(&ss.k, r, &mut work);
+            }
+            if singular {
+                held = true;
+                secs.iter_mut().for_each(|x| *x = None);
+                iterations -= 1;
+                continue;
+            }
+            if !held {
+                // Fastener compatibility (I/k_p + H_r + G) f = z_r⁰ − u_f⁰ (G: compliance of the
+                // free sections at their fasteners), symmetric positive definite.
+                let mut a = DMatrix::<f64>::zeros(nf, nf);
+                let mut b = nalgebra::DVector::<f64>::zeros(nf);
+                for i in 0..nf {
+                    for j in 0..nf {
+                        a[(i, j)] = fe.hr[i * nf + j];
+                    }
+                    a[(i, i)] += 1.0 / m.kp;
+                    let (s, li) = (i / per, i % per);
+                    b[i] = z0[i] - u0[s * nd + mesh.fastener_dof[li]];
+                }
+                for s in 0..n_sec {
+                    let ss = secs[s].as_ref().expect("set");
+                    for i in 0..per {
+                        for j in 0..per {
+                            a[(s * per + i, s * per + j)] += ss.g[i * per + j];
+                        }
+                    }
+                }
+                match a.cholesky() {
+                    Some(ch) => {
+                        let fv = ch.solve(&b);
+                        f.copy_from_slice(fv.as_slice());
+                        for s in 0..n_sec {
+                            let ss = secs[s].as_ref().expect("set");
+                            let u = &mut self.u[s * nd..(s + 1) * nd];
+                            u.copy_from_slice(&u0[s * nd..(s + 1) * nd]);
+                            for j in 0..per {
+                                let fj = f[s * per + j];
+                                for (ui, c) in u.iter_mut().zip(&ss.cols[j * nd..(j + 1) * nd]) {
+                                    *ui += fj * c;
+                                }
+                            }
+                        }
+                    }
+                    None => {
+                        held = true;
+                        secs.iter_mut().for_each(|x| *x = None);
+                        continue;
+                    }
+                }
+            } else {
+                // Fastener forces: with the sections' stiffness seen through their fasteners
+                // T = k_p I − k_p² G (G: compliance at the fasteners of the section held by its
+                // fasteners) and the rail z_r = z_r⁰ − H_r f, f = T z_r − k_p u_f⁰ becomes
+                // (I + T H_r) f = T z_r⁰ − k_p u_f⁰ (eigenvalues ≥ 1: T H_r is similar to a PSD matrix).
+                let mut t = DMatrix::<f64>::zeros(nf, nf);
+                for s in 0..n_sec {
+                    let ss = secs[s].as_ref().expect("set");
+                    for i in 0..per {
+                        for j in 0..per {
+                            t[(s * per + i, s * per + j)] = -m.kp * m.kp * ss.g[i * per + j];
+                        }
+                        t[(s * per + i, s * per + i)] += m.kp;
+                    }
+                }
+                let hr = DMatrix::from_row_slice(nf, nf, &fe.hr);
+                let mut a = &t * &hr;
+                for i in 0..nf {
+                    a[(i, i)] += 1.0;
+                }
+                // f = f* + δf, z_r = z_r* − H_r δf: (I + T H_r) δf = T z_r* − k_p u_f⁰ − f*.
+                let mut b = &t * &zstar - &fstar;
+                for i in 0..nf {
+                    let (s, li) = (i / per, i % per);
+                    b[i] -= m.kp * u0[s * nd + mesh.fastener_dof[li]];
+                }
+                let dfv = a.lu().solve(&b).ok_or_else(|| SimError::StaticNotConverged {
+                    iterations,
+                    residual_n: f64::NAN,
+                    reason: "the fastener compatibility matrix is singular".into(),
+                })?;
+                let zr = &zstar - &hr * &dfv;
+                // Displacements and fastener forces.
+                for s in 0..n_sec {
+                    let ss = secs[s].as_ref().expect("set");
+                    let u = &mut self.u[s * nd..(s + 1) * nd];
+                    u.copy_from_slice(&u0[s * nd..(s + 1) * nd]);
+                    for j in 0..per {
+                        let zj = m.kp * zr[s * per + j];
+                        for (ui, c) in u.iter_mut().zip(&ss.cols[j * nd..(j + 1) * nd]) {
+                            *ui += zj * c;
+                        }
+                    }
+                    for j in 0..per {
+                        let i = s * per + j;
+                        f[i] = m.kp * (zr[i] - u[mesh.fastener_dof[j]]);
+                    }
+                }
+            }
+            // New active sets (the next iterate tries the free sections again).
+            if held {
+                held = false;
+                secs.iter_mut().for_each(|x| *x = None);
+            }
+            let mut changed = false;
+            for s in 0..n_sec {
+                let u = &self.u[s * nd..(s + 1) * nd];
+                let mut sec_changed = false;
+                if self.ca_one_sided {
+                    for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                        let act = u[ds] - u[db] > 0.0;
+                        if act != self.ca_active[s * nca + c] {
+                            self.ca_active[s * nca + c] = act;
+                            sec_changed = true;
+                        }
+                    }
+                }
+                for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                    let jj = s * nsg + j;
+                    if self.sg_one_sided[jj] {
+                        let act = u[db] - self.z_set_sg[jj] > 0.0;
+                        if act != self.sg_active[jj] {
+                            self.sg_active[jj] = act;
+                            sec_changed = true;
+                        }
+                    }
+                }
+                if sec_changed {
+                    secs[s] = None;
+                    changed = true;
+                }
+            }
+            if !changed {
+                converged = true;
+                break;
+            }
+        }
+        // Rail: q = Ω⁻² (loads − Yᵀ f).
+        self.f_f.copy_from_slice(&f);
+        let mut load = vec![0.0; nm];
+        self.rail_loads_add(-1.0, &mut load);
+        for k in 0..nm {
+            self.q[k] = q0[k] + load[k] / m.rail_omega2[k];
+        }
+        self.qv.fill(0.0);
+        self.qa.fill(0.0);
+        self.uv.fill(0.0);
+        self.ua.fill(0.0);
+        let q = self.q.clone();
+        self.rail_at_fasteners(&q, &zero);
+        self.update_support_outputs(0..n_sec);
+        // Residuals: fastener law and section equilibrium.
+        let mut res = 0.0f64;
+        for i in 0..nf {
+            res = res.max((self.f_f[i] - m.kp * (self.zr_f[i] - self.zs_f[i])).abs());
+        }
+        for s in 0..n_sec {
+            let mut r = vec![0.0; nd];
+            mesh.k_beam.mul_add(&self.u[s * nd..(s + 1) * nd], &mut r);
+            for i in 0..nd {
+                r[i] -= self.sw * g * mesh.weight[i];
+            }
+            for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                let fc = self.f_ca[s * nca + c];
+                r[ds] += fc;
+                r[db] -= fc;
+            }
+            for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                r[db] += self.f_sg[s * nsg + j];
+            }
+            for j in 0..per {
+                r[mesh.fastener_dof[j]] -= self.f_f[s * per + j];
+            }
+            res = res.max(r.iter().step_by(2).fold(0.0, |a: f64, x| a.max(x.abs())));
+        }
+        // The vehicle on its suspension (statically determinate: every wheel carries P0).
+        if self.cfg.vehicle {
+            let v = &m.vehicle;
+            let dz = m.hertz.compression_m(p0);
+            for j in 0..4 {
+                self.zrw[j] = (0..nm).map(|k| self.yw[j * nm + k] * self.q[k]).sum();
+                self.delta[j] = dz;
+                self.p[j] = p0;
+                self.xv[6 + j] = self.zrw[j] + self.z0w[j] + dz;
+            }
+            let fp = p0 - v.wheelset_mass_kg * g;
+            let fs = 0.5 * v.car_body_mass_kg * g;
+            let (lt, lc) = (v.half_wheelbase_m, v.half_bogie_spacing_m);
+            for i in 0..2 {
+                let (w0, w1) = (self.xv[6 + 2 * i], self.xv[7 + 2 * i]);
+                self.xv[2 + 2 * i] = 0.5 * (w0 + w1) + fp / v.primary_stiffness_n_per_m;
+                self.xv[3 + 2 * i] = (w0 - w1) / (2.0 * lt);
+            }
+            self.xv[0] = 0.5 * (self.xv[2] + self.xv[4]) + fs / v.secondary_stiffness_n_per_m;
+            self.xv[1] = (self.xv[2] - self.xv[4]) / (2.0 * lc);
+            self.vv = [0.0; 10];
+            self.av = [0.0; 10];
+        }
+        if !converged {
+            return Err(SimError::StaticNotConverged {
+                iterations,
+                residual_n: res,
+                reason: "the set of CA mortar and subgrade springs in contact keeps changing".into(),
+            });
+        }
+        self.last_residual_n = res;
+        Ok(FeStaticInfo { residual_n: res, iterations })
+    }
+
+    /// Spring displacements and forces of sections in `range` from the state.
+    fn update_support_outputs(&mut self, range: std::ops::Range<usize>) {
+        let m = self.model;
+        let mesh = &self.fe.mesh;
+        let nd = self.nd;
+        let per = mesh.fastener_dof.len();
+        let nca = mesh.ca_dofs.len();
+        let nsg = mesh.sg_dof.len();
+        for s in range {
+            let u = &self.u[s * nd..(s + 1) * nd];
+            let v = &self.uv[s * nd..(s + 1) * nd];
+            for (j, &d) in mesh.fastener_dof.iter().enumerate() {
+                self.zs_f[s * per + j] = u[d];
+                self.vs_f[s * per + j] = v[d];
+            }
+            for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                let i = s * nca + c;
+                self.zs_ca[i] = u[ds];
+                self.zb_ca[i] = u[db];
+                self.f_ca[i] = if self.ca_active[i] { m.kca * (u[ds] - u[db]) + m.cca * (v[ds] - v[db]) } else { 0.0 };
+            }
+            for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                let i = s * nsg + j;
+                self.zb_sg[i] = u[db];
+                self.f_sg[i] = if self.sg_active[i] { m.ksg * (u[db] - self.z_set_sg[i]) + m.csg * v[db] } else { 0.0 };
+            }
+        }
+    }
+
+    /// Prepare the time stepping from the static state: time step `dt`, `substeps` per step
+    /// while CA springs switch (1 = never), effective matrices, the implicit vehicle, and the
+    /// sections frozen ahead of the train.
+    pub fn start_dynamics(&mut self, dt: f64, substeps: usize, freeze_ahead_m: f64) -> Result<(), SimError> {
+        let m = self.model;
+        self.t = 0.0;
+        self.steps = 0;
+        self.ticks = 0;
+        self.substeps = substeps.max(1) as u64;
+        // Vehicle: M, K, C of Zhai's 10-DOF model.
+        let v = &m.vehicle;
+        let g = m.solver.gravity_m_s2;
+        let mass = [
+            v.car_body_mass_kg,
+            v.car_body_pitch_inertia_kg_m2,
+            v.bogie_mass_kg,
+            v.bogie_pitch_inertia_kg_m2,
+            v.bogie_mass_kg,
+            v.bogie_pitch_inertia_kg_m2,
+            v.wheelset_mass_kg,
+            v.wheelset_mass_kg,
+            v.wheelset_mass_kg,
+            v.wheelset_mass_kg,
+        ];
+        let (lc, lt) = (v.half_bogie_spacing_m, v.half_wheelbase_m);
+        let mut k = M10::zeros();
+        let mut c = M10::zeros();
+        let mut add = |b: V10, kk: f64, cc: f64| {
+            k += b * b.transpose() * kk;
+            c += b * b.transpose() * cc;
+        };
+        for (i, s) in [lc, -lc].into_iter().enumerate() {
+            let mut b = V10::zeros();
+            b[0] = 1.0;
+            b[1] = s;
+            b[2 + 2 * i] = -1.0;
+            add(b, v.secondary_stiffness_n_per_m, v.secondary_damping_n_s_per_m);
+            for (jj, r) in [lt, -lt].into_iter().enumerate() {
+                let mut b = V10::zeros();
+                b[2 + 2 * i] = 1.0;
+                b[3 + 2 * i] = r;
+                b[6 + 2 * i + jj] = -1.0;
+                add(b, v.primary_stiffness_n_per_m, v.primary_damping_n_s_per_m);
+            }
+        }
+        let mut fv = V10::zeros();
+        for i in 0..10 {
+            if i % 2 == 0 || i >= 6 {
+                fv[i] = mass[i] * g;
+            }
+        }
+        for (level, h) in [dt, dt / self.substeps as f64].into_iter().enumerate() {
+            // (M + h/2 C + h²/4 K)⁻¹ of the vehicle, the rail's implicit factors.
+            let mut a = k * (h * h / 4.0) + c * (h / 2.0);
+            for i in 0..10 {
+                a[(i, i)] += mass[i];
+            }
+            let av_inv = a
+                .try_inverse()
+                .ok_or_else(|| SimError::Unstable { time_s: 0.0, what: "vehicle effective matrix singular".into() })?;
+            let rail_w = (0..m.nm).map(|kk| 1.0 / (1.0 + m.rail_omega2[kk] * h * h / 4.0)).collect();
+            self.sd[level] = StepData {
+                dt: h,
+                keff: vec![Band::zeros(0, 0); self.n_sec],
+                valid: vec![false; self.n_sec],
+                rail_w,
+                av_inv,
+            };
+        }
+        self.kv = k;
+        self.cv = c;
+        self.fv = fv;
+        self.select(0);
+        self.freeze_ahead_m = freeze_ahead_m;
+        self.active_sections = self.n_sec;
+        if freeze_ahead_m.is_finite() && self.cfg.vehicle {
+            self.active_sections = 0;
+            self.update_active_sections();
+        }
+        Ok(())
+    }
+
+    /// Use the factors of step size `level`.
+    fn select(&mut self, level: usize) {
+        if self.cur != level || self.dt != self.sd[level].dt {
+            let sd = &self.sd[level];
+            self.dt = sd.dt;
+            self.rail_w.copy_from_slice(&sd.rail_w);
+            self.av_inv = sd.av_inv;
+            self.cur = level;
+        }
+    }
+
+    /// The effective matrix of section s for the current step size and active set.
+    fn ensure_keff(&mut self, s: usize) {
+        let c = self.cur;
+        if !self.sd[c].valid[s] {
+            let dt = self.dt;
+            let k = self.section_matrix(s, 4.0 / (dt * dt), 2.0 / dt).unwrap_or_else(|_| Band::zeros(0, 0));
+            self.sd[c].keff[s] = k;
+            self.sd[c].valid[s] = true;
+        }
+    }
+
+    fn invalidate(&mut self, s: usize) {
+        self.sd[0].valid[s] = false;
+        self.sd[1].valid[s] = false;
+    }
+
+    fn save(&mut self) {
+        match self.snap.as_mut() {
+            None => {
+                self.snap = Some(Box::new(Snapshot {
+                    q: self.q.clone(),
+                    qv: self.qv.clone(),
+                    qa: self.qa.clone(),
+                    u: self.u.clone(),
+                    uv: self.uv.clone(),
+                    ua: self.ua.clone(),
+                    xv: self.xv,
+                    vv: self.vv,
+                    av: self.av,
+                    delta: self.delta,
+                    ca_active: self.ca_active.clone(),
+                    sg_active: self.sg_active.clone(),
+                    active_sections: self.active_sections,
+                }))
+            }
+            Some(b) => {
+                b.q.copy_from_slice(&self.q);
+                b.qv.copy_from_slice(&self.qv);
+                b.qa.copy_from_slice(&self.qa);
+                b.u.copy_from_slice(&self.u);
+                b.uv.copy_from_slice(&self.uv);
+                b.ua.copy_from_slice(&self.ua);
+                b.xv = self.xv;
+                b.vv = self.vv;
+                b.av = self.av;
+                b.delta = self.delta;
+                b.ca_active.copy_from_slice(&self.ca_active);
+                b.sg_active.copy_from_slice(&self.sg_active);
+                b.active_sections = self.active_sections;
+            }
+        }
+    }
+
+    fn restore(&mut self) {
+        let b = self.snap.take().expect("saved state");
+        self.q.copy_from_slice(&b.q);
+        self.qv.copy_from_slice(&b.qv);
+        self.qa.copy_from_slice(&b.qa);
+        self.u.copy_from_slice(&b.u);
+        self.uv.copy_from_slice(&b.uv);
+        self.ua.copy_from_slice(&b.ua);
+        self.xv = b.xv;
+        self.vv = b.vv;
+        self.av = b.av;
+        self.delta = b.delta;
+        let nca = self.fe.mesh.ca_dofs.len();
+        let nsg = self.fe.mesh.sg_dof.len();
+        for s in 0..self.n_sec {
+            let same = self.ca_active[s * nca..(s + 1) * nca] == b.ca_active[s * nca..(s + 1) * nca]
+                && self.sg_active[s * nsg..(s + 1) * nsg] == b.sg_active[s * nsg..(s + 1) * nsg];
+            if !same {
+                self.invalidate(s);
+            }
+        }
+        self.ca_active.copy_from_slice(&b.ca_active);
+        self.sg_active.copy_from_slice(&b.sg_active);
+        self.active_sections = b.active_sections;
+        self.snap = Some(b);
+    }
+
+    /// Advance one step: the full step, or — when a CA spring switches during it — the same
+    /// interval redone in `substeps` substeps, one per call (the state after each is a step
+    /// the observers see).
+    pub fn step(&mut self) {
+        if self.pending_small > 0 {
+            self.step_raw(1);
+            self.pending_small -= 1;
+            return;
+        }
+        if self.substeps == 1 {
+            self.step_raw(0);
+            return;
+        }
+        self.save();
+        let flips = self.ca_flips;
+        let (ticks, steps, t) = (self.ticks, self.steps, self.t);
+        self.step_raw(0);
+        if self.ca_flips != flips {
+            self.restore();
+            (self.ticks, self.steps, self.t) = (ticks, steps, t);
+            self.substepped += 1;
+            self.step_raw(1);
+            self.pending_small = self.substeps - 1;
+        }
+    }
+
+    /// Elapsed time in substeps (dt / substeps).
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    fn update_active_sections(&mut self) {
+        let l = &self.model.layout;
+        let reach = self.car_x0_m + self.speed_m_s * self.t + self.wheel_offsets_m[0] + self.freeze_ahead_m;
+        let n = l.base_start_m.partition_point(|&s| s <= reach);
+        self.active_sections = n.max(self.active_sections).min(self.n_sec);
+    }
+
+    /// One step of size `level` (0: dt, 1: dt / substeps).
+    fn step_raw(&mut self, level: usize) {
+        self.select(level);
+        let m = self.model;
+        let nm = m.nm;
+        let dt = self.dt;
+        let (h2, h4) = (dt / 2.0, dt * dt / 4.0);
+        let ticks = self.ticks + if level == 0 { self.substeps } else { 1 };
+        let t = ticks as f64 * (self.sd[0].dt / self.substeps as f64);
+        self.wheel_positions(t);
+        if self.freeze_ahead_m.is_finite() {
+            self.t = t;
+            self.update_active_sections();
+        }
+        // 1. Predictors of the rail (in tmp) and the slab nodes at the fasteners.
+        for k in 0..nm {
+            self.tmp_q[k] = self.q[k] + dt * self.qv[k] + h4 * self.qa[k];
+            self.tmp_qv[k] = self.qv[k] + h2 * self.qa[k];
+        }
+        let (tq, tv) = (std::mem::take(&mut self.tmp_q), std::mem::take(&mut self.tmp_qv));
+        self.rail_at_fasteners(&tq, &tv);
+        let fe = self.fe;
+        let mesh = &fe.mesh;
+        let nd = self.nd;
+        let per = mesh.fastener_dof.len();
+        for s in 0..self.active_sections {
+            let o = s * nd;
+            for (j, &d) in mesh.fastener_dof.iter().enumerate() {
+                self.zs_f[s * per + j] = self.u[o + d] + dt * self.uv[o + d] + h4 * self.ua[o + d];
+                self.vs_f[s * per + j] = self.uv[o + d] + h2 * self.ua[o + d];
+            }
+        }
+        // 2. Explicit fastener forces (eq. 7).
+        for i in 0..self.f_f.len() {
+            self.f_f[i] = m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
+        }
+        // 3. Rail accelerations without the wheels: (1 + ω²dt²/4) a = g_k − Σ f Y − ω² q̃.
+        let mut a0 = std::mem::take(&mut self.qa);
+        for k in 0..nm {
+            a0[k] = self.sw * m.rail_grav[k] - m.rail_omega2[k] * tq[k];
+        }
+        self.rail_loads_add(-1.0, &mut a0);
+        for k in 0..nm {
+            a0[k] *= self.rail_w[k];
+        }
+        // 4. Wheels: rail and wheel displacements at the end of the step as functions of the
+        //    contact forces, and the 4 × 4 Newton iteration on the Hertz law.
+        if self.cfg.vehicle {
+            self.rail_shapes_at_wheels();
+            let mut zr0 = [0.0; 4];
+            let mut cmat = [[0.0; 4]; 4];
+            for i in 0..4 {
+                let yi = &self.yw[i * nm..(i + 1) * nm];
+                let mut s = 0.0;
+                for k in 0..nm {
+                    s += yi[k] * (tq[k] + h4 * a0[k]);
+                }
+                zr0[i] = s;
+                for j in 0..=i {
+                    let yj = &self.yw[j * nm..(j + 1) * nm];
+                    let mut c = 0.0;
+                    for k in 0..nm {
+                        c += yi[k] * yj[k] * self.rail_w[k];
+                    }
+                    cmat[i][j] = h4 * c;
+                    cmat[j][i] = h4 * c;
+                }
+            }
+            let xv = V10::from_column_slice(&self.xv);
+            let vv = V10::from_column_slice(&self.vv);
+            let avn = V10::from_column_slice(&self.av);
+            let xp = xv + vv * dt + avn * h4;
+            let vp = vv + avn * h2;
+            let av0 = self.av_inv * (self.fv - self.kv * xp - self.cv * vp);
+            let mut d0 = [0.0; 4];
+            let mut s = [[0.0; 4]; 4];
+            for i in 0..4 {
+                d0[i] = xp[6 + i] + h4 * av0[6 + i] - zr0[i] - self.z0w[i];
+                for j in 0..4 {
+                    s[i][j] = cmat[i][j] + h4 * self.av_inv[(6 + i, 6 + j)];
+                }
+            }
+            let delta = solve_contacts(&m.hertz, &d0, &s, self.delta);
+            self.delta = delta;
+            for j in 0..4 {
+                self.p[j] = m.hertz.force_n(delta[j]);
+            }
+            for j in 0..4 {
+                let pj = self.p[j];
+                if pj != 0.0 {
+                    let yj = &self.yw[j * nm..(j + 1) * nm];
+                    for k in 0..nm {
+                        a0[k] += pj * yj[k] * self.rail_w[k];
+                    }
+                }
+            }
+            let mut ep = V10::zeros();
+            for j in 0..4 {
+                ep[6 + j] = self.p[j];
+            }
+            let av = av0 - self.av_inv * ep;
+            let xn = xp + av * h4;
+            let vn = vp + av * h2;
+            self.xv.copy_from_slice(xn.as_slice());
+            self.vv.copy_from_slice(vn.as_slice());
+            self.av.copy_from_slice(av.as_slice());
+        }
+        // 5. Rail corrector.
+        for k in 0..nm {
+            self.q[k] = tq[k] + h4 * a0[k];
+            self.qv[k] = tv[k] + h2 * a0[k];
+        }
+        self.qa = a0;
+        if self.cfg.vehicle {
+            for j in 0..4 {
+                let yj = &self.yw[j * nm..(j + 1) * nm];
+                self.zrw[j] = yj.iter().zip(&self.q).map(|(a, b)| a * b).sum();
+            }
+        }
+        self.tmp_q = tq;
+        self.tmp_qv = tv;
+        // 6. Sections (implicit, with the fastener forces as loads).
+        for s in 0..self.active_sections {
+            if !self.step_section(s) {
+                self.unsettled_steps += 1;
+            }
+        }
+        self.update_support_outputs(0..self.active_sections);
+        self.steps += 1;
+        self.ticks = ticks;
+        self.t = t;
+    }
+
+    /// Newmark step of one section; switches one-sided springs until consistent. Returns
+    /// whether the active set settled.
+    fn step_section(&mut self, s: usize) -> bool {
+        let m = self.model;
+        let mesh = &self.fe.mesh;
+        let nd = self.nd;
+        let dt = self.dt;
+        let g = m.solver.gravity_m_s2;
+        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
+        let c2 = 2.0 / dt;
+        let per = mesh.fastener_dof.len();
+        let nca = mesh.ca_dofs.len();
+        let nsg = mesh.sg_dof.len();
+        let o = s * nd;
+        self.d_old.copy_from_slice(&self.u[o..o + nd]);
+        for _iter in 0..10 {
+            self.ensure_keff(s);
+            let c = self.cur;
+            let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
+            let r = &mut self.rhs;
+            for i in 0..nd {
+                r[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
+            }
+            for j in 0..per {
+                r[mesh.fastener_dof[j]] += self.f_f[s * per + j];
+            }
+            for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                if self.ca_active[s * nca + c] {
+                    let x = m.cca * (c2 * (u[ds] - u[db]) + (v[ds] - v[db]));
+                    r[ds] += x;
+                    r[db] -= x;
+                }
+            }
+            for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                let jj = s * nsg + j;
+                if self.sg_active[jj] {
+                    r[db] += m.csg * (c2 * u[db] + v[db]) + m.ksg * self.z_set_sg[jj];
+                }
+            }
+            self.sd[c].keff[s].solve(r);
+            // r = d_{n+1}: check the one-sided springs at the end of the step.
+            let mut changed = false;
+            let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r[i] - u[i]) - a2 * v[i] - a[i])) };
+            if self.ca_one_sided {
+                for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                    let gap = r[ds] - r[db];
+                    let f = m.kca * gap + m.cca * (vnew(ds) - vnew(db));
+                    let act = gap > 0.0 && f > 0.0;
+                    if act != self.ca_active[s * nca + c] {
+                        self.ca_active[s * nca + c] = act;
+                        changed = true;
+                        self.ca_flips += 1;
+                    }
+                }
+            }
+            for (j, &db) in mesh.sg_dof.iter().enumerate() {
+                let jj = s * nsg + j;
+                if self.sg_one_sided[jj] {
+                    let e = r[db] - self.z_set_sg[jj];
+                    let f = m.ksg * e + m.csg * vnew(db);
+                    let act = e > 0.0 && f > 0.0;
+                    if act != self.sg_active[jj] {
+                        self.sg_active[jj] = act;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                self.commit_section(s);
+                return true;
+            }
+            self.invalidate(s);
+        }
+        self.commit_section(s);
+        false
+    }
+
+    /// Newmark update of section s from the solution in `rhs`.
+    fn commit_section(&mut self, s: usize) {
+        let nd = self.nd;
+        let dt = self.dt;
+        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
+        let o = s * nd;
+        for i in 0..nd {
+            let dn = self.rhs[i];
+            let an = a4 * (dn - self.d_old[i]) - a2 * self.uv[o + i] - self.ua[o + i];
+            self.uv[o + i] += 0.5 * dt * (self.ua[o + i] + an);
+            self.ua[o + i] = an;
+            self.u[o + i] = dn;
+        }
+    }
+
+    /// Car body vertical acceleration at the centre and above the two bogies (m/s²).
+    pub fn car_accelerations(&self) -> (f64, [f64; 2]) {
+        let lc = self.model.vehicle.half_bogie_spacing_m;
+        let (ac, ab) = (self.av[0], self.av[1]);
+        (ac, [ac + lc * ab, ac - lc * ab])
+    }
+}
+
+fn last_info(t: &FeTrack<'_>) -> Result<FeStaticInfo, SimError> {
+    Ok(FeStaticInfo { residual_n: t.last_residual_n, iterations: 0 })
+}
+
+/// Solve δ = δ⁰ − S H(δ) for the four Hertz compressions (Newton, from `start`).
+fn solve_contacts(h: &super::contact::Hertz, d0: &[f64; 4], s: &[[f64; 4]; 4], start: [f64; 4]) -> [f64; 4] {
+    let mut d = start;
+    for _ in 0..60 {
+        let mut res = [0.0; 4];
+        let mut jac = SMatrix::<f64, 4, 4>::identity();
+        let mut hv = [0.0; 4];
+        let mut hd = [0.0; 4];
+        for j in 0..4 {
+            hv[j] = h.force_n(d[j]);
+            hd[j] = h.stiffness_n_per_m(d[j]);
+        }
+        for i in 0..4 {
+            let mut r = d[i] - d0[i];
+            for j in 0..4 {
+                r += s[i][j] * hv[j];
+                jac[(i, j)] += s[i][j] * hd[j];
+            }
+            res[i] = r;
+        }
+        let rv = SVector::<f64, 4>::from_column_slice(&res);
+        let step = match jac.lu().solve(&rv) {
+            Some(x) => x,
+            None => break,
+        };
+        let mut big = 0.0f64;
+        for j in 0..4 {
+            d[j] -= step[j];
+            big = big.max(step[j].abs());
+        }
+        if big < 1e-15 {
+            break;
+        }
+    }
+    d
+}

@@ -1,0 +1,169 @@
+//! Convergence where the envelope's answers are decided: every reported metric of the default
+//! discretisation against a refined one — every body at twice the resolution (rail modes per
+//! bay, finite elements per spring interval; twice the free–free modes on the modal
+//! discretisation) and half the time step — at the short wavelengths and joint positions that
+//! govern the design values.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::{ParamError, SimError};
+use crate::search::{trough_at_position, Metrics};
+use crate::solver::config::Discretisation;
+use crate::solver::{simulate, Model, Scenario, SolverParams};
+
+/// Acceptance: car body accelerations, PD and wheel forces within 1 %.
+pub const TOL_VEHICLE: f64 = 0.01;
+/// Acceptance: fastener forces and CA pressure within 2 %.
+pub const TOL_TRACK: f64 = 0.02;
+/// Acceptance: base–subgrade gap within 0.05 mm.
+pub const TOL_GAP_MM: f64 = 0.05;
+
+/// One case of the study.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Case {
+    /// Train speed (km/h).
+    pub speed_km_h: f64,
+    /// Trough wavelength (m).
+    pub wavelength_m: f64,
+    /// Trough position 1..8.
+    pub position: u32,
+    /// Trough depth (mm).
+    pub amplitude_mm: f64,
+}
+
+/// The study's grid: 200 and 350 km/h × λ 5, 6, 8, 10, 20, 30 m × positions 1, 6, 8 ×
+/// A = 5 and 20 mm (72 cases).
+pub fn default_cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    for speed_km_h in [200.0, 350.0] {
+        for wavelength_m in [5.0, 6.0, 8.0, 10.0, 20.0, 30.0] {
+            for position in [1, 6, 8] {
+                for amplitude_mm in [5.0, 20.0] {
+                    v.push(Case { speed_km_h, wavelength_m, position, amplitude_mm });
+                }
+            }
+        }
+    }
+    v
+}
+
+/// The refined solver: twice the resolution of every body and half the time step.
+pub fn refined(s: &SolverParams) -> SolverParams {
+    let mut r = s.clone();
+    r.rail_modes_per_bay *= 2;
+    match r.discretisation {
+        Discretisation::FiniteElement => r.fe_subdivisions *= 2,
+        Discretisation::Modal => {
+            r.slab_modes = (2 * r.slab_modes).min(30);
+            r.base_modes = (2 * r.base_modes).min(30);
+        }
+    }
+    r.max_dt_s /= 2.0;
+    r
+}
+
+/// Metric names, units and acceptance tolerances in the order of [`Row::relative`].
+pub const METRICS: [(&str, &str, Tolerance); 9] = [
+    ("car_body_accel_centre", "m/s2", Tolerance::Relative(TOL_VEHICLE)),
+    ("car_body_accel_bogie", "m/s2", Tolerance::Relative(TOL_VEHICLE)),
+    ("wheel_load_reduction", "-", Tolerance::Relative(TOL_VEHICLE)),
+    ("wheel_force_max", "kN", Tolerance::Relative(TOL_VEHICLE)),
+    ("wheel_force_min", "kN", Tolerance::Relative(TOL_VEHICLE)),
+    ("fastener_compression_max", "kN", Tolerance::Relative(TOL_TRACK)),
+    ("fastener_tension_max", "kN", Tolerance::Relative(TOL_TRACK)),
+    ("ca_pressure_max", "MPa", Tolerance::Relative(TOL_TRACK)),
+    ("base_gap_max", "mm", Tolerance::Absolute(TOL_GAP_MM)),
+];
+
+/// How a metric is compared.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Tolerance {
+    /// |default − refined| / |refined| ≤ this.
+    Relative(f64),
+    /// |default − refined| ≤ this (in the metric's unit).
+    Absolute(f64),
+}
+
+/// One row: a case with the metrics of both discretisations.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// The case.
+    pub case: Case,
+    /// Metrics with the default discretisation (output units).
+    pub default: Metrics,
+    /// Metrics with the refined discretisation.
+    pub refined: Metrics,
+}
+
+impl Row {
+    /// The metric values in the order of [`METRICS`]: (default, refined).
+    pub fn values(&self) -> [(f64, f64); 9] {
+        let f = |m: &Metrics| {
+            [
+                m.car_body_accel_centre_m_s2,
+                m.car_body_accel_bogie_m_s2,
+                m.wheel_load_reduction,
+                m.wheel_force_max_kn,
+                m.wheel_force_min_kn,
+                m.fastener_compression_max_kn,
+                m.fastener_tension_max_kn,
+                m.ca_pressure_max_mpa,
+                m.base_gap_max_mm,
+            ]
+        };
+        let (a, b) = (f(&self.default), f(&self.refined));
+        std::array::from_fn(|i| (a[i], b[i]))
+    }
+
+    /// Differences in the measure of each metric's tolerance (relative, or absolute in mm).
+    pub fn relative(&self) -> [f64; 9] {
+        let v = self.values();
+        std::array::from_fn(|i| match METRICS[i].2 {
+            Tolerance::Relative(_) => (v[i].0 - v[i].1).abs() / v[i].1.abs().max(1e-12),
+            Tolerance::Absolute(_) => (v[i].0 - v[i].1).abs(),
+        })
+    }
+
+    /// Worst difference as a fraction of its tolerance (≤ 1: the row passes).
+    pub fn worst_ratio(&self) -> (f64, usize) {
+        let d = self.relative();
+        (0..9)
+            .map(|i| {
+                let t = match METRICS[i].2 {
+                    Tolerance::Relative(t) | Tolerance::Absolute(t) => t,
+                };
+                (d[i] / t, i)
+            })
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+}
+
+/// The model lengthened (by whole base sections at its end) so that every case's trough and
+/// run-out fit.
+pub fn fit(model: &Model, cases: &[Case]) -> Result<Model, SimError> {
+    let mut sc = Vec::new();
+    for c in cases {
+        let s = trough_at_position(model, c.wavelength_m, c.position, c.amplitude_mm.max(1.0))?;
+        sc.push(Scenario::new(c.speed_km_h / 3.6, s));
+    }
+    Ok(crate::solver::run::extend_model_to_fit(model, &sc)?.0)
+}
+
+/// Run one case on a model.
+pub fn metrics(model: &Model, c: &Case) -> Result<Metrics, SimError> {
+    let s = trough_at_position(model, c.wavelength_m, c.position, c.amplitude_mm)?;
+    let r = simulate(model, &Scenario::new(c.speed_km_h / 3.6, s), &mut ())?;
+    Ok(Metrics::of(&r))
+}
+
+/// The study: every case on `model` and on its refined version (in parallel; results in the
+/// order of `cases`, independent of the thread count).
+pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
+    let model = &fit(model, cases)?;
+    let fine = Model::new(model.vehicle.clone(), model.track.clone(), refined(&model.solver))
+        .map_err(|e| ParamError::new(e.field, format!("refined discretisation: {}", e.message)))?;
+    model.stability(true);
+    fine.stability(true);
+    cases.par_iter().map(|c| Ok(Row { case: *c, default: metrics(model, c)?, refined: metrics(&fine, c)? })).collect()
+}

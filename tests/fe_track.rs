@@ -1,0 +1,117 @@
+//! The finite-element track (the default discretisation) against physical laws and closed
+//! forms: equilibrium of the static state, a uniform settlement as a rigid shift, and the
+//! vehicle's statically determinate wheel loads.
+
+use slabsettle::model::{CosineTrough, Settlement, TrackParams, VehicleParams};
+use slabsettle::solver::config::Discretisation;
+use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, SolverParams, StepView};
+use std::ops::ControlFlow;
+
+/// The default model with finite-element slabs and bases (5e-5 s step, 3 rail modes per bay:
+/// the settings docs/convergence.md found necessary).
+fn fe_model() -> Model {
+    let s = SolverParams {
+        discretisation: Discretisation::FiniteElement,
+        rail_modes_per_bay: 3,
+        max_dt_s: 5e-5,
+        ..SolverParams::default()
+    };
+    Model::new(VehicleParams::default(), TrackParams::default(), s).unwrap()
+}
+
+fn run(model: &Model, s: Settlement, observer: &mut impl Observer) -> RunResult {
+    simulate(model, &Scenario::new(300.0 / 3.6, s), observer).unwrap()
+}
+
+/// Equilibrium of every slab and base section: the subgrade carries the fastener forces plus
+/// the weight of the slabs and bases (each section is in equilibrium on its own, so the sums
+/// must agree to the solver's residual), with and without a settlement trough.
+#[test]
+fn subgrade_carries_fasteners_and_concrete() {
+    let model = fe_model();
+    let l = &model.layout;
+    let g = model.solver.gravity_m_s2;
+    let t = &model.track;
+    let concrete = g
+        * (t.slab.density_kg_per_m3 * t.slab.half_width_m * t.slab.thickness_m * l.slab_length_m * l.n_slabs as f64
+            + t.base.density_kg_per_m3 * t.base.half_width_m * t.base.thickness_m * l.base_length_m * l.n_bases as f64);
+    for s in
+        [Settlement::None, Settlement::Cosine(CosineTrough { start_m: 50.0, wavelength_m: 8.0, amplitude_m: 0.02 })]
+    {
+        let r = run(&model, s, &mut ());
+        let st = r.static_track.unwrap();
+        let fasteners: f64 = st.fastener_force_n.iter().sum();
+        let subgrade: f64 = st.sg_force_n.iter().sum();
+        let want = fasteners + concrete;
+        println!("subgrade {subgrade:.3} N, fasteners + concrete {want:.3} N, residual {:.2e} N", st.residual_n);
+        // Each of the ~400 subgrade springs may be off by the residual.
+        assert!((subgrade - want).abs() < 400.0 * st.residual_n.max(1e-6), "{subgrade} vs {want}");
+        // The rail weight is carried by the fasteners and the two rail-end supports, which
+        // the simply supported rail pins at zero while the track under it settles by δ. A
+        // semi-infinite beam on an elastic foundation k = k_p/a with its end held δ above the
+        // foundation and no end moment needs R = k δ / (2β), β = (k / 4EI)^¼, at each end
+        // (Hetényi). The estimate ignores the discrete supports and the give of the slab under
+        // the end fasteners: within 25 %.
+        let rail = g * t.rail.mass_per_length_kg_per_m * l.rail_length_m;
+        let k = t.fastener.stiffness_n_per_m / t.fastener.spacing_m;
+        let ei = t.rail.youngs_modulus_pa * t.rail.second_moment_m4;
+        let beta = (k / (4.0 * ei)).powf(0.25);
+        let mid = l.fastener_x_m.partition_point(|&x| x < 15.0); // level track, clear of the end zone
+        let delta = st.rail_disp_m[mid] - g * t.rail.mass_per_length_kg_per_m / k;
+        let ends = 2.0 * k * delta / (2.0 * beta);
+        println!(
+            "rail weight {rail:.1} N, fasteners {fasteners:.1} N, ends {:.1} N (estimate {ends:.1} N)",
+            rail - fasteners
+        );
+        assert!(((rail - fasteners) - ends).abs() < 0.25 * ends, "end reactions {} N vs {ends} N", rail - fasteners);
+    }
+}
+
+/// A uniform settlement of the whole track is a rigid shift: no force changes, every
+/// displacement moves by the settlement (physics reference case 4), away from the rail ends
+/// that the simply supported rail pins at zero.
+#[test]
+fn uniform_settlement_is_a_rigid_shift() {
+    let model = fe_model();
+    let s = 0.005;
+    let a = run(&model, Settlement::None, &mut ()).static_track.unwrap();
+    let b = run(&model, Settlement::Uniform { depth_m: s }, &mut ()).static_track.unwrap();
+    let l = &model.layout;
+    let (lo, hi) = (l.base_start_m[2], l.base_start_m[l.n_bases - 2]);
+    let mut n = 0;
+    for i in 0..l.n_fasteners() {
+        let x = l.fastener_x_m[i];
+        if x > lo && x < hi {
+            n += 1;
+            assert!((b.rail_disp_m[i] - a.rail_disp_m[i] - s).abs() < 1e-8, "rail at {x}");
+            assert!((b.slab_disp_m[i] - a.slab_disp_m[i] - s).abs() < 1e-8, "slab at {x}");
+            assert!((b.fastener_force_n[i] - a.fastener_force_n[i]).abs() < 0.5, "fastener at {x}");
+        }
+    }
+    assert!(n > 50);
+}
+
+/// The vehicle is statically determinate on its suspension: in the initial state every wheel
+/// carries P0 = (M_c/4 + M_t/2 + M_w) g, and the first steps start from rest (no jump of the
+/// wheel forces beyond what the discrete supports make).
+#[test]
+fn initial_wheel_loads_are_the_static_load() {
+    struct First(Option<[f64; 4]>);
+    impl Observer for First {
+        fn on_step(&mut self, s: &StepView<'_>) -> ControlFlow<()> {
+            self.0.get_or_insert(s.wheel_force_n);
+            ControlFlow::Break(())
+        }
+    }
+    let model = fe_model();
+    let v = &model.vehicle;
+    let g = model.solver.gravity_m_s2;
+    let p0 = (v.car_body_mass_kg / 4.0 + v.bogie_mass_kg / 2.0 + v.wheelset_mass_kg) * g;
+    assert!((model.static_wheel_load_n() - p0).abs() < 1e-9 * p0);
+    let mut f = First(None);
+    run(&model, Settlement::None, &mut f);
+    for p in f.0.unwrap() {
+        // One step (dt ≤ 5e-5 s, 4 mm at 300 km/h) moves the wheel over the discrete supports.
+        assert!((p - p0).abs() < 0.01 * p0, "first-step wheel force {p} vs P0 {p0}");
+    }
+}
