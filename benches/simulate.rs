@@ -1,12 +1,27 @@
 //! Benchmark of the reference run: 300 km/h, λ = 20 m, A = 20 mm, position 1, default model.
 //! `cargo bench --bench simulate`. Three measurements: the whole run (both static solves and
 //! the dynamic passage), the model setup with its stability limit (done once per envelope),
-//! and one time step.
+//! and one time step; then the same run and set-up with the finite-element slabs and bases
+//! (3 rail modes per bay, 2 elements per spring interval, Δt 5e-5 s: the settings
+//! docs/convergence.md found converged at its most sensitive row).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use slabsettle::model::{CosineTrough, Settlement};
+use slabsettle::model::{TrackParams, VehicleParams};
+use slabsettle::solver::config::Discretisation;
 use slabsettle::solver::integrator::{SecondOrderSystem, Zhai, ZhaiParams};
-use slabsettle::solver::{simulate, Config, Model, Scenario, System};
+use slabsettle::solver::{simulate, Config, Model, Scenario, SolverParams, System};
+
+fn fe_model() -> Model {
+    let s = SolverParams {
+        discretisation: Discretisation::FiniteElement,
+        rail_modes_per_bay: 3,
+        fe_subdivisions: 2,
+        max_dt_s: 5e-5,
+        ..SolverParams::default()
+    };
+    Model::new(VehicleParams::default(), TrackParams::default(), s).unwrap()
+}
 
 fn reference(model: &Model) -> Scenario {
     let x0 = model.layout.trough_start_for_position(1).unwrap();
@@ -31,6 +46,17 @@ fn bench(c: &mut Criterion) {
     let n = sys.dofs();
     let mut z = Zhai::new(&mut sys, ZhaiParams::default(), 4.8e-5, 0.0, vec![0.0; n], vec![0.0; n]);
     c.bench_function("time_step", |b| b.iter(|| z.step(&mut sys)));
+    let fe = fe_model();
+    let mut g = c.benchmark_group("finite_element");
+    g.sample_size(10);
+    g.bench_function("simulate_300kmh_20m_20mm", |b| b.iter(|| simulate(&fe, &sc, &mut ()).unwrap()));
+    g.bench_function("model_setup_and_stability_limit", |b| {
+        b.iter(|| {
+            let m = fe_model();
+            m.stability(true)
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);

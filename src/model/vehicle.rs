@@ -91,6 +91,23 @@ impl VehicleParams {
         Ok(())
     }
 
+    /// Masses and pitch inertias of the 10 degrees of freedom in the solver's order
+    /// [Z_c, β_c, Z_t1, β_t1, Z_t2, β_t2, Z_w1..Z_w4] (kg, kg·m²).
+    pub fn dof_masses(&self) -> [f64; 10] {
+        [
+            self.car_body_mass_kg,
+            self.car_body_pitch_inertia_kg_m2,
+            self.bogie_mass_kg,
+            self.bogie_pitch_inertia_kg_m2,
+            self.bogie_mass_kg,
+            self.bogie_pitch_inertia_kg_m2,
+            self.wheelset_mass_kg,
+            self.wheelset_mass_kg,
+            self.wheelset_mass_kg,
+            self.wheelset_mass_kg,
+        ]
+    }
+
     /// Total mass of the half vehicle (kg).
     pub fn total_mass_kg(&self) -> f64 {
         self.car_body_mass_kg + 2.0 * self.bogie_mass_kg + 4.0 * self.wheelset_mass_kg

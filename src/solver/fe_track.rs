@@ -353,26 +353,7 @@ impl<'m> FeTrack<'m> {
     /// Y_k(x_w) for the four wheels (Chebyshev recurrence, as in `System`).
     fn rail_shapes_at_wheels(&mut self) {
         let m = self.model;
-        let nm = m.nm;
-        let amp = m.rail.amplitude();
-        let mut two_c = [0.0; 4];
-        let mut sm2 = [0.0; 4];
-        let mut sm1 = [0.0; 4];
-        for j in 0..4 {
-            let th = std::f64::consts::PI * self.xw[j] / m.rail.length_m;
-            let (s1, c1) = th.sin_cos();
-            two_c[j] = 2.0 * c1;
-            sm1[j] = s1;
-            self.yw[j * nm] = amp * s1;
-        }
-        for k in 1..nm {
-            for j in 0..4 {
-                let s = two_c[j] * sm1[j] - sm2[j];
-                self.yw[j * nm + k] = amp * s;
-                sm2[j] = sm1[j];
-                sm1[j] = s;
-            }
-        }
+        m.rail.shapes_at4(&self.xw, m.nm, &mut self.yw);
     }
 
     /// Section stiffness with the active springs, plus `mass_fac` × the mass and the spring
@@ -813,18 +794,7 @@ impl<'m> FeTrack<'m> {
         // Vehicle: M, K, C of Zhai's 10-DOF model.
         let v = &m.vehicle;
         let g = m.solver.gravity_m_s2;
-        let mass = [
-            v.car_body_mass_kg,
-            v.car_body_pitch_inertia_kg_m2,
-            v.bogie_mass_kg,
-            v.bogie_pitch_inertia_kg_m2,
-            v.bogie_mass_kg,
-            v.bogie_pitch_inertia_kg_m2,
-            v.wheelset_mass_kg,
-            v.wheelset_mass_kg,
-            v.wheelset_mass_kg,
-            v.wheelset_mass_kg,
-        ];
+        let mass = v.dof_masses();
         let (lc, lt) = (v.half_bogie_spacing_m, v.half_wheelbase_m);
         let mut k = M10::zeros();
         let mut c = M10::zeros();

@@ -31,6 +31,31 @@ impl SimplySupportedBeam {
         self.amplitude() * (k as f64 * PI * x_m / self.length_m).sin()
     }
 
+    /// Y_k(x_j) for k = 1..n at four points, into `out` (point-major, n per point), by the
+    /// Chebyshev recurrence sin(kθ) = 2 cos θ sin((k−1)θ) − sin((k−2)θ): no trigonometric
+    /// call per mode, and the four serial chains run interleaved to keep the units busy.
+    pub fn shapes_at4(&self, x_m: &[f64; 4], n: usize, out: &mut [f64]) {
+        let amp = self.amplitude();
+        let mut two_c = [0.0; 4];
+        let mut sm2 = [0.0; 4];
+        let mut sm1 = [0.0; 4];
+        for j in 0..4 {
+            let th = PI * x_m[j] / self.length_m;
+            let (s1, c1) = th.sin_cos();
+            two_c[j] = 2.0 * c1;
+            sm1[j] = s1;
+            out[j * n] = amp * s1;
+        }
+        for k in 1..n {
+            for j in 0..4 {
+                let s = two_c[j] * sm1[j] - sm2[j];
+                out[j * n + k] = amp * s;
+                sm2[j] = sm1[j];
+                sm1[j] = s;
+            }
+        }
+    }
+
     /// ω_k² = (EI/m)(kπ/l)⁴ (rad²/s²), eq. (2).
     pub fn omega_sq(&self, k: usize) -> f64 {
         let kl = k as f64 * PI / self.length_m;

@@ -533,14 +533,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         let ar = ac - lc * ab;
         let counted = t >= settle;
         let pmax = sys.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        if !(pmax.is_finite() && pmax < blow_up_n && ac.is_finite()) {
-            return Err(SimError::Unstable {
-                time_s: t,
-                what: format!(
-                    "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
-                ),
-            });
-        }
+        check_step(t, pmax, ac, blow_up_n)?;
         let tm =
             if flexible { track_maxima(model, &TrackFields::of_system(&sys), &win) } else { TrackMaxima::default() };
         if counted {
@@ -564,14 +557,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
             break;
         }
     }
-    let track_forces_ok =
-        !flexible || (mx.fastener_compression_max_n < blow_up_n && mx.fastener_tension_max_n < blow_up_n);
-    if !(track_forces_ok && mx.car_accel_bogie_m_s2.is_finite() && mx.ca_pressure_max_pa.is_finite()) {
-        return Err(SimError::Unstable {
-            time_s: zhai.t,
-            what: format!("track forces diverged ({mx:?}); reduce --dt"),
-        });
-    }
+    check_run(zhai.t, &mx, flexible, blow_up_n)?;
     Ok(RunResult {
         maxima: mx,
         static_iterations,
@@ -587,6 +573,28 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         run_time_s: clock.elapsed().as_secs_f64(),
         car_path_m: (x_start, x_end),
     })
+}
+
+/// A step whose wheel force exceeds 20 static wheel loads, or is not finite, has diverged.
+fn check_step(t: f64, pmax: f64, ac: f64, blow_up_n: f64) -> Result<(), SimError> {
+    if pmax.is_finite() && pmax < blow_up_n && ac.is_finite() {
+        return Ok(());
+    }
+    Err(SimError::Unstable {
+        time_s: t,
+        what: format!(
+            "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
+        ),
+    })
+}
+
+/// The maxima of a finished run are finite and below the blow-up bound.
+fn check_run(t: f64, mx: &Maxima, flexible: bool, blow_up_n: f64) -> Result<(), SimError> {
+    let track_ok = !flexible || (mx.fastener_compression_max_n < blow_up_n && mx.fastener_tension_max_n < blow_up_n);
+    if track_ok && mx.car_accel_bogie_m_s2.is_finite() && mx.ca_pressure_max_pa.is_finite() {
+        return Ok(());
+    }
+    Err(SimError::Unstable { time_s: t, what: format!("track forces diverged ({mx:?}); reduce --dt") })
 }
 
 /// The run on the finite-element track (see [`super::fe_track`]).
@@ -628,14 +636,7 @@ fn simulate_fe<O: Observer>(
         let t = tr.t;
         let (ac, ab) = tr.car_accelerations();
         let pmax = tr.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        if !(pmax.is_finite() && pmax < blow_up_n && ac.is_finite()) {
-            return Err(SimError::Unstable {
-                time_s: t,
-                what: format!(
-                    "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
-                ),
-            });
-        }
+        check_step(t, pmax, ac, blow_up_n)?;
         let counted = t >= settle;
         let tm = track_maxima(model, &TrackFields::of_fe(&tr), &win);
         if counted {
@@ -659,13 +660,7 @@ fn simulate_fe<O: Observer>(
             break;
         }
     }
-    if !(mx.fastener_compression_max_n < blow_up_n
-        && mx.fastener_tension_max_n < blow_up_n
-        && mx.car_accel_bogie_m_s2.is_finite()
-        && mx.ca_pressure_max_pa.is_finite())
-    {
-        return Err(SimError::Unstable { time_s: tr.t, what: format!("track forces diverged ({mx:?}); reduce --dt") });
-    }
+    check_run(tr.t, &mx, true, blow_up_n)?;
     Ok(RunResult {
         maxima: mx,
         static_iterations: [info0.iterations, info.iterations],

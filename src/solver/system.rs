@@ -418,18 +418,7 @@ impl<'m> System<'m> {
         if self.config.vehicle {
             let v = &self.model.vehicle;
             let o = self.dofs.vehicle;
-            let masses = [
-                v.car_body_mass_kg,
-                v.car_body_pitch_inertia_kg_m2,
-                v.bogie_mass_kg,
-                v.bogie_pitch_inertia_kg_m2,
-                v.bogie_mass_kg,
-                v.bogie_pitch_inertia_kg_m2,
-                v.wheelset_mass_kg,
-                v.wheelset_mass_kg,
-                v.wheelset_mass_kg,
-                v.wheelset_mass_kg,
-            ];
+            let masses = v.dof_masses();
             m[o..o + VEHICLE_DOFS].copy_from_slice(&masses);
         }
         m
@@ -583,28 +572,7 @@ impl<'m> System<'m> {
     /// sin(kθ) = 2 cos θ sin((k−1)θ) − sin((k−2)θ) (no trigonometric call per mode).
     fn rail_shapes_at_wheels(&mut self) {
         let m = self.model;
-        let nm = m.nm;
-        let amp = m.rail.amplitude();
-        // The four recurrences run interleaved: each is a serial chain, four of them in one
-        // loop keep the floating-point units busy.
-        let mut two_c = [0.0; 4];
-        let mut sm2 = [0.0; 4];
-        let mut sm1 = [0.0; 4];
-        for j in 0..4 {
-            let th = std::f64::consts::PI * self.xw[j] / m.rail.length_m;
-            let (s1, c1) = th.sin_cos();
-            two_c[j] = 2.0 * c1;
-            sm1[j] = s1;
-            self.yw[j * nm] = amp * s1;
-        }
-        for k in 1..nm {
-            for j in 0..4 {
-                let s = two_c[j] * sm1[j] - sm2[j];
-                self.yw[j * nm + k] = amp * s;
-                sm2[j] = sm1[j];
-                sm1[j] = s;
-            }
-        }
+        m.rail.shapes_at4(&self.xw, m.nm, &mut self.yw);
     }
 
     /// Vehicle equations (Zhai's 10-DOF vertical model) given the wheel–rail forces in `self.p`.
