@@ -69,6 +69,11 @@ fn envelope_is_golden_deterministic_and_resumable() {
     assert!(md.contains("## 300 km/h") && md.contains("design value"), "{md}");
     let json: serde_json::Value = serde_json::from_slice(&read(&a.join("envelope.json"))).unwrap();
     assert_eq!(json["points"].as_array().unwrap().len(), 4);
+    assert!(json["definition"].as_str().unwrap().contains("first exceedance"), "envelope.json states what A* means");
+    assert!(md.contains("first exceedance"), "envelope.md states what A* means");
+    for p in json["points"].as_array().unwrap() {
+        assert!(p["max_step_mm"].as_f64().unwrap() > 0.0 && !p["probes"].as_array().unwrap().is_empty());
+    }
 
     // One thread: identical bytes.
     let b = tmp("one-thread");

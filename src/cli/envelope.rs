@@ -172,8 +172,16 @@ struct ModelInfo {
     base_modes: usize,
 }
 
+/// What `allowable_amplitude_mm` means, stated in every envelope.json.
+const DEFINITION: &str = "allowable_amplitude_mm is the first exceedance: the largest amplitude A* such that every \
+amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
+amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
+at most grid.max_step_mm (shorter where the worst margin is small) and a bisection of the first failing interval to \
+grid.tol_mm; a failure window narrower than the step taken can be missed (docs/envelope.md).";
+
 #[derive(Serialize)]
 struct EnvelopeJson<'a> {
+    definition: &'a str,
     standard: &'a Standard,
     grid: &'a EnvelopeConfig,
     model: ModelInfo,
@@ -332,7 +340,7 @@ fn write_outputs(
         base_modes: model.nb,
     };
     let runs = points.iter().map(|p| u64::from(p.runs)).sum();
-    let json = EnvelopeJson { standard, grid: cfg, model: info, solver_runs: runs, points };
+    let json = EnvelopeJson { definition: DEFINITION, standard, grid: cfg, model: info, solver_runs: runs, points };
     write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     write_atomic(&out.join("envelope.md"), markdown(standard, cfg, model, added, points).as_bytes())?;
     Ok(())
