@@ -76,10 +76,18 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     for (i, svg) in charts.iter().enumerate() {
         write_atomic(&out.join(format!("chart-{:02}.svg", i + 1)), svg.as_bytes())?;
     }
-    let cmd = format!("cargo run --release -- study {}", a.name);
+    let mut cmd = format!("cargo run --release -- study {}", a.name);
+    for (flag, f) in [("--vehicle", &a.files.vehicle), ("--track", &a.files.track), ("--solver", &a.files.solver)] {
+        if let Some(f) = f {
+            cmd.push_str(&format!(" {flag} {}", f.display()));
+        }
+    }
+    if let Some(o) = &a.out {
+        cmd.push_str(&format!(" --out {}", o.display()));
+    }
     let files: Vec<String> = (1..=charts.len()).map(|i| format!("`chart-{i:02}.svg`")).collect();
-    let md =
-        format!("{md}\nCharts: {}.\n\n---\nRegenerate with `{cmd}` (writes `{}`).\n", files.join(", "), out.display());
+    let charts_line = if files.is_empty() { String::new() } else { format!("\nCharts: {}.\n", files.join(", ")) };
+    let md = format!("{md}{charts_line}\n---\nRegenerate with `{cmd}` (writes `{}`).\n", out.display());
     write_atomic(&out.join("study.csv"), csv.as_bytes())?;
     write_atomic(&out.join("study.md"), md.as_bytes())?;
     print!("{md}");
