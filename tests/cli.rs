@@ -222,3 +222,33 @@ fn simulate_is_deterministic() {
     };
     assert_eq!(strip(&a), strip(&b));
 }
+
+/// A closed pipe ends the program quietly (`slabsettle check p.csv | head -2` used to panic
+/// with "failed printing to stdout: Broken pipe", exit 101), and the status line goes to
+/// stderr so that stdout holds only the results.
+#[test]
+fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let out = tmp("pipe");
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cosine_trough.csv");
+    let mut child = bin()
+        .args(["check", profile, "--speeds", "200", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close our end of the pipe before the program prints (it computes for a while first):
+    // its first write meets a closed pipe.
+    drop(child.stdout.take().unwrap());
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{err}");
+    assert_eq!(status.code(), Some(0), "exit {:?}: {err}", status.code());
+
+    let r = run(&["check", profile, "--speeds", "200", "--out", out.to_str().unwrap()]);
+    let so = String::from_utf8_lossy(&r.stdout);
+    assert!(!so.contains("wrote "), "status lines belong on stderr: {so}");
+    assert!(stderr(&r).contains("wrote "), "{}", stderr(&r));
+}

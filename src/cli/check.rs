@@ -119,7 +119,7 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         let n = super::report::build(&a.out, &model, Some(&a.standard[0]))?;
         eprintln!("report: {n} pages in {}", a.out.join("report.pdf").display());
     }
-    println!("\nwrote {}", a.out.display());
+    eprintln!("wrote {}", a.out.display());
     Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))
 }
 

@@ -11,6 +11,40 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::solver::{Model, SolverParams};
 use slabsettle::{ParamError, SimError};
 
+/// `print!`/`println!` for the command-line faces: results go to stdout, and a closed pipe
+/// (`slabsettle check p.csv | head -2`) ends the program quietly with success, as ripgrep does,
+/// instead of std's panic. Status lines use `eprintln!` (stderr).
+macro_rules! print {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = write!(out, $($arg)*).and_then(|_| out.flush()) {
+            $crate::cli::stdout_failed(e);
+        }
+    }};
+}
+
+macro_rules! println {
+    () => { print!("\n") };
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = writeln!(out, $($arg)*) {
+            $crate::cli::stdout_failed(e);
+        }
+    }};
+}
+
+/// A write to stdout failed: a closed pipe ends the program quietly (exit 0), anything else
+/// with a message (exit 2: the output target is unusable).
+pub(crate) fn stdout_failed(e: std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("error: cannot write to standard output: {e}");
+    std::process::exit(2);
+}
+
 mod check;
 mod envelope;
 mod io;

@@ -55,7 +55,7 @@ fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<T> {
 pub fn run(a: ReportArgs) -> Result<ExitCode> {
     let model = a.files.model()?;
     let n = build(&a.dir, &model, a.standard.as_deref())?;
-    println!("wrote {} ({n} pages) and report.pdf in {}", "report.svg", a.dir.display());
+    eprintln!("wrote {} ({n} pages) and report.pdf in {}", "report.svg", a.dir.display());
     Ok(ExitCode::SUCCESS)
 }
 

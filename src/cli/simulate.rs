@@ -223,7 +223,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     print_summary(&summary);
-    println!("\nwrote {}", out.display());
+    eprintln!("wrote {}", out.display());
     std::io::Write::flush(&mut std::io::stdout()).context("stdout")?;
     Ok(ExitCode::SUCCESS)
 }
