@@ -155,3 +155,23 @@ impl SolverParams {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Inputs that scale the work are bounded: 10 000 rail modes per bay asked for a 29 TB
+    /// allocation before; now they are refused, naming the field.
+    #[test]
+    fn work_scaling_fields_are_bounded() {
+        for (s, field) in [
+            (SolverParams { rail_modes_per_bay: 10_000, ..SolverParams::default() }, "solver.rail_modes_per_bay"),
+            (SolverParams { fe_subdivisions: 100, ..SolverParams::default() }, "solver.fe_subdivisions"),
+            (SolverParams { ca_substeps: 0, ..SolverParams::default() }, "solver.ca_substeps"),
+            (SolverParams { slab_modes: 31, ..SolverParams::default() }, "solver.slab_modes/base_modes"),
+        ] {
+            assert_eq!(s.validate().unwrap_err().field, field);
+        }
+        assert!(SolverParams::default().validate().is_ok());
+    }
+}
