@@ -24,7 +24,7 @@ fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> boo
 
 /// 350 km/h, λ 7 m, position 2: PD passes at 15 mm, fails from about 20 mm to 40 mm and passes
 /// again at 60 mm (issue table: 0.512, 0.600, 0.678, 0.603, 0.593). A bisection of [0, 60]
-/// reported "≥ 60 mm"; the first exceedance lies below 20 mm, and the point's non-monotone shape
+/// reported "≥ 60 mm"; the first exceedance is at 20 mm, and the point's non-monotone shape
 /// is confirmed by simulating 30 mm (fails) and 60 mm (passes) directly.
 #[test]
 fn non_monotone_point_reports_the_first_exceedance() {
@@ -38,7 +38,11 @@ fn non_monotone_point_reports_the_first_exceedance() {
         p.allowable_amplitude_mm, p.bracket_hi_mm, p.runs, p.probes
     );
     assert_eq!(p.status, SearchStatus::Converged);
-    assert!(p.allowable_amplitude_mm < 20.0, "{p:?}");
+    // PD reaches its limit at 20.0 mm (0.600 in the issue's table; the runs show pass and fail
+    // alternating within 0.1 mm there), so A* is the onset of the 20–40 mm failure window to
+    // within the bisection tolerance — not the "≥ 60 mm" a bisection of [0, 60] reported.
+    assert!(p.allowable_amplitude_mm < 20.0 + cfg.tol_mm, "{p:?}");
+    assert!(p.bracket_hi_mm < 20.0 + 2.0 * cfg.tol_mm, "{p:?}");
     assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm);
     // Nothing above the first failure found (plus one step) was simulated.
     assert!(p.probes.iter().all(|&(a, _)| a <= p.bracket_hi_mm + cfg.max_step_mm), "{:?}", p.probes);
@@ -48,7 +52,7 @@ fn non_monotone_point_reports_the_first_exceedance() {
 
 /// At the short-wavelength points where a sampled scan found failures below the bisected A*
 /// (350/5/7, 300/10/4, 300/8/4, 200/5/6), every amplitude sampled below the new A* passes. The
-/// samples lie between the march's own probes (odd multiples of 1.25 mm), so they are
+/// samples lie between the march's own probes (odd multiples of 0.625 mm, off its 1.25 mm grid), so they are
 /// independent of the search.
 #[test]
 fn no_sample_below_the_allowable_amplitude_fails() {
@@ -59,14 +63,14 @@ fn no_sample_below_the_allowable_amplitude_fails() {
             EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
         let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
         eprintln!("{v}/{l}/{pos}: A* = {} mm ({:?}), {} runs", p.allowable_amplitude_mm, p.status, p.runs);
-        let mut a = 1.25;
+        let mut a = 0.625;
         while a < p.allowable_amplitude_mm {
             assert!(
                 passes(&model, &standard, &p, a),
                 "{v}/{l}/{pos}: {a} mm fails below A* = {}",
                 p.allowable_amplitude_mm
             );
-            a += 2.5;
+            a += 1.25;
         }
     }
 }

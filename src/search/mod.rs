@@ -35,8 +35,8 @@ pub struct EnvelopeConfig {
     pub amp_max_mm: f64,
     /// Width of the final bracket around A* (mm). Default 0.25.
     pub tol_mm: f64,
-    /// Longest step of the upward march (mm). Default 2.5: the narrowest failure window
-    /// measured on the default grid (350 km/h, λ 5 m) is sampled at this spacing.
+    /// Longest step of the upward march (mm). Default 1.25: a 2.5 mm step missed failure
+    /// windows at 2 of the 160 points at λ 5–10 m (docs/envelope.md).
     #[serde(default = "default_max_step")]
     pub max_step_mm: f64,
     /// Fraction of the margin-predicted distance to failure taken as a march step. Default 0.5.
@@ -70,7 +70,7 @@ impl Default for EnvelopeConfig {
 }
 
 fn default_max_step() -> f64 {
-    2.5
+    1.25
 }
 
 fn default_margin_safety() -> f64 {
