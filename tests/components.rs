@@ -32,7 +32,7 @@ fn oscillate(omega: f64, dt: f64, t_end: f64) -> (f64, f64) {
     (z.x[0], amax)
 }
 
-/// Reference: physics-reference.md §4 / §10 case 1 (computed): f = 1 Hz, Δt = 0.01 s,
+/// Reference: docs/sources.md §4 / §10 case 1 (computed): f = 1 Hz, Δt = 0.01 s,
 /// x(20 s) = 0.99979 (exact solution cos(2π·20) = 1).
 #[test]
 fn zhai_sdof_accuracy() {
@@ -57,7 +57,7 @@ fn zhai_second_order_convergence() {
     assert!((3.6..4.4).contains(&r1) && (3.6..4.4).contains(&r2), "ratios {r1} {r2} ({e1:e} {e2:e} {e3:e})");
 }
 
-/// Stability limit ωΔt = 2 for ψ = φ = ½ (physics reference §4, computed): bounded just
+/// Stability limit ωΔt = 2 for ψ = φ = ½ (docs/sources.md §4, computed): bounded just
 /// below, exponential growth just above.
 #[test]
 fn zhai_stability_limit() {
@@ -68,7 +68,7 @@ fn zhai_stability_limit() {
     assert!(above > 1e6, "ωΔt = 2.05 must grow, max |x| = {above}");
 }
 
-/// Reference: physics-reference.md §3 (computed): G(0.43 m) = 5.1824e-8 m/N^(2/3) for the
+/// Reference: docs/sources.md §3 (computed): G(0.43 m) = 5.1824e-8 m/N^(2/3) for the
 /// conical tread; δ0 = G P0^(2/3) = 86.97 µm at 68.75 kN; k_H = 1.185e9 N/m.
 #[test]
 fn hertz_constants() {
@@ -83,7 +83,7 @@ fn hertz_constants() {
 
 /// Rail on discrete rigid supports (modal rail of eq. 2 with kp = 60 MN/m under each
 /// fastener, nothing else), P = 70 kN over a fastener in the middle of the default rail.
-/// Reference: beam on elastic foundation (Winkler, physics-reference.md §9):
+/// Reference: beam on elastic foundation (Winkler, docs/sources.md §9):
 /// k = kp/a, β = (k/4EI)^{1/4}, w0 = Pβ/(2k), F_max ≈ kp w0 — 0.505 mm and 30.33 kN for
 /// a = 0.629 m; the discrete-support values of §10 case 3 are 0.500 mm and 30.0 kN (a = 0.625).
 #[test]
@@ -125,7 +125,7 @@ fn rail_on_discrete_supports_matches_beam_on_elastic_foundation() {
     assert!((sum - p).abs() / p < 1e-6, "Σ fastener forces = {sum} N");
 }
 
-/// Reference: physics-reference.md §5b table (computed): β_kL and C_k of the first four
+/// Reference: docs/sources.md §5b table (computed): β_kL and C_k of the first four
 /// elastic free–free modes.
 #[test]
 fn free_free_roots_and_coefficients() {
@@ -150,7 +150,7 @@ fn simpson(f: impl Fn(f64) -> f64, l: f64, n: usize) -> f64 {
 /// Mass-orthonormality ∫ m X_j X_k dx = δ_jk and ∫ m g X_k dx = library gravity load, which
 /// is non-zero only for the translation mode (eq. 5: GS(2) = 0 and GS(k>2) = 0 since
 /// cos βL cosh βL = 1). Also the first elastic frequency of a 4.93 × 2.4 × 0.19 m C60 slab:
-/// 30.5 Hz (physics-reference.md §5b, computed).
+/// 30.5 Hz (docs/sources.md §5b, computed).
 #[test]
 fn free_free_modes_are_mass_orthonormal_and_gravity_loads_translation_only() {
     let (l, m, ei) = (15.026, 1125.0, 1.097e8);

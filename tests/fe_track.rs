@@ -68,7 +68,7 @@ fn subgrade_carries_fasteners_and_concrete() {
 }
 
 /// A uniform settlement of the whole track is a rigid shift: no force changes, every
-/// displacement moves by the settlement (physics reference case 4), away from the rail ends
+/// displacement moves by the settlement (docs/sources.md case 4), away from the rail ends
 /// that the simply supported rail pins at zero.
 #[test]
 fn uniform_settlement_is_a_rigid_shift() {

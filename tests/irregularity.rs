@@ -1,12 +1,12 @@
 //! Track irregularities and local defects (issue "Track irregularities, local defects and the
-//! seed paper's studies"): spectrum samples, reproducibility, the dipped joint.
+//! paper's studies"): spectrum samples, reproducibility, the dipped joint.
 
 use std::sync::Arc;
 
 use slabsettle::model::{RailProfile, Settlement, Spectrum};
 use slabsettle::solver::{simulate, Model, Scenario};
 
-/// Reference: physics-reference.md §6a (computed): σ = 2.570 mm for the German
+/// Reference: docs/sources.md §6a (computed): σ = 2.570 mm for the German
 /// low-interference vertical spectrum over 1–120 m. A 4 km random-phase sample (4 000 terms)
 /// must match within 3 %. With fixed amplitudes the sample variance is Σa_k²/2 up to the
 /// window's cross terms, so this checks the amplitude formula sqrt(2 S ΔΩ) (a factor-2 slip
@@ -43,7 +43,7 @@ fn joint_peak(model: &Model, speed_kmh: f64, dt: Option<f64>) -> f64 {
 }
 
 /// The dipped joint (2α = 5 ‰): the wheel-force peak converges with Δt and rises with speed
-/// (Jenkins' P2 grows linearly with 2αV; physics-reference.md §7).
+/// (Jenkins' P2 grows linearly with 2αV; docs/sources.md §7).
 #[test]
 fn dipped_joint_peak_converges_and_rises_with_speed() {
     let model = Model::default_model();

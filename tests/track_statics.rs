@@ -23,9 +23,9 @@ fn interior(model: &Model) -> impl Iterator<Item = usize> + '_ {
 }
 
 /// Reference: rail weight per fastener bay m_r g a = 60.64 × 9.81 × 0.629 = 374.18 N
-/// (seed §2.2 (1): "approximately equal to 370 N per fastener, the weight of the rail per
+/// (paper §2.2 (1): "approximately equal to 370 N per fastener, the weight of the rail per
 /// fastener"). The subgrade carries the weight of everything above it (global equilibrium,
-/// physics-reference.md §10 case 2); the rail's simply supported ends carry the rest.
+/// docs/sources.md §10 case 2); the rail's simply supported ends carry the rest.
 ///
 /// The interior fastener forces average to the rail weight per bay (±1 N); individually they
 /// scatter by up to ±1.05 % (370.25–376.94 N), because the supports are not level: each slab rests on 16 discrete,
@@ -96,7 +96,7 @@ fn self_weight_fastener_forces_and_weight_balance() {
 }
 
 /// A uniform settlement of the whole subgrade moves the whole track down rigidly: every
-/// displacement shifts by the settlement and no force changes (physics-reference.md §10
+/// displacement shifts by the settlement and no force changes (docs/sources.md §10
 /// case 4). Checked away from the rail ends, which the simply supported rail pins at zero.
 #[test]
 fn uniform_settlement_is_a_rigid_shift() {
@@ -139,7 +139,7 @@ impl Observer for Snapshot {
     }
 }
 
-/// Seed Fig. 2 / §2.2 (1): without settlement, the wheel–rail force is nearly unaffected by
+/// Paper Fig. 2 / §2.2 (1): without settlement, the wheel–rail force is nearly unaffected by
 /// the track's self-weight, and fastener forces differ by the rail weight per fastener
 /// (≈ 370 N; 374.18 N for 60.64 kg/m and 0.629 m).
 #[test]
@@ -225,7 +225,7 @@ fn print_self_weight_fastener_forces() {
 /// Acceptance 3 through the assembled system (fasteners, FFT rail sums, tangent, static
 /// solve): with slabs, bases, mortar and subgrade made ~rigid (×1e3) and no self-weight, the
 /// rail under the standing vehicle behaves as a beam on discrete 60 MN/m supports. Reference:
-/// beam on elastic foundation (physics-reference.md §9), k = kp/a, β = (k/4EI)^{1/4},
+/// beam on elastic foundation (docs/sources.md §9), k = kp/a, β = (k/4EI)^{1/4},
 /// w(x) = Σ_j P_j β/(2k) e^{−β r_j}(cos β r_j + sin β r_j) over the four wheels, within 1.5 %.
 #[test]
 fn rail_under_the_vehicle_on_rigid_supports_matches_beam_on_elastic_foundation() {

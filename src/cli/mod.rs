@@ -75,7 +75,7 @@ enum Command {
     Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
     Standards(standards::StandardsArgs),
-    /// The seed paper's studies (verify, amplitude, wavelength, position) side by side with its numbers.
+    /// the paper's studies (verify, amplitude, wavelength, position) side by side with its numbers.
     Study(study::StudyArgs),
     /// Charts and an A4 report (report.svg, report.pdf) from the results in a folder.
     Report(report::ReportArgs),
@@ -129,7 +129,7 @@ pub struct IrregularityArgs {
     /// china-ballastless.
     #[arg(long, value_name = "SPECTRUM")]
     pub irregularity: Option<String>,
-    /// Seed of the random irregularity (ChaCha8): same seed, same profile.
+    /// Paper of the random irregularity (ChaCha8): same seed, same profile.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
     /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120
@@ -139,7 +139,7 @@ pub struct IrregularityArgs {
     /// A dipped welded joint at this position (m).
     #[arg(long, value_name = "M")]
     pub dipped_joint: Option<f64>,
-    /// Total dip angle 2α of the joint (rad). The seed prints "5°" for its 100 km/h case, which
+    /// Total dip angle 2α of the joint (rad). The paper prints "5°" for its 100 km/h case, which
     /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
     #[arg(long, default_value_t = 0.005, value_name = "RAD")]
     pub joint_angle: f64,

@@ -37,7 +37,7 @@ pub struct SimulateArgs {
     /// Output folder.
     #[arg(long, default_value = "reports/simulate", value_name = "DIR")]
     pub out: PathBuf,
-    /// Leave out the self-weight of the track layers (the conventional model, seed Fig. 1a).
+    /// Leave out the self-weight of the track layers (the conventional model, paper Fig. 1a).
     #[arg(long)]
     pub no_self_weight: bool,
     /// Rigid track: rail fixed, settlement applied directly as the rail surface profile.

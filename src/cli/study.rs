@@ -1,5 +1,5 @@
-//! `slabsettle study NAME`: the seed paper's studies with this model, our numbers side by
-//! side with the seed's (`study.csv`, `study.md` in `reports/studies/NAME/`).
+//! `slabsettle study NAME`: the paper's studies with this model, our numbers side by
+//! side with the paper's (`study.csv`, `study.md` in `reports/studies/NAME/`).
 
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
@@ -97,15 +97,15 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
 fn header(title: &str, model: &Model) -> String {
     format!(
         "# Study: {title}\n\nModel: default half CRH380A on the default CRTS I track (README, \"The model and its data\"), rail/slab/base \
-         modes {}/{}/{}, self-weight included, one-sided CA mortar and subgrade. The seed's own parameter set is not fully published, so \
+         modes {}/{}/{}, self-weight included, one-sided CA mortar and subgrade. The paper's own parameter set is not fully published, so \
          numbers are compared for trend and order of magnitude; differences are discussed below each table.\n\n",
         model.nm, model.ns, model.nb
     )
 }
 
 fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
-    let mut md = header("verification cases (seed §2.2)", model);
-    let mut csv = String::from("case,quantity,ours,seed,unit\n");
+    let mut md = header("verification cases (paper §2.2)", model);
+    let mut csv = String::from("case,quantity,ours,paper,unit\n");
     // (1) Dipped joint at 100 km/h, with and without self-weight.
     let mut prof = RailProfile::zeros(0.0, model.layout.rail_length_m, 0.01);
     prof.add_dipped_joint(60.0, 0.005, 0.5);
@@ -128,9 +128,9 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     let bay = model.rail.mass_per_length_kg_per_m * model.solver.gravity_m_s2 * model.track.fastener.spacing_m;
     let _ = writeln!(
         md,
-        "## (1) Dipped welded joint, 100 km/h (seed Fig. 2)\n\nThe seed prints a \"5°\" dip; as a weld dip that is implausible, so it is read as a total \
-         dip angle of 5 ‰ = 0.005 rad (V dip, 0.5 m each side, at x = 60 m). The seed compares its model (with self-weight) against VICT (without).\n\n\
-         | quantity | with self-weight | without | seed |\n|---|---:|---:|---|\n\
+        "## (1) Dipped welded joint, 100 km/h (paper Fig. 2)\n\nThe paper prints a \"5°\" dip; as a weld dip that is implausible, so it is read as a total \
+         dip angle of 5 ‰ = 0.005 rad (V dip, 0.5 m each side, at x = 60 m). The paper compares its model (with self-weight) against VICT (without).\n\n\
+         | quantity | with self-weight | without | paper |\n|---|---:|---:|---|\n\
          | peak wheel–rail force (kN) | {:.2} | {:.2} | \"relatively unaffected\" (Fig. 2a) |\n\
          | fastener force difference at the peak, mean over ±10 m (N) | {mean:.1} | | ≈ 370 N, the rail weight per fastener ({bay:.1} N here) |\n\
          | same, range (N) | {dmin:.1} … {dmax:.1} | | |\n",
@@ -139,8 +139,8 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     );
     let _ = writeln!(
         md,
-        "The wheel force differs by {:.3} % between the two models and the fastener forces by the rail weight per bay, as in the seed. \
-         Jenkins' P2 estimate for 2α = 0.005 rad at 100 km/h is about 108 kN (physics reference §7, unconfirmed constants) — same order as our peak.\n",
+        "The wheel force differs by {:.3} % between the two models and the fastener forces by the rail weight per bay, as in the paper. \
+         Jenkins' P2 estimate for 2α = 0.005 rad at 100 km/h is about 108 kN (docs/sources.md §7, unconfirmed constants) — same order as our peak.\n",
         100.0 * (pw - pn).abs() / pn
     );
     let _ = writeln!(csv, "dipped joint,peak wheel force with self-weight,{:.3},,kN", pw / 1e3);
@@ -162,8 +162,8 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     };
     let _ = writeln!(
         md,
-        "## (2) Static response to a 30 m / 45 mm settlement without the train (seed Fig. 3)\n\n\
-         | quantity | ours | seed |\n|---|---:|---|\n\
+        "## (2) Static response to a 30 m / 45 mm settlement without the train (paper Fig. 3)\n\n\
+         | quantity | ours | paper |\n|---|---:|---|\n\
          | max rail displacement (mm) | {:.2} | FEM agreement within 5 % (values only in the figure) |\n\
          | max fastener compression (kN) | {:.2} at x = {:.3} m ({:.3} m from a slab end) | rises rapidly at the slab joints |\n\
          | max fastener tension (kN) | {:.2} at x = {:.3} m ({:.3} m from a slab end) | |\n\
@@ -179,7 +179,7 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     );
     let _ = writeln!(
         md,
-        "The extreme fastener forces sit on the first or last fastener of a slab (0.28 m from its end): the force jumps at the slab joints as in the seed's Fig. 3b. \
+        "The extreme fastener forces sit on the first or last fastener of a slab (0.28 m from its end): the force jumps at the slab joints as in the paper's Fig. 3b. \
          The rail follows the 45 mm trough to within the stiff base's bridging.\n"
     );
     let forces: Vec<(f64, f64)> =
@@ -189,7 +189,7 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     let win = Some((x0 - 10.0, x0 + 40.0));
     let charts_out = vec![
         charts::line_chart(
-            "Static rail displacement, 30 m / 45 mm settlement (seed Fig. 3a)",
+            "Static rail displacement, 30 m / 45 mm settlement (paper Fig. 3a)",
             "position along the track (m)",
             "rail displacement (mm, positive downward, drawn down)",
             &[Series { label: "rail (ours)".into(), points: &rail }],
@@ -200,7 +200,7 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
         )
         .map_err(anyhow::Error::msg)?,
         charts::line_chart(
-            "Static fastener forces, 30 m / 45 mm settlement (seed Fig. 3b)",
+            "Static fastener forces, 30 m / 45 mm settlement (paper Fig. 3b)",
             "fastener position along the track (m)",
             "fastener force (kN, + compression, − tension)",
             &[Series { label: "fastener force (ours)".into(), points: &forces }],
@@ -245,9 +245,9 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     ];
     let _ = writeln!(
         md,
-        "## (3) 350 km/h, λ = 20 m, A = 20 mm (position 1), German low-interference irregularity (seed Table 1)\n\n\
+        "## (3) 350 km/h, λ = 20 m, A = 20 mm (position 1), German low-interference irregularity (paper Table 1)\n\n\
          Five irregularity samples (seeds 1–5) per band; median and worst.\n\n\
-         | quantity | ours 1–120 m, median | ours 1–120 m, worst | ours 2–120 m, median | seed model | seed's FEM ref. [11] |\n|---|---:|---:|---:|---:|---:|"
+         | quantity | ours 1–120 m, median | ours 1–120 m, worst | ours 2–120 m, median | paper's model | paper's FEM ref. [11] |\n|---|---:|---:|---:|---:|---:|"
     );
     let mut excess = Vec::new();
     let mut band_change = Vec::new();
@@ -266,18 +266,18 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     let (b0, b1) = range(&band_change);
     let _ = writeln!(
         md,
-        "\nDifferences: the seed does not say where its car body acceleration is measured, nor the wavelength band, sample or generation method of \
+        "\nDifferences: the paper does not say where its car body acceleration is measured, nor the wavelength band, sample or generation method of \
          its irregularity, and its vehicle and track data are not fully published. Above the bogie centres (the `china-hsr` measuring point) our \
-         acceleration is higher than the seed's value and at the car body centre lower; the seed's number lies between the two. Our medians of the wheel–rail, \
-         fastener and CA forces are {e0:+.0} % to {e1:+.0} % off the seed model's; leaving out the wavelengths below 2 m changes them by \
-         {b0:+.0} % to {b1:+.0} % (third column), so the short-wave content does not explain the gap alone. The seed attributes up to 15 % \
+         acceleration is higher than the paper's value and at the car body centre lower; the paper's number lies between the two. Our medians of the wheel–rail, \
+         fastener and CA forces are {e0:+.0} % to {e1:+.0} % off the paper model's; leaving out the wavelengths below 2 m changes them by \
+         {b0:+.0} % to {b1:+.0} % (third column), so the short-wave content does not explain the gap alone. The paper attributes up to 15 % \
          to the random sample; the remaining difference is not explained here.\n"
     );
     Ok((csv, md, charts_out))
 }
 
 fn amplitude(model: &Model) -> Result<(String, String, Vec<String>)> {
-    let mut md = header("amplitude of the settlement (seed §3.1, Fig. 4–7)", model);
+    let mut md = header("amplitude of the settlement (paper §3.1, Fig. 4–7)", model);
     let cases: Vec<(f64, f64)> =
         [100.0, 200.0, 300.0].iter().flat_map(|&v| [10.0, 20.0, 30.0, 40.0].map(|a| (v, a))).collect();
     let runs: Vec<RunResult> =
@@ -331,7 +331,7 @@ fn amplitude(model: &Model) -> Result<(String, String, Vec<String>)> {
     let limit_line = [(10.0, 0.13 * G), (40.0, 0.13 * G)];
     series.push(Series { label: "0.13 g".into(), points: &limit_line });
     let chart = charts::line_chart(
-        "Max car body acceleration above the bogies vs settlement amplitude (seed Fig. 5)",
+        "Max car body acceleration above the bogies vs settlement amplitude (paper Fig. 5)",
         "settlement amplitude A (mm)",
         "max |acceleration| (m/s²)",
         &series,
@@ -346,18 +346,18 @@ fn amplitude(model: &Model) -> Result<(String, String, Vec<String>)> {
     let p_over = list(&|r| r.maxima.wheel_force_max_n > 250e3);
     let _ = writeln!(
         md,
-        "\nSeed (Fig. 5–7): the acceleration grows with amplitude and speed; below 0.13 g for 10 and 20 mm at all three speeds, above it for 30 and 40 mm \
+        "\nThe paper (Fig. 5–7): the acceleration grows with amplitude and speed; below 0.13 g for 10 and 20 mm at all three speeds, above it for 30 and 40 mm \
          at 200 and 300 km/h; PD below 0.6 everywhere; wheel–rail force far below 250 kN.\n\n\
-         Ours: the same trends. Above 0.13 g (above the bogie centres, the `china-hsr` measuring point): {acc_over} — the seed's statement \
-         holds except that 300 km/h already exceeds at 20 mm; at the car body centre no case exceeds, so the seed's (unstated) measuring point \
-         behaves like a point between the two. PD above 0.6: {pd_over} — unlike the seed, our 40 mm troughs unload a wheel beyond the limit. \
+         Ours: the same trends. Above 0.13 g (above the bogie centres, the `china-hsr` measuring point): {acc_over} — the paper's statement \
+         holds except that 300 km/h already exceeds at 20 mm; at the car body centre no case exceeds, so the paper's (unstated) measuring point \
+         behaves like a point between the two. PD above 0.6: {pd_over} — unlike the paper, our 40 mm troughs unload a wheel beyond the limit. \
          Wheel force above 250 kN: {p_over}.\n"
     );
     Ok((csv, md, vec![chart]))
 }
 
 fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
-    let mut md = header("wavelength of the settlement (seed §3.2, Fig. 8–10)", model);
+    let mut md = header("wavelength of the settlement (paper §3.2, Fig. 8–10)", model);
     let ls = [5.0, 6.0, 7.0, 8.0, 10.0, 15.0, 20.0, 30.0];
     let cases: Vec<(f64, f64)> = [200.0, 300.0].iter().flat_map(|&v| ls.map(|l| (v, l))).collect();
     let runs: Vec<RunResult> =
@@ -384,10 +384,12 @@ fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut charts_out = Vec::new();
     type Getter = fn(&RunResult) -> f64;
     let figs: [(&str, &str, Getter); 2] = [
-        ("Max car body acceleration above the bogies vs wavelength (seed Fig. 8)", "max |acceleration| (m/s²)", |r| {
-            r.maxima.car_accel_bogie_m_s2
-        }),
-        ("Wheel load reduction rate vs wavelength (seed Fig. 9)", "PD (-)", |r| {
+        (
+            "Max car body acceleration above the bogies vs wavelength (paper Fig. 8)",
+            "max |acceleration| (m/s²)",
+            |r| r.maxima.car_accel_bogie_m_s2,
+        ),
+        ("Wheel load reduction rate vs wavelength (paper Fig. 9)", "PD (-)", |r| {
             r.maxima.wheel_load_reduction(r.static_wheel_load_n)
         }),
     ];
@@ -441,12 +443,12 @@ fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
         md,
         "\nPeaks over λ: acceleration at {} m (200 km/h) and {} m (300 km/h); PD at {} m and {} m; wheel force at {} m and {} m. \
          Smallest λ at which the base rests on the settled subgrade without a gap (< 0.1 mm) before the train: {touch}.\n\n\
-         Seed (Fig. 8–10): every measure peaks at λ = 8 m, the wavelength at which the base first touches the settled subgrade; at 300 km/h the \
+         Paper (Fig. 8–10): every measure peaks at λ = 8 m, the wavelength at which the base first touches the settled subgrade; at 300 km/h the \
          largest wheel force is 221 kN at 8 m; PD exceeds 0.6 for 8–10 m (200 km/h) and 7–15 m (300 km/h). Ours: the same rise-then-fall \
-         shape, but the peak sits at a longer wavelength (see above) and PD reaches 0.6 only near 8 m at 300 km/h. The seed explains the peak \
+         shape, but the peak sits at a longer wavelength (see above) and PD reaches 0.6 only near 8 m at 300 km/h. The paper explains the peak \
          by the wavelength at which the base first touches the settled subgrade, which depends on the base's bending stiffness and section \
-         length (ours: 3.0 m × 0.30 m, 15.026 m; the seed's values are not published): our stiffer or longer base bridges longer troughs, which \
-         moves the peak; this is the main, unresolved, difference from the seed.\n",
+         length (ours: 3.0 m × 0.30 m, 15.026 m; the paper's values are not published): our stiffer or longer base bridges longer troughs, which \
+         moves the peak; this is the main, unresolved, difference from the paper.\n",
         peak(200.0, &|r| r.maxima.car_accel_bogie_m_s2),
         peak(300.0, &|r| r.maxima.car_accel_bogie_m_s2),
         peak(200.0, &|r| r.maxima.wheel_load_reduction(r.static_wheel_load_n)),
@@ -458,7 +460,7 @@ fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
 }
 
 fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
-    let mut md = header("position of the settlement relative to the joints (seed §3.3, Fig. 12–14, Table 2)", model);
+    let mut md = header("position of the settlement relative to the joints (paper §3.3, Fig. 12–14, Table 2)", model);
     let seed_t2 = [
         (24.75, 12.58, 47.94, 16.58),
         (17.41, 13.13, 39.79, 17.41),
@@ -474,7 +476,7 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut csv = String::from("position,compression_static_kn,tension_static_kn,compression_kn,tension_kn,wheel_load_reduction,seed_compression_static_kn,seed_tension_static_kn,seed_compression_kn,seed_tension_kn\n");
     let _ = writeln!(
         md,
-        "300 km/h, λ = 20 m, A = 20 mm, smooth rail. Fastener forces in kN: ours / seed.\n\n\
+        "300 km/h, λ = 20 m, A = 20 mm, smooth rail. Fastener forces in kN: ours / paper.\n\n\
          | position | compression, no train | tension, no train | compression, passage | tension, passage | PD (ours) |\n|---:|---:|---:|---:|---:|---:|"
     );
     for (i, r) in runs.iter().enumerate() {
@@ -506,7 +508,7 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     let seed_c: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.2)).collect();
     let seed_t: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.3)).collect();
     let chart = charts::line_chart(
-        "Max fastener forces during the passage vs trough position (seed Table 2)",
+        "Max fastener forces during the passage vs trough position (paper Table 2)",
         "trough position across the base section (1 = section start, 8 = its end)",
         "fastener force (kN)",
         &[
@@ -528,13 +530,13 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     let (pmin, pmax) = pds.iter().fold((f64::MAX, f64::MIN), |(a, b), &p| (a.min(p), b.max(p)));
     let _ = writeln!(
         md,
-        "\nSeed: PD between 0.23 and 0.29 over the positions; the largest compression with and without the train at position 1 and the largest \
+        "\nThe paper: PD between 0.23 and 0.29 over the positions; the largest compression with and without the train at position 1 and the largest \
          tension at position 8 (trough starting or ending at the base joint).\n\n\
          Ours: largest compression without the train at position {}, with the train at position {}; largest tension without the train at \
-         position {}, with the train at position {}; PD between {pmin:.2} and {pmax:.2}. The forces are of the same size as the seed's and the \
+         position {}, with the train at position {}; PD between {pmin:.2} and {pmax:.2}. The forces are of the same size as the paper's and the \
          joint-position effect is there (positions 1 and 8 load the fasteners most during the passage), but our position dependence of PD is \
-         wider and the static forces at positions 2–4 are smaller than the seed's; the ranking depends on the joint geometry and the base's \
-         stiffness, which the seed does not publish.\n",
+         wider and the static forces at positions 2–4 are smaller than the paper's; the ranking depends on the joint geometry and the base's \
+         stiffness, which the paper does not publish.\n",
         arg(&|r| r.static_track.as_ref().map_or(0.0, |s| s.maxima.fastener_compression_max_n)),
         arg(&|r| r.maxima.fastener_compression_max_n),
         arg(&|r| r.static_track.as_ref().map_or(0.0, |s| s.maxima.fastener_tension_max_n)),

@@ -3,7 +3,7 @@
 //! Everything is sampled once onto a fine grid ([`RailProfile`]) that the time-step loop
 //! interpolates at the wheels.
 //!
-//! Spectra and the generation method: `../shared/docs/physics-reference.md` §6; defects §7.
+//! Spectra and the generation method: `docs/sources.md` §6; defects §7.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -187,7 +187,7 @@ impl RailProfile {
 mod tests {
     use super::*;
 
-    /// physics-reference.md §6a (computed): σ(1–120 m) = 2.570 mm (German low), 4.206 mm
+    /// docs/sources.md §6a (computed): σ(1–120 m) = 2.570 mm (German low), 4.206 mm
     /// (high); §6b: China ballastless 2–120 m 0.715 mm.
     #[test]
     fn spectrum_integrals() {

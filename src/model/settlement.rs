@@ -1,12 +1,12 @@
 //! Subgrade settlement z(x) (positive downward), applied at the foot of the subgrade springs
-//! (seed eq. 8).
+//! (paper eq. 8).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
 
 /// Cosine trough z(x) = (A/2)(1 − cos(2π(x − x0)/λ)) on [x0, x0 + λ], zero elsewhere
-/// (physics reference section 7).
+/// (docs/sources.md section 7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CosineTrough {
     /// Start of the trough x0 (m).

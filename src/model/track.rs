@@ -1,7 +1,7 @@
 //! CRTS I slab track parameters (one rail, half the structure) and the derived layout of
 //! fasteners, slabs, CA mortar springs, base sections and subgrade springs.
 //!
-//! Default values: the data set, with sources in `../shared/docs/physics-reference.md`
+//! Default values: the data set, with sources in `docs/sources.md`
 //! section 2 (rail CHN60 confirmed; fastener 60 MN/m the usual Zhai slab value, unconfirmed;
 //! slab 4.962 m and fastener bay 0.629 m confirmed; CA mortar 6e9 N/m³ computed from
 //! E = 300 MPa over 50 mm; base 3.0 m × 0.3 m and one section per 3 slabs commonly used,
@@ -337,7 +337,7 @@ impl TrackLayout {
         })
     }
 
-    /// Trough start x0 (m) for the seed's position 1..=8 across the settlement section:
+    /// Trough start x0 (m) for the paper's position 1..=8 across the settlement section:
     /// position 1 = start of the section, 8 = its end, the others equally spaced.
     pub fn trough_start_for_position(&self, position: u32) -> Result<f64, ParamError> {
         if !(1..=8).contains(&position) {

@@ -1,9 +1,9 @@
-//! The 10-DOF half vehicle (Zhai's vertical model, seed section 2.1).
+//! The 10-DOF half vehicle (Zhai's vertical model, paper section 2.1).
 //!
 //! One rail and half of the vehicle: masses and inertias are **half** the whole-car values,
 //! suspension springs and dampers stay "per axle box" (primary) and "per bogie side"
-//! (secondary), the convention of `../shared/docs/physics-reference.md` section 1.
-//! Default: half CRH380A, physics reference section 1a (source: GitHub
+//! (secondary), the convention of `docs/sources.md` section 1.
+//! Default: half CRH380A, docs/sources.md section 1a (source: GitHub
 //! `zzh158shallow-tech/JBG_SDITT`, `Par_Vehicle_CRH380A.m`, confirmed there); the nonlinear
 //! primary damper of that file is replaced by the linear 19.6 kN·s/m of the issue.
 
@@ -132,7 +132,7 @@ mod tests {
 
     #[test]
     fn default_static_wheel_load_is_68_75_kn() {
-        // physics-reference.md §1a: (Mc + 2Mt + 4Mw)/4 = 14.02 t axle ... P0 = 68.75 kN.
+        // docs/sources.md §1a: (Mc + 2Mt + 4Mw)/4 = 14.02 t axle ... P0 = 68.75 kN.
         let p0 = VehicleParams::default().static_wheel_load_n(9.81);
         assert!((p0 - 68_747.0).abs() < 5.0, "{p0}");
     }

@@ -31,7 +31,7 @@ pub struct SolverParams {
     /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 4.
     pub ca_substeps: usize,
     /// Rail modes per fastener bay; NM = this × number of fasteners. Default 2 (384 modes on
-    /// the default track; physics reference §10 case 3: one mode per bay errs by ~1.2 %).
+    /// the default track; docs/sources.md §10 case 3: one mode per bay errs by ~1.2 %).
     pub rail_modes_per_bay: usize,
     /// Modes per track slab, including its 2 rigid modes (NS of eq. 3). Default 8.
     pub slab_modes: usize,

@@ -1,4 +1,4 @@
-//! Nonlinear Hertz wheel–rail contact (Zhai; physics reference section 3).
+//! Nonlinear Hertz wheel–rail contact (Zhai; docs/sources.md section 3).
 
 /// Hertz contact for one wheel: P = (δ/G)^{3/2} for δ > 0, else 0 (the wheel leaves the rail).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,4 +1,4 @@
-//! Zhai's new fast explicit two-step integration method (seed ref. [14]; physics reference
+//! Zhai's new fast explicit two-step integration method (paper ref. [14]; docs/sources.md
 //! section 4):
 //!
 //! ```text

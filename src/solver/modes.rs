@@ -1,11 +1,11 @@
 //! Beam mode shapes of the Ritz (modal) method.
 //!
-//! * Rail: simply supported Euler beam, seed eq. (2).
-//! * Track slab and concrete base: free–free Euler beams, seed eq. (3)–(6).
+//! * Rail: simply supported Euler beam, paper eq. (2).
+//! * Track slab and concrete base: free–free Euler beams, paper eq. (3)–(6).
 //!
-//! All shapes here are **mass-normalised** (∫ m φ_k² dx = 1), so every modal mass is 1. The seed
+//! All shapes here are **mass-normalised** (∫ m φ_k² dx = 1), so every modal mass is 1. The paper
 //! writes eq. (3)–(4) with unnormalised shapes (modal mass m l); dividing its equations by m l
-//! gives exactly the form used here. Formulas and constants: physics reference section 5.
+//! gives exactly the form used here. Formulas and constants: docs/sources.md section 5.
 
 use std::f64::consts::PI;
 
@@ -93,7 +93,7 @@ pub fn free_free_c(bl: f64) -> f64 {
 }
 
 /// Free–free Euler beam (slab or base section) with `n_modes` modes: rigid translation,
-/// rigid rotation, then elastic modes (physics reference section 5b).
+/// rigid rotation, then elastic modes (docs/sources.md section 5b).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeFreeBeam {
     /// Length L (m).
@@ -181,7 +181,7 @@ mod tests {
 
     #[test]
     fn roots_and_c() {
-        // physics reference §5b table (computed)
+        // docs/sources.md §5b table (computed)
         let want = [(4.730041, 0.98250221), (7.853205, 1.00077731), (10.995608, 0.99996645), (14.137165, 1.00000145)];
         for (n, &(bl, c)) in want.iter().enumerate() {
             let r = free_free_root(n + 1);

@@ -22,7 +22,7 @@ pub struct Scenario {
     /// Subgrade settlement.
     pub settlement: Settlement,
     /// Track layers carry their self-weight (default true). False gives the conventional model
-    /// of seed Fig. 1a: no track self-weight and, as in VICT, linear CA mortar and subgrade
+    /// of paper Fig. 1a: no track self-weight and, as in VICT, linear CA mortar and subgrade
     /// springs, except that in the settled zone the subgrade acts only once the base reaches
     /// the settled surface (so the track settles only when the train arrives).
     pub self_weight: bool,
@@ -184,7 +184,7 @@ fn track_maxima(model: &Model, t: &TrackFields, win: &[std::ops::Range<usize>; 3
     m
 }
 
-/// The track at rest on the settled subgrade without the train (the seed's "without train
+/// The track at rest on the settled subgrade without the train (the paper's "without train
 /// loading"), SI units; compression positive.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StaticTrack {

@@ -119,7 +119,7 @@ pub fn omega_crit_predictor(xi: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// Physics reference §4 (computed): Ω_crit = 2.000, 1.810, 1.640, 1.354 for
+    /// docs/sources.md §4 (computed): Ω_crit = 2.000, 1.810, 1.640, 1.354 for
     /// ξ = 0, 0.05, 0.10, 0.20.
     #[test]
     fn damped_critical_omega() {

@@ -1,6 +1,6 @@
 //! Static equilibrium of the coupled system: the state of the track at rest on the settled
 //! subgrade under every self-weight (and, when present, the vehicle's weight), before the
-//! train moves (the seed's key point, Fig. 1b).
+//! train moves (the paper's key point, Fig. 1b).
 //!
 //! The problem is nonlinear (one-sided CA mortar and subgrade springs, Hertz contact). It is
 //! solved by a semi-smooth Newton method: at each iterate the tangent stiffness is assembled

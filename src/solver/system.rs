@@ -1,4 +1,4 @@
-//! The coupled vehicle–slab-track system of seed section 2.1: assembly of every force and the
+//! The coupled vehicle–slab-track system of paper section 2.1: assembly of every force and the
 //! equations of motion in the form the explicit integrator needs (accelerations only).
 //!
 //! Generalised coordinates, displacements positive **downward**:
@@ -231,7 +231,7 @@ pub struct Config {
     pub flexible_track: bool,
     /// The vehicle is present.
     pub vehicle: bool,
-    /// The track layers carry their self-weight (false: the conventional model, seed Fig. 1a).
+    /// The track layers carry their self-weight (false: the conventional model, paper Fig. 1a).
     pub self_weight: bool,
 }
 
@@ -272,7 +272,7 @@ pub struct System<'m> {
     pub ca_one_sided: bool,
     /// Per subgrade spring: no tension (eq. 8). Always with self-weight; without it only in
     /// the settled zone, where the conventional model has no support until the base reaches
-    /// the settled surface (seed §1: "the subgrade stiffness and damping is zero in the area
+    /// the settled surface (paper §1: "the subgrade stiffness and damping is zero in the area
     /// where the differential settlement takes place").
     pub sg_one_sided: Vec<bool>,
     /// Wheel offsets from the car centre (m).
@@ -497,7 +497,7 @@ impl<'m> System<'m> {
         for i in 0..self.f_f.len() {
             self.f_f[i] = m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
         }
-        // Eq. (7) with the seed's no-tension rule: zero force once the mortar would be pulled;
+        // Eq. (7) with the paper's no-tension rule: zero force once the mortar would be pulled;
         // in contact the total force is clamped at zero too, so the damper cannot pull.
         for c in 0..n_slabs * ncps {
             let gap = self.zs_ca[c] - self.zb_ca[c];
