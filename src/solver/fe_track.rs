@@ -457,9 +457,7 @@ impl<'m> FeTrack<'m> {
             }
             self.z_set_sg.copy_from_slice(&full);
             if ok {
-                let mut info = last_info(self)?;
-                info.iterations = total;
-                return Ok(info);
+                return Ok(FeStaticInfo { residual_n: self.last_residual_n, iterations: total });
             }
         }
         last
@@ -1213,10 +1211,6 @@ impl<'m> FeTrack<'m> {
         let (ac, ab) = (self.av[0], self.av[1]);
         (ac, [ac + lc * ab, ac - lc * ab])
     }
-}
-
-fn last_info(t: &FeTrack<'_>) -> Result<FeStaticInfo, SimError> {
-    Ok(FeStaticInfo { residual_n: t.last_residual_n, iterations: 0 })
 }
 
 /// Solve δ = δ⁰ − S H(δ) for the four Hertz compressions (Newton, from `start`).
