@@ -431,7 +431,7 @@ mod tests {
         let mut seed = 1u64;
         let mut rnd = || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (paper >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for i in 0..n {
             for j in i.saturating_sub(w)..i {
