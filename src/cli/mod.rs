@@ -129,7 +129,7 @@ pub struct IrregularityArgs {
     /// china-ballastless.
     #[arg(long, value_name = "SPECTRUM")]
     pub irregularity: Option<String>,
-    /// Paper of the random irregularity (ChaCha8): same seed, same profile.
+    /// Seed of the random irregularity (ChaCha8): same seed, same profile.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
     /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120

@@ -251,13 +251,13 @@ fn verify(model: &Model) -> Result<(String, String, Vec<String>)> {
     );
     let mut excess = Vec::new();
     let mut band_change = Vec::new();
-    for (i, (name, f, seed, fem)) in rows.into_iter().enumerate() {
+    for (i, (name, f, paper, fem)) in rows.into_iter().enumerate() {
         let (med, worst) = stat(&runs, &f);
         let (med2, _) = stat(&runs2, &f);
-        let _ = writeln!(md, "| {name} | {med:.3} | {worst:.3} | {med2:.3} | {seed} | {fem} |");
-        let _ = writeln!(csv, "table 1,{name},{med:.4},{seed},median of 5 seeds (1-120 m)");
+        let _ = writeln!(md, "| {name} | {med:.3} | {worst:.3} | {med2:.3} | {paper} | {fem} |");
+        let _ = writeln!(csv, "table 1,{name},{med:.4},{paper},median of 5 seeds (1-120 m)");
         if i >= 2 {
-            excess.push(100.0 * (med / seed - 1.0));
+            excess.push(100.0 * (med / paper - 1.0));
             band_change.push(100.0 * (med2 / med - 1.0));
         }
     }
@@ -461,7 +461,7 @@ fn wavelength(model: &Model) -> Result<(String, String, Vec<String>)> {
 
 fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     let mut md = header("position of the settlement relative to the joints (paper §3.3, Fig. 12–14, Table 2)", model);
-    let seed_t2 = [
+    let paper_t2 = [
         (24.75, 12.58, 47.94, 16.58),
         (17.41, 13.13, 39.79, 17.41),
         (18.95, 12.81, 39.13, 15.8),
@@ -473,7 +473,7 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     ];
     let runs: Vec<RunResult> =
         (1..=8u32).into_par_iter().map(|p| run(model, 300.0, trough(model, p, 20.0, 20.0)?)).collect::<Result<_>>()?;
-    let mut csv = String::from("position,compression_static_kn,tension_static_kn,compression_kn,tension_kn,wheel_load_reduction,seed_compression_static_kn,seed_tension_static_kn,seed_compression_kn,seed_tension_kn\n");
+    let mut csv = String::from("position,compression_static_kn,tension_static_kn,compression_kn,tension_kn,wheel_load_reduction,paper_compression_static_kn,paper_tension_static_kn,paper_compression_kn,paper_tension_kn\n");
     let _ = writeln!(
         md,
         "300 km/h, λ = 20 m, A = 20 mm, smooth rail. Fastener forces in kN: ours / paper.\n\n\
@@ -482,7 +482,7 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
     for (i, r) in runs.iter().enumerate() {
         let st = r.static_track.as_ref().expect("flexible").maxima;
         let m = &r.maxima;
-        let s = seed_t2[i];
+        let s = paper_t2[i];
         let pd = m.wheel_load_reduction(r.static_wheel_load_n);
         let (c0, t0, c1, t1) = (
             st.fastener_compression_max_n / 1e3,
@@ -505,17 +505,17 @@ fn position(model: &Model) -> Result<(String, String, Vec<String>)> {
         runs.iter().enumerate().map(|(i, r)| ((i + 1) as f64, r.maxima.fastener_compression_max_n / 1e3)).collect();
     let ours_t: Vec<(f64, f64)> =
         runs.iter().enumerate().map(|(i, r)| ((i + 1) as f64, r.maxima.fastener_tension_max_n / 1e3)).collect();
-    let seed_c: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.2)).collect();
-    let seed_t: Vec<(f64, f64)> = seed_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.3)).collect();
+    let paper_c: Vec<(f64, f64)> = paper_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.2)).collect();
+    let paper_t: Vec<(f64, f64)> = paper_t2.iter().enumerate().map(|(i, s)| ((i + 1) as f64, s.3)).collect();
     let chart = charts::line_chart(
         "Max fastener forces during the passage vs trough position (paper Table 2)",
         "trough position across the base section (1 = section start, 8 = its end)",
         "fastener force (kN)",
         &[
             Series { label: "compression, ours".into(), points: &ours_c },
-            Series { label: "compression, seed".into(), points: &seed_c },
+            Series { label: "compression, paper".into(), points: &paper_c },
             Series { label: "tension, ours".into(), points: &ours_t },
-            Series { label: "tension, seed".into(), points: &seed_t },
+            Series { label: "tension, paper".into(), points: &paper_t },
         ],
         false,
         false,

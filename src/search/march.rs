@@ -7,10 +7,14 @@
 //! amplitude above a failing window and report an unsafe value. This search never looks above
 //! the first failure it has found:
 //!
-//! 1. It marches upward from `min`. After a passing probe with worst relative margin m, the
-//!    next step is at most `max_step`, and, once two passing probes give the rate r at which the
-//!    worst margin falls with the amplitude, at most `margin_safety · m / r`: a comfortable pass
-//!    allows a long step, a tight one forces a short step. Steps are never shorter than `tol`.
+//! 1. It marches upward from `min`. The next step is at most `max_step`, and, once two passing
+//!    probes give, for every criterion c, its relative margin m_c and the rate r_c at which that
+//!    margin falls with the amplitude, at most `margin_safety · m_c / r_c` for every c: a
+//!    comfortable pass allows a long step, a tight one forces a short step. The bound is taken
+//!    per criterion, not on the worst margin alone: when the worst criterion changes (the car
+//!    body acceleration at 16 mm, the fast-rising wheel unloading at 17.5 mm), the worst margin
+//!    can fall slowly while another criterion races to its limit. Steps are never shorter than
+//!    `tol`.
 //! 2. At the first failing probe it bisects the interval between the last pass and that failure
 //!    to `tol` (a midpoint that fails becomes the new upper end, so the first failure stays the
 //!    one found).
@@ -19,8 +23,8 @@
 //! probes is not seen. Such a window is narrower than the step taken there, which is at most
 //! `max_step` and, close to a limit, at most `margin_safety · m / r`: for the criterion to climb
 //! from margin m to failure inside the step h, its margin must fall faster than m / h, i.e. more
-//! than 1 / `margin_safety` (default 2) times the rate r observed just before. Windows wider than
-//! `max_step` are always found.
+//! than 1 / `margin_safety` (default 2) times the rate r observed for that criterion just before.
+//! Windows wider than `max_step` are always found.
 
 use serde::{Deserialize, Serialize};
 
@@ -57,8 +61,10 @@ pub struct MarchSettings {
 pub struct Probe<T> {
     /// Every criterion holds.
     pub pass: bool,
-    /// Worst relative margin (limit − value)/limit over the criteria, when known.
-    pub margin: Option<f64>,
+    /// Relative margin (limit − value)/limit of every criterion, in the same order at every
+    /// probe (NaN where a criterion was not evaluated; empty when nothing is known, e.g. a run
+    /// stopped at its first exceedance).
+    pub margins: Vec<f64>,
     /// Caller's data.
     pub payload: T,
 }
@@ -122,16 +128,13 @@ pub fn first_exceedance<T: Clone, E>(
     }
     // March.
     let (mut lo, mut at_lo) = (s.min, first.payload);
-    let mut margin_lo = first.margin;
-    let mut prev: Option<(f64, f64)> = None; // (argument, margin) of the pass before `lo`
+    let mut margins_lo = first.margins;
+    let mut prev: Option<(f64, Vec<f64>)> = None; // (argument, margins) of the pass before `lo`
     let mut min_step = s.max_step;
     let (mut hi, mut at_hi) = loop {
         let mut h = s.max_step;
-        if let (Some(m), Some((ap, mp))) = (margin_lo, prev) {
-            let rate = (mp - m) / (lo - ap);
-            if rate > 0.0 && m.is_finite() {
-                h = h.min(s.margin_safety * m.max(0.0) / rate);
-            }
+        if let Some((ap, mp)) = &prev {
+            h = h.min(margin_step(s.margin_safety, lo - ap, mp, &margins_lo));
         }
         h = h.max(s.tol);
         min_step = min_step.min(h);
@@ -154,10 +157,9 @@ pub fn first_exceedance<T: Clone, E>(
                 min_step,
             });
         }
-        prev = margin_lo.map(|m| (lo, m));
+        prev = Some((lo, std::mem::replace(&mut margins_lo, p.margins)));
         lo = a;
         at_lo = p.payload;
-        margin_lo = p.margin;
     };
     // Bisect the first failing interval.
     while hi - lo > s.tol {
@@ -185,6 +187,28 @@ pub fn first_exceedance<T: Clone, E>(
     })
 }
 
+/// The longest step that the margin bound allows after two passes `da` apart whose per-criterion
+/// margins were `before` and are now `now`: the smallest `safety · m_c / r_c` over the criteria
+/// whose margin falls (r_c > 0); infinite when none falls or the lists do not match.
+fn margin_step(safety: f64, da: f64, before: &[f64], now: &[f64]) -> f64 {
+    if before.len() != now.len() || da <= 0.0 {
+        return f64::INFINITY;
+    }
+    before
+        .iter()
+        .zip(now)
+        .filter(|(b, m)| b.is_finite() && m.is_finite())
+        .map(|(b, m)| {
+            let rate = (b - m) / da;
+            if rate > 0.0 {
+                safety * m.max(0.0) / rate
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,7 +220,7 @@ mod tests {
 
     /// A synthetic criterion: value v(a) against limit 1, margin 1 − v.
     fn probe(v: f64) -> Result<Probe<()>, ()> {
-        Ok(Probe { pass: v <= 1.0, margin: Some(1.0 - v), payload: () })
+        Ok(Probe { pass: v <= 1.0, margins: vec![1.0 - v], payload: () })
     }
 
     proptest! {
@@ -270,9 +294,46 @@ mod tests {
         assert!(r.probes.iter().all(|&(a, _)| a <= 20.5), "{:?}", r.probes);
     }
 
+    /// The worst margin alone would hide this window: the car body criterion (0.8 of its
+    /// limit, steady) is the worst up to 15 mm, then the wheel unloading races from 0.4 to 0.85
+    /// of its limit in one 2.5 mm step and on into a failure window [18.33, 19.5] mm, narrower
+    /// than the step. On the worst margin the rate is (0.20 − 0.15)/2.5 per mm and the next step
+    /// a full 2.5 mm, straight over the window (to 20 mm, which passes); per criterion the
+    /// unloading's rate 0.18 per mm bounds the step to 0.42 mm and the window is found.
+    #[test]
+    fn the_step_is_bounded_per_criterion_not_on_the_worst_margin() {
+        let vals = |a: f64| -> [f64; 2] {
+            let pd = if a < 15.0 {
+                0.4
+            } else if a < 18.33 {
+                0.4 + 0.18 * (a - 15.0)
+            } else if a <= 19.5 {
+                1.2
+            } else {
+                0.7
+            };
+            [0.8, pd]
+        };
+        let eval = |a: f64| -> Result<Probe<()>, ()> {
+            let v = vals(a);
+            Ok(Probe { pass: v.iter().all(|&x| x <= 1.0), margins: v.iter().map(|x| 1.0 - x).collect(), payload: () })
+        };
+        let r = first_exceedance(&settings(0.1, 2.5), None, eval).unwrap();
+        assert_eq!(r.status, SearchStatus::Converged);
+        assert!(r.lo < 18.33 && 18.33 <= r.hi && r.hi - r.lo <= 0.1, "{r:?}");
+        // The worst margin alone marches over it: the same criteria reduced to their minimum.
+        let worst_only = |a: f64| -> Result<Probe<()>, ()> {
+            let v = vals(a);
+            let m = v.iter().map(|x| 1.0 - x).fold(f64::INFINITY, f64::min);
+            Ok(Probe { pass: m >= 0.0, margins: vec![m], payload: () })
+        };
+        let r = first_exceedance(&settings(0.1, 2.5), None, worst_only).unwrap();
+        assert_eq!(r.status, SearchStatus::PassesAtMax, "the construction no longer shows the hazard");
+    }
+
     #[test]
     fn known_min_is_not_counted() {
-        let k = Probe { pass: true, margin: Some(0.9), payload: () };
+        let k = Probe { pass: true, margins: vec![0.9], payload: () };
         let r = first_exceedance(&settings(1.0, 2.0), Some(k), |a| probe(a / 10.0)).unwrap();
         assert_eq!(r.probes[0], (0.0, true));
         assert_eq!(r.evaluations as usize, r.probes.len() - 1);

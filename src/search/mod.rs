@@ -226,6 +226,11 @@ pub struct Trial {
     /// (`None` when the run stopped early at a failure or nothing was evaluated).
     #[serde(default)]
     pub margin: Option<f64>,
+    /// Relative margin of every criterion: the pack's chords, then its dynamic criteria, in the
+    /// pack's order (the worst over the rail irregularity samples; NaN where a criterion had no
+    /// value; empty when the run stopped early). The march bounds its step per criterion.
+    #[serde(default)]
+    pub margins: Vec<f64>,
     /// The criterion that failed (the first exceeded during the run, or the most exceeded at
     /// its end); `None` on a pass.
     pub failed: Option<String>,
@@ -322,14 +327,17 @@ pub fn trial(
 ) -> Result<Trial, SimError> {
     // Geometric (chord) criteria need no simulation.
     if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
-        return Ok(Trial { amplitude_mm, pass: false, margin: None, failed: Some(f.id), metrics: None });
+        return Ok(Trial { amplitude_mm, pass: false, margin: None, margins: vec![], failed: Some(f.id), metrics: None });
     }
-    let chord_margin =
-        evaluate_chords(standard, &settlement).iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);
+    let chords = evaluate_chords(standard, &settlement);
+    let chord_margin = chords.iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);
+    let mut margins: Vec<f64> = chords.iter().map(|c| c.margin.unwrap_or(f64::NAN)).collect();
     if standard.criteria.is_empty() {
         let margin = chord_margin.is_finite().then_some(chord_margin);
-        return Ok(Trial { amplitude_mm, pass: true, margin, failed: None, metrics: None });
+        return Ok(Trial { amplitude_mm, pass: true, margin, margins, failed: None, metrics: None });
     }
+    let n_chords = margins.len();
+    margins.resize(n_chords + standard.criteria.len(), f64::INFINITY);
     let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
         if profiles.is_empty() { vec![None] } else { profiles.iter().map(Some).collect() };
     let mut worst_sample: Option<(f64, Metrics)> = None;
@@ -345,11 +353,19 @@ pub fn trial(
                 amplitude_mm,
                 pass: false,
                 margin: None,
+                margins: vec![],
                 failed: Some(standard.criteria[i].id.clone()),
                 metrics: None,
             });
         }
         let verdicts = evaluate(standard, &r, speed_km_h);
+        for (m, v) in margins[n_chords..].iter_mut().zip(&verdicts) {
+            // NaN (no value) stays NaN: `f64::min` would drop it.
+            *m = match v.margin {
+                Some(x) if !m.is_nan() => m.min(x),
+                _ => f64::NAN,
+            };
+        }
         let min_margin = verdicts.iter().map(|v| v.margin.unwrap_or(f64::NEG_INFINITY)).fold(f64::INFINITY, f64::min);
         worst_margin = worst_margin.min(min_margin);
         if let Some(v) = verdicts
@@ -369,6 +385,7 @@ pub fn trial(
         amplitude_mm,
         pass: failed.is_none(),
         margin: (failed.is_none() && worst_margin.is_finite()).then_some(worst_margin),
+        margins,
         failed: failed.map(|f| f.1),
         metrics: worst_sample.map(|w| w.1),
     })
@@ -403,9 +420,9 @@ pub fn search_point(
     let eval = |a: f64| -> Result<Probe<Trial>, SimError> {
         let t =
             trial(model, standard, speed, trough_at_position(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
-        Ok(Probe { pass: t.pass, margin: t.margin, payload: t })
+        Ok(Probe { pass: t.pass, margins: t.margins.clone(), payload: t })
     };
-    let known = baseline.map(|t| Probe { pass: t.pass, margin: t.margin, payload: t.clone() });
+    let known = baseline.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t.clone() });
     let mut b = first_exceedance(&cfg.march(), known, eval)?;
     let mut runs = b.evaluations + u32::from(baseline.is_some());
     let mut monotone_samples = Vec::new();
@@ -428,7 +445,7 @@ pub fn search_point(
         if let Some(a_fail) = first_fail.filter(|a| *a < b.lo) {
             let mut s = cfg.march();
             s.max = a_fail;
-            let known = baseline.map(|t| Probe { pass: t.pass, margin: t.margin, payload: t.clone() });
+            let known = baseline.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t.clone() });
             // The march reaches the failing sample at the latest (runs are deterministic).
             let b2 = first_exceedance(&s, known, eval)?;
             runs += b2.evaluations;
