@@ -15,6 +15,7 @@ use serde::Serialize;
 
 use slabsettle::criteria::Standard;
 use slabsettle::search::march::SearchStatus;
+use slabsettle::search::verify::{design_point, design_points, refined_model, verify_design_values, Certificate};
 use slabsettle::search::{cell_text, model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 use slabsettle::solver::Model;
 
@@ -46,8 +47,8 @@ pub struct EnvelopeArgs {
     /// Width of the final bracket around A* (mm): A* passes, A* + tol fails.
     #[arg(long, default_value_t = 0.25, value_name = "MM")]
     pub tol: f64,
-    /// Longest step of the upward march for the first exceedance (mm); the step shrinks with
-    /// the worst margin. A failure window narrower than the step can be missed. Default 1.25, or
+    /// Longest step of the upward march for the first exceedance (mm); the step shrinks as
+    /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 1.25, or
     /// --tol if that is larger.
     #[arg(long, value_name = "MM")]
     pub max_step: Option<f64>,
@@ -64,6 +65,11 @@ pub struct EnvelopeArgs {
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
+    /// Certificate: re-simulate every design value (per speed and wavelength, the minimum over
+    /// the positions) with a refined discretisation (every body at twice the resolution, half
+    /// the time step) at A* and at A* + tol, and report whether the refined model agrees.
+    #[arg(long)]
+    pub verify: bool,
     #[command(flatten)]
     pub files: ModelArgs,
     #[command(flatten)]
@@ -141,6 +147,8 @@ struct Row<'a> {
     min_step_mm: f64,
     trough_start_m: f64,
     monotone: &'a str,
+    /// "agrees" / "DISAGREES" for a design value re-simulated by --verify, else empty.
+    verified: &'a str,
     car_body_accel_centre_m_s2: Option<f64>,
     car_body_accel_bogie_m_s2: Option<f64>,
     wheel_load_reduction: Option<f64>,
@@ -176,7 +184,7 @@ struct ModelInfo {
 const DEFINITION: &str = "allowable_amplitude_mm is the first exceedance: the largest amplitude A* such that every \
 amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
 amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
-at most grid.max_step_mm (shorter where the worst margin is small) and a bisection of the first failing interval to \
+at most grid.max_step_mm (shorter where a criterion's margin is small and falling) and a bisection of the first failing interval to \
 grid.tol_mm; a failure window narrower than the step taken can be missed (docs/envelope.md).";
 
 #[derive(Serialize)]
@@ -187,6 +195,84 @@ struct EnvelopeJson<'a> {
     model: ModelInfo,
     solver_runs: u64,
     points: &'a [PointResult],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    verification: Option<Verification<'a>>,
+}
+
+/// The `--verify` certificate in envelope.json.
+#[derive(Serialize)]
+struct Verification<'a> {
+    definition: &'static str,
+    design_values: &'a [Certificate],
+}
+
+const VERIFY_DEFINITION: &str = "each design value (per speed and wavelength, the minimum of A* over the positions) \
+re-simulated with the refined discretisation (rail modes per bay x2, slab/base modes or finite-element subdivisions x2, \
+half the time step): it agrees when the refined model passes at pass_amplitude_mm (A*, or amp_max_mm for passes_at_max) \
+and fails at fail_amplitude_mm (the first failure above A*, A* + tol; amp_min_mm for fails_at_min). Only these two \
+amplitudes are re-simulated.";
+
+fn yes_no(b: Option<bool>, yes: &str, no: &str) -> String {
+    match b {
+        Some(true) => yes.into(),
+        Some(false) => no.into(),
+        None => "–".into(),
+    }
+}
+
+/// The certificate as a markdown section of envelope.md.
+fn certificate_markdown(c: &[Certificate]) -> String {
+    let mut s = String::from(
+        "\n## Certificate: the design values with a refined discretisation (`--verify`)\n\n\
+         Each design value re-simulated with every body at twice the resolution and half the time step, at A* (must \
+         pass) and at the first failure above it, A* + tol (must fail). A disagreement means that the discretisation \
+         moves the design value by more than the search tolerance.\n\n\
+         | speed (km/h) | λ (m) | pos | A* (mm) | refined at A* | refined margin | refined at A* + tol | refined agrees |\n\
+         |---:|---:|---:|---:|---|---:|---|---|\n",
+    );
+    for x in c {
+        let pass = x.pass_amplitude_mm.map_or("–".into(), |a| format!("{a:.2} mm: {}", yes_no(x.refined_passes, "pass", "**FAIL**")));
+        let fail = x.fail_amplitude_mm.map_or("–".into(), |a| {
+            let crit = match (&x.refined_failed_criterion, x.refined_margin_above) {
+                (Some(c), _) => format!(" ({c})"),
+                (None, Some(m)) => format!(" (margin {:.1} %)", 100.0 * m),
+                _ => String::new(),
+            };
+            format!("{a:.2} mm: {}{crit}", yes_no(x.refined_fails, "fail", "**PASS**"))
+        });
+        let margin = x.refined_margin.map_or("–".into(), |m| format!("{:.1} %", 100.0 * m));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} | {pass} | {margin} | {fail} | {} |",
+            x.speed_km_h,
+            x.wavelength_m,
+            x.position,
+            x.allowable_amplitude_mm,
+            if x.agrees { "yes" } else { "**NO**" }
+        );
+    }
+    let bad = c.iter().filter(|x| !x.agrees).count();
+    let _ = writeln!(s, "\n{} of {} design values agree with the refined discretisation.", c.len() - bad, c.len());
+    s
+}
+
+/// One line for the terminal.
+fn certificate_summary(c: &[Certificate]) -> String {
+    let bad: Vec<String> = c
+        .iter()
+        .filter(|x| !x.agrees)
+        .map(|x| format!("{} km/h λ {} m pos {} (A* {:.2} mm)", x.speed_km_h, x.wavelength_m, x.position, x.allowable_amplitude_mm))
+        .collect();
+    if bad.is_empty() {
+        format!("verify: all {} design values agree with the refined discretisation", c.len())
+    } else {
+        format!(
+            "verify: {} of {} design values DISAGREE with the refined discretisation: {}",
+            bad.len(),
+            c.len(),
+            bad.join("; ")
+        )
+    }
 }
 
 /// Run `envelope`.
@@ -207,6 +293,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     cfg.validate()?;
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
+    let fine = if a.verify { Some(refined_model(&model)?) } else { None };
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
@@ -271,14 +358,28 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     if let Some(e) = write_err.into_inner().expect("lock") {
         return Err(anyhow::Error::new(e).context("writing the journal"));
     }
+    let certificates = match &fine {
+        Some(fine) => {
+            let n = design_points(&cfg, &points).len();
+            eprintln!(
+                "verify: re-simulating {n} design values with the refined discretisation (rail/slab/base modes {}/{}/{}, time step ≤ {:e} s)",
+                fine.nm, fine.ns, fine.nb, fine.solver.max_dt_s
+            );
+            Some(verify_design_values(fine, &standard, &cfg, &points)?)
+        }
+        None => None,
+    };
     let elapsed = clock.elapsed().as_secs_f64();
-    write_outputs(&out, &standard, &cfg, &model, added, &points)?;
+    write_outputs(&out, &standard, &cfg, &model, added, &points, certificates.as_deref())?;
     if a.report {
         let n = super::report::build(&out, &model, Some(&a.standard))?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     println!("{}", design_table(&standard, &cfg, &points));
+    if let Some(c) = &certificates {
+        println!("{}", certificate_summary(c));
+    }
     println!(
         "{} points, {} solver runs ({:.1} per point), {elapsed:.1} s wall time; wrote {}",
         points.len(),
@@ -296,7 +397,15 @@ fn write_outputs(
     model: &Model,
     added: usize,
     points: &[PointResult],
+    certificates: Option<&[Certificate]>,
 ) -> Result<()> {
+    let verdict = |p: &PointResult| {
+        certificates
+            .unwrap_or_default()
+            .iter()
+            .find(|c| c.speed_km_h == p.speed_km_h && c.wavelength_m == p.wavelength_m && c.position == p.position)
+            .map_or("", |c| if c.agrees { "agrees" } else { "DISAGREES" })
+    };
     let rows = points.iter().map(|p| {
         let m = p.at_allowable;
         Row {
@@ -317,6 +426,7 @@ fn write_outputs(
                 Some(true) => "yes",
                 Some(false) => "NO",
             },
+            verified: verdict(p),
             car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
             car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
             wheel_load_reduction: m.map(|m| m.wheel_load_reduction),
@@ -340,9 +450,21 @@ fn write_outputs(
         base_modes: model.nb,
     };
     let runs = points.iter().map(|p| u64::from(p.runs)).sum();
-    let json = EnvelopeJson { definition: DEFINITION, standard, grid: cfg, model: info, solver_runs: runs, points };
+    let json = EnvelopeJson {
+        definition: DEFINITION,
+        standard,
+        grid: cfg,
+        model: info,
+        solver_runs: runs,
+        points,
+        verification: certificates.map(|c| Verification { definition: VERIFY_DEFINITION, design_values: c }),
+    };
     write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    write_atomic(&out.join("envelope.md"), markdown(standard, cfg, model, added, points).as_bytes())?;
+    let mut md = markdown(standard, cfg, model, added, points);
+    if let Some(c) = certificates {
+        md.push_str(&certificate_markdown(c));
+    }
+    write_atomic(&out.join("envelope.md"), md.as_bytes())?;
     Ok(())
 }
 
@@ -392,10 +514,7 @@ fn minimum_cell(
     speed: f64,
     wavelength: f64,
 ) -> (String, u32) {
-    let pts = points.iter().filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
-    match pts
-        .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
-    {
+    match design_point(points, speed, wavelength) {
         Some(p) => (cell_text(standard, cfg, p), p.position),
         None => ("-".into(), 0),
     }
@@ -417,8 +536,8 @@ fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usi
         s,
         "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
          keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
-         it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the worst margin \
-         shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
+         it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the margin of \
+         any criterion shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
          be missed. The letter marks the criterion that fails just above A*. \
          Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
          (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",

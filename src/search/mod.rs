@@ -8,6 +8,7 @@
 //! Pure computation: progress and the journal are the caller's (through `on_point`).
 
 pub mod march;
+pub mod verify;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

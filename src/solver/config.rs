@@ -99,6 +99,23 @@ impl Default for SolverParams {
 }
 
 impl SolverParams {
+    /// The refined discretisation of a convergence check: twice the resolution of every body
+    /// (rail modes per fastener bay ×2; finite-element subdivisions ×2, or slab and base modes
+    /// ×2 up to 30) and half the time-step bound, within the validated ranges.
+    pub fn refined(&self) -> SolverParams {
+        let mut r = self.clone();
+        r.rail_modes_per_bay = (2 * r.rail_modes_per_bay).min(16);
+        match r.discretisation {
+            Discretisation::FiniteElement => r.fe_subdivisions = (2 * r.fe_subdivisions).min(4),
+            Discretisation::Modal => {
+                r.slab_modes = (2 * r.slab_modes).min(30);
+                r.base_modes = (2 * r.base_modes).min(30);
+            }
+        }
+        r.max_dt_s /= 2.0;
+        r
+    }
+
     /// Reject impossible values, naming the field.
     pub fn validate(&self) -> Result<(), ParamError> {
         at_least("solver.rail_modes_per_bay", self.rail_modes_per_bay, 1)?;

@@ -9,7 +9,6 @@ use serde::Serialize;
 
 use crate::error::{ParamError, SimError};
 use crate::search::{trough_at_position, Metrics};
-use crate::solver::config::Discretisation;
 use crate::solver::{simulate, Model, Scenario, SolverParams};
 
 /// Acceptance: car body accelerations, PD and wheel forces within 1 %.
@@ -48,19 +47,10 @@ pub fn default_cases() -> Vec<Case> {
     v
 }
 
-/// The refined solver: twice the resolution of every body and half the time step.
+/// The refined solver: twice the resolution of every body and half the time step
+/// ([`SolverParams::refined`]).
 pub fn refined(s: &SolverParams) -> SolverParams {
-    let mut r = s.clone();
-    r.rail_modes_per_bay *= 2;
-    match r.discretisation {
-        Discretisation::FiniteElement => r.fe_subdivisions *= 2,
-        Discretisation::Modal => {
-            r.slab_modes = (2 * r.slab_modes).min(30);
-            r.base_modes = (2 * r.base_modes).min(30);
-        }
-    }
-    r.max_dt_s /= 2.0;
-    r
+    s.refined()
 }
 
 /// Metric names, units and acceptance tolerances in the order of [`Row::relative`].

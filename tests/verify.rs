@@ -1,0 +1,100 @@
+//! `slabsettle envelope --verify`: the design values re-simulated with the refined
+//! discretisation. The certificate is checked against independent `simulate` runs made with a
+//! solver file that spells the refined discretisation out (twice the rail modes per bay, twice
+//! the slab and base modes, half the time-step bound), judged against the china-hsr limits read
+//! from the standard pack, not through the search's own trial code.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("verify-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// china-hsr limits: car body acceleration above the bogies ≤ 0.13 g, PD ≤ 0.6, wheel force
+/// ≤ 250 kN (standards/china-hsr.toml).
+fn margins(summary: &serde_json::Value) -> Vec<f64> {
+    let g = 9.80665; // standard gravity, the pack's unit g
+    let v = |k: &str| summary[k].as_f64().unwrap_or_else(|| panic!("{k} in summary.json"));
+    vec![
+        (0.13 * g - v("car_body_accel_bogie_max_m_s2")) / (0.13 * g),
+        (0.6 - v("wheel_load_reduction_max")) / 0.6,
+        (250.0 - v("wheel_force_max_kn")) / 250.0,
+    ]
+}
+
+#[test]
+fn verify_certifies_the_design_value_with_the_refined_model() {
+    let d = tmp("grid");
+    let out = d.join("env");
+    let o = run(&[
+        "envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1,5", "--amp-max", "40", "--tol", "0.5",
+        "--verify", "--out", out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("verify: "), "{stdout}");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("envelope.json")).unwrap()).unwrap();
+    let points = json["points"].as_array().unwrap();
+    let certs = json["verification"]["design_values"].as_array().unwrap();
+    assert_eq!(certs.len(), 1, "one speed × one wavelength: one design value");
+    let c = &certs[0];
+    // The design value is the minimum over the positions.
+    let min = points.iter().map(|p| p["allowable_amplitude_mm"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
+    assert_eq!(c["allowable_amplitude_mm"].as_f64().unwrap(), min);
+    let pos = c["position"].as_u64().unwrap().to_string();
+    let design = points.iter().find(|p| p["position"].as_u64().unwrap().to_string() == pos).unwrap();
+    assert_eq!(c["pass_amplitude_mm"], design["bracket_lo_mm"]);
+    assert_eq!(c["fail_amplitude_mm"], design["bracket_hi_mm"]);
+
+    // Independent re-simulation with the refined discretisation written out by hand
+    // (defaults: rail modes per bay 2, slab modes 8, base modes 14, max_dt_s 1e-4).
+    let solver = d.join("refined.toml");
+    std::fs::write(&solver, "rail_modes_per_bay = 4\nslab_modes = 16\nbase_modes = 28\nmax_dt_s = 5e-5\n").unwrap();
+    let judge = |a: f64, name: &str| -> (bool, f64) {
+        let dir = d.join(name);
+        run(&[
+            "simulate", "--speed", "300", "--wavelength", "20", "--position", &pos, "--amplitude", &format!("{a}"),
+            "--solver", solver.to_str().unwrap(), "--out", dir.to_str().unwrap(),
+        ]);
+        let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        let worst = margins(&s).into_iter().fold(f64::INFINITY, f64::min);
+        (worst >= 0.0, worst)
+    };
+    let (pass_lo, margin_lo) = judge(c["pass_amplitude_mm"].as_f64().unwrap(), "lo");
+    assert_eq!(c["refined_passes"].as_bool().unwrap(), pass_lo);
+    if pass_lo {
+        let m = c["refined_margin"].as_f64().unwrap();
+        assert!((m - margin_lo).abs() < 1e-9, "refined margin {m} vs independent {margin_lo}");
+    }
+    let (pass_hi, _) = judge(c["fail_amplitude_mm"].as_f64().unwrap(), "hi");
+    assert_eq!(c["refined_fails"].as_bool().unwrap(), !pass_hi);
+    assert_eq!(c["agrees"].as_bool().unwrap(), pass_lo && !pass_hi);
+
+    // Shown in every output: the CSV marks the design row, the markdown has the section.
+    let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
+    let verdict = if pass_lo && !pass_hi { "agrees" } else { "DISAGREES" };
+    assert_eq!(csv.lines().filter(|l| l.contains(&format!(",{verdict},"))).count(), 1, "{csv}");
+    let md = std::fs::read_to_string(out.join("envelope.md")).unwrap();
+    assert!(md.contains("## Certificate") && md.contains("design values agree with the refined discretisation"), "{md}");
+}
+
+#[test]
+fn without_verify_there_is_no_certificate() {
+    let d = tmp("plain");
+    run(&[
+        "envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1", "--amp-max", "10", "--tol", "2",
+        "--out", d.to_str().unwrap(),
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("envelope.json")).unwrap()).unwrap();
+    assert!(json.get("verification").is_none());
+    assert!(!std::fs::read_to_string(d.join("envelope.md")).unwrap().contains("Certificate"));
+}
