@@ -12,7 +12,8 @@
 //! * [`search`]: the first-exceedance search and the allowable-settlement envelope;
 //! * [`check`]: a measured settlement profile against standards;
 //! * [`report`]: charts (SVG), A4 report pages and the PDF;
-//! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
+//! * [`output`]: the summary record in the units of the interface (kN, mm, MPa);
+//! * [`provenance`]: version, commit, command line and effective inputs of every result.
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
 #![warn(missing_docs)]
@@ -22,6 +23,7 @@ pub mod criteria;
 pub mod error;
 pub mod model;
 pub mod output;
+pub mod provenance;
 pub mod report;
 pub mod search;
 pub mod solver;

@@ -79,7 +79,23 @@ fn envelope_is_golden_deterministic_and_resumable() {
     let b = tmp("one-thread");
     ok(&envelope(&b, "1", &[]));
     assert!(read(&b.join("envelope.csv")) == full, "1 vs 2 threads differ");
-    assert!(read(&b.join("envelope.json")) == read(&a.join("envelope.json")));
+    // envelope.json is identical except for the command line its provenance records (the
+    // output folders differ); the text is compared with that one field blanked.
+    let without_command_line = |p: &Path| {
+        let mut j: serde_json::Value = serde_json::from_slice(&read(p)).unwrap();
+        let cl = &mut j["provenance"]["command_line"];
+        assert!(cl.as_array().unwrap().iter().any(|x| x == "envelope"), "the command line is recorded");
+        *cl = serde_json::Value::Null;
+        serde_json::to_string(&j).unwrap()
+    };
+    assert_eq!(without_command_line(&b.join("envelope.json")), without_command_line(&a.join("envelope.json")));
+    let prov = &json["provenance"];
+    assert_eq!(prov["version"], env!("CARGO_PKG_VERSION"));
+    assert!(!prov["git_commit"].as_str().unwrap().is_empty());
+    for k in ["vehicle", "track", "solver", "standard", "grid", "rail"] {
+        assert!(prov["inputs"][k].is_object(), "provenance lacks the effective {k}");
+    }
+    assert_eq!(prov["inputs"]["grid"]["speeds_km_h"], serde_json::json!([300.0]));
 
     // A journal cut after two points, with half a third line (as a crash leaves it).
     let c = tmp("cut");

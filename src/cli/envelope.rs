@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
 use slabsettle::criteria::Standard;
+use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::march::SearchStatus;
 use slabsettle::search::verify::{design_point, design_points, refined_model, verify_design_values, Certificate};
 use slabsettle::search::{cell_text, model_for_grid, run_envelope, EnvelopeConfig, PointResult};
@@ -85,15 +86,6 @@ struct JournalHeader {
 }
 
 /// FNV-1a 64-bit hash (stable across runs and platforms).
-fn fnv1a(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
 /// while writing it) and rewriting the file without it. `None`: the file has no complete
 /// header line (killed while creating it) and is to be started afresh.
@@ -189,6 +181,7 @@ grid.tol_mm; a failure window narrower than the step taken can be missed (docs/e
 
 #[derive(Serialize)]
 struct EnvelopeJson<'a> {
+    provenance: &'a Provenance,
     definition: &'a str,
     standard: &'a Standard,
     grid: &'a EnvelopeConfig,
@@ -197,6 +190,17 @@ struct EnvelopeJson<'a> {
     points: &'a [PointResult],
     #[serde(skip_serializing_if = "Option::is_none")]
     verification: Option<Verification<'a>>,
+}
+
+/// The effective inputs of an envelope (its provenance).
+#[derive(Serialize)]
+struct EnvelopeInputs<'a> {
+    standard: &'a Standard,
+    grid: &'a EnvelopeConfig,
+    vehicle: &'a slabsettle::model::VehicleParams,
+    track: &'a slabsettle::model::TrackParams,
+    solver: &'a slabsettle::solver::config::SolverParams,
+    rail: serde_json::Value,
 }
 
 /// The `--verify` certificate in envelope.json.
@@ -298,18 +302,18 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     cfg.rail_profiles = a.rail.profiles(&model)?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let hash = fnv1a(
-        serde_json::to_string(&(
-            &standard,
-            &cfg,
-            &model.vehicle,
-            &model.track,
-            &model.solver,
-            a.rail.describe(),
-            env!("CARGO_PKG_VERSION"),
-        ))?
-        .as_bytes(),
-    );
+    let inputs = EnvelopeInputs {
+        standard: &standard,
+        grid: &cfg,
+        vehicle: &model.vehicle,
+        track: &model.track,
+        solver: &model.solver,
+        rail: a.rail.settings(),
+    };
+    let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    // The journal belongs to these inputs and this build: a journal of another build is not
+    // resumed (its points could differ).
+    let hash = fnv1a(format!("{}/{}", provenance.inputs_hash, build_id()).as_bytes());
     let journal_path = out.join("journal.jsonl");
     let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash)? } else { None };
     let journal = if resumed.is_some() {
@@ -370,7 +374,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         None => None,
     };
     let elapsed = clock.elapsed().as_secs_f64();
-    write_outputs(&out, &standard, &cfg, &model, added, &points, certificates.as_deref())?;
+    write_outputs(&out, &standard, &cfg, &model, added, &points, certificates.as_deref(), &provenance)?;
     if a.report {
         let n = super::report::build(&out, &model, Some(&a.standard))?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
@@ -398,6 +402,7 @@ fn write_outputs(
     added: usize,
     points: &[PointResult],
     certificates: Option<&[Certificate]>,
+    provenance: &Provenance,
 ) -> Result<()> {
     let verdict = |p: &PointResult| {
         certificates
@@ -451,6 +456,7 @@ fn write_outputs(
     };
     let runs = points.iter().map(|p| u64::from(p.runs)).sum();
     let json = EnvelopeJson {
+        provenance,
         definition: DEFINITION,
         standard,
         grid: cfg,

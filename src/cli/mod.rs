@@ -173,18 +173,19 @@ impl IrregularityArgs {
     }
 
     /// A description for outputs and the journal's configuration hash.
-    pub fn describe(&self) -> String {
-        format!(
-            "irregularity {:?} seed {} seeds {} band {:?}; dipped joint {:?} ({} rad, {} m); weld {:?}",
-            self.irregularity,
-            self.seed,
-            self.seeds,
-            self.band,
-            self.dipped_joint,
-            self.joint_angle,
-            self.joint_half_length,
-            self.weld
-        )
+    /// The irregularity and defect settings as recorded in a result's provenance (SI units in
+    /// the key names).
+    pub fn settings(&self) -> serde_json::Value {
+        serde_json::json!({
+            "irregularity": self.irregularity,
+            "seed": self.seed,
+            "seeds": self.seeds,
+            "band_m": self.band,
+            "dipped_joint_m": self.dipped_joint,
+            "joint_angle_rad": self.joint_angle,
+            "joint_half_length_m": self.joint_half_length,
+            "weld_m": self.weld,
+        })
     }
 
     /// The rail profile for a model, faded in over the 10 m ahead of the leading wheel's start.
