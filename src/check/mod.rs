@@ -174,9 +174,12 @@ pub struct CheckResult {
     pub geometric: Vec<(String, CriterionResult)>,
     /// Speeds checked (km/h).
     pub speeds_km_h: Vec<f64>,
-    /// Highest speed at which every criterion passes (`None`: none does).
+    /// Highest speed up to which every criterion passes, the first exceedance in speed: the
+    /// largest checked speed such that every checked speed up to it passes (`None`: the lowest
+    /// fails). The response is not monotone in the speed either; a faster speed that passes
+    /// again above a failing one does not count.
     pub highest_passing_speed_km_h: Option<f64>,
-    /// Highest speed at which every dynamic criterion passes, whatever the geometric ones say.
+    /// The same for the dynamic criteria only, whatever the geometric ones say.
     pub highest_dynamic_passing_speed_km_h: Option<f64>,
     /// All criteria pass at every speed.
     pub all_pass: bool,
@@ -288,11 +291,8 @@ pub fn run_check(
     let geo_ok = geometric.iter().all(|(_, r)| r.pass);
     let dyn_ok = |v: f64| dynamic.iter().filter(|d| d.speed_km_h == v).all(|d| d.result.pass);
     let speed_ok = |v: f64| geo_ok && dyn_ok(v);
-    let top = |ok: &dyn Fn(f64) -> bool| {
-        speeds_km_h.iter().cloned().filter(|&v| ok(v)).fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
-    };
-    let highest = top(&speed_ok);
-    let highest_dynamic = if dynamic_needed { top(&dyn_ok) } else { None };
+    let highest = highest_safe_speed(speeds_km_h, &speed_ok);
+    let highest_dynamic = if dynamic_needed { highest_safe_speed(speeds_km_h, &dyn_ok) } else { None };
     let all_pass = speeds_km_h.iter().all(|&v| speed_ok(v));
     Ok(CheckResult {
         profile: profile.clone(),
@@ -308,12 +308,31 @@ pub fn run_check(
     })
 }
 
+/// The largest of `speeds` such that `ok` holds for every one of `speeds` up to it (the first
+/// exceedance in speed); `None` when the lowest speed fails.
+pub fn highest_safe_speed(speeds: &[f64], ok: &dyn Fn(f64) -> bool) -> Option<f64> {
+    let mut sorted = speeds.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.into_iter().take_while(|&v| ok(v)).last()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn pts(v: &[(f64, f64)]) -> Vec<(usize, f64, f64)> {
         v.iter().enumerate().map(|(i, &(x, z))| (i + 2, x, z)).collect()
+    }
+
+    /// A failing speed between passing ones caps the highest passing speed below it, whatever
+    /// the order the speeds were given in.
+    #[test]
+    fn highest_passing_speed_is_the_first_exceedance_in_speed() {
+        let ok = |v: f64| v != 300.0;
+        assert_eq!(highest_safe_speed(&[350.0, 200.0, 300.0, 250.0], &ok), Some(250.0));
+        assert_eq!(highest_safe_speed(&[200.0, 250.0], &ok), Some(250.0));
+        assert_eq!(highest_safe_speed(&[300.0, 350.0], &ok), None);
+        assert_eq!(highest_safe_speed(&[], &ok), None);
     }
 
     #[test]
