@@ -3,7 +3,8 @@
 //! Allowable subgrade differential settlement for CRTS I slab track, from Zhai's vertical
 //! vehicle–track coupled dynamics with the self-weight of every track layer, after Zhang,
 //! Burrow & Zhou, *An Investigation of Subgrade Differential Settlement on the Dynamic Response
-//! of the Vehicle Slab-Track System* (referred to as "the paper"; sources: docs/sources.md).
+//! of the Vehicle Slab-Track System* (referred to as "the paper"; the model and its equations: docs/model.md; sources:
+//! docs/sources.md).
 //!
 //! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;

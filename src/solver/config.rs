@@ -28,7 +28,7 @@ pub struct SolverParams {
     /// exact for the static response to the spring forces; 2 halves every element).
     pub fe_subdivisions: usize,
     /// Finite-element solver: a step in which a CA mortar spring opens or closes is redone in
-    /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 4.
+    /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 1.
     pub ca_substeps: usize,
     /// Rail modes per fastener bay; NM = this × number of fasteners. Default 2 (384 modes on
     /// the default track; docs/sources.md §10 case 3: one mode per bay errs by ~1.2 %).

@@ -1,8 +1,8 @@
 //! Stability limit of the explicit integrator for the coupled system.
 //!
 //! Zhai's method with ψ = φ = ½ is stable for Ω = ω Δt < 2 on an undamped mode and, because
-//! the damping force is explicit too, below a smaller Ω_crit(ξ) on a damped one (physics
-//! reference section 4: 1.810 at ξ = 0.05, 1.640 at ξ = 0.10). The coupled system is
+//! the damping force is explicit too, below a smaller Ω_crit(ξ) on a damped one (docs/sources.md
+//! §4, docs/model.md §7: 1.810 at ξ = 0.05, 1.640 at ξ = 0.10). The coupled system is
 //! linearised with every support spring active and the Hertz springs at the static wheel load
 //! (its stiffest state); its modes come from the symmetric eigenproblem of
 //! M^{-1/2} K M^{-1/2}, each mode's damping ratio from the Rayleigh quotient
