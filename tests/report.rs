@@ -1,10 +1,14 @@
 //! Charts and report (issue "Charts and the report"): every chart is valid SVG with its
 //! title and axis labels, no text is dropped on the way to PDF, the PDF has one page per
-//! report page and its text contains the title and the standard's name.
+//! report page and its text, read back with lopdf (no system tools), is in the embedded subset
+//! DejaVu Sans font and holds the title, the inputs, the standard and each page's own content.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use lopdf::content::Content;
+use lopdf::{Dictionary, Document, Encoding, Object};
 use slabsettle::report::{parse_svg, text_nodes};
 
 fn tmp(name: &str) -> PathBuf {
@@ -41,21 +45,84 @@ fn check_charts(dir: &Path, expect: &[&str]) -> usize {
     n
 }
 
-/// Pages of a PDF written by pdf-writer (`/Type /Page` objects, not `/Pages`).
-fn pdf_pages(pdf: &[u8]) -> usize {
-    let s = String::from_utf8_lossy(pdf);
-    s.matches("/Type /Page").count() - s.matches("/Type /Pages").count()
+fn deref<'a>(doc: &'a Document, o: &'a Object) -> &'a Object {
+    match o {
+        Object::Reference(id) => doc.get_object(*id).expect("dangling reference"),
+        o => o,
+    }
 }
 
-/// The PDF's text as pdftotext reads it, where poppler-utils is installed (a developer's
-/// extra check; the tests need only the Rust toolchain).
-fn pdf_text(pdf: &Path) -> Option<String> {
-    let o = Command::new("pdftotext").arg(pdf).arg("-").output().ok()?;
-    assert!(o.status.success());
-    Some(String::from_utf8_lossy(&o.stdout).into_owned())
+/// The text of one content stream and of the form XObjects it draws (svg2pdf puts each page
+/// in a form), decoded through each font's ToUnicode map by lopdf. Glyphs are concatenated
+/// as drawn, so the text of one SVG `<text>` element comes out contiguous. Every font that
+/// shows text is recorded by its `BaseFont` name.
+fn stream_text(
+    doc: &Document,
+    content: &[u8],
+    res: &Dictionary,
+    out: &mut String,
+    fonts: &mut BTreeSet<String>,
+    depth: usize,
+) {
+    assert!(depth < 16, "form XObjects nested too deep");
+    let dict = |key: &[u8]| res.get(key).ok().map(|o| deref(doc, o).as_dict().expect("resource dictionary"));
+    let (font_res, xobj_res) = (dict(b"Font"), dict(b"XObject"));
+    let mut enc: Option<Encoding> = None;
+    for op in Content::decode(content).expect("content stream").operations {
+        match op.operator.as_str() {
+            "Tf" => {
+                let name = op.operands[0].as_name().unwrap();
+                let font = deref(doc, font_res.expect("Tf without fonts").get(name).unwrap()).as_dict().unwrap();
+                fonts.insert(String::from_utf8_lossy(font.get(b"BaseFont").unwrap().as_name().unwrap()).into_owned());
+                enc = Some(font.get_font_encoding(doc).expect("font encoding"));
+            }
+            "Tj" | "TJ" => {
+                let e = enc.as_ref().expect("text shown before Tf");
+                let items = match &op.operands[0] {
+                    Object::Array(a) => a.clone(),
+                    o => vec![o.clone()],
+                };
+                for it in items {
+                    if let Object::String(bytes, _) = it {
+                        out.push_str(&Document::decode_text(e, &bytes).expect("decodable text"));
+                    }
+                }
+            }
+            "Do" => {
+                let name = op.operands[0].as_name().unwrap();
+                let s = deref(doc, xobj_res.expect("Do without XObjects").get(name).unwrap()).as_stream().unwrap();
+                if s.dict.get(b"Subtype").and_then(|o| o.as_name()).ok() == Some(b"Form".as_slice()) {
+                    let data = s.decompressed_content().unwrap_or_else(|_| s.content.clone());
+                    let r = s.dict.get(b"Resources").ok().map(|r| deref(doc, r).as_dict().unwrap()).unwrap_or(res);
+                    stream_text(doc, &data, r, out, fonts, depth + 1);
+                }
+            }
+            _ => {}
+        }
+    }
 }
 
-fn check_report(dir: &Path, standard: &str) {
+/// The PDF read back with lopdf: the text of each page and the fonts that show it.
+fn pdf_text(pdf: &[u8]) -> (Vec<String>, BTreeSet<String>) {
+    let doc = Document::load_mem(pdf).expect("lopdf reads the PDF");
+    let mut fonts = BTreeSet::new();
+    let pages = doc
+        .get_pages()
+        .into_values()
+        .map(|pid| {
+            let page = doc.get_dictionary(pid).unwrap();
+            let res = deref(&doc, page.get(b"Resources").unwrap()).as_dict().unwrap();
+            let mut text = String::new();
+            stream_text(&doc, &doc.get_page_content(pid), res, &mut text, &mut fonts, 0);
+            text
+        })
+        .collect();
+    (pages, fonts)
+}
+
+/// Check the report: SVG and PDF page counts agree, the PDF's text is real text in the subset
+/// DejaVu font, and each of `expect` is on some page (`page` given: on that page, 1-based).
+fn check_report(dir: &Path, expect: &[(Option<usize>, &str)]) {
     let svg = std::fs::read_to_string(dir.join("report.svg")).unwrap();
     let tree = parse_svg(&svg).unwrap();
     assert_eq!(text_nodes(&tree), svg.matches("<text").count(), "report.svg: text dropped");
@@ -64,18 +131,30 @@ fn check_report(dir: &Path, standard: &str) {
     // report.svg stacks the A4 pages: one nested page <svg> per page.
     let pages = svg.matches("<svg x=\"0\" y=\"").count();
     assert!(pages >= 1, "{pages}");
-    assert_eq!(pdf_pages(&pdf), pages, "one PDF page per report page");
     // svg2pdf drops text silently when usvg has no font; text kept as text means an embedded
     // TrueType font with a ToUnicode map (the text stays extractable).
     let raw = String::from_utf8_lossy(&pdf);
     assert!(raw.contains("/FontFile2") && raw.contains("/ToUnicode"), "no embedded font: the PDF has no text");
-    assert!(raw.contains("DejaVu"), "the embedded font is DejaVu Sans");
-    match pdf_text(&dir.join("report.pdf")) {
-        Some(text) => {
-            assert!(text.contains("Allowable subgrade settlement report"), "{text}");
-            assert!(text.contains(standard), "standard name missing from the PDF text");
+    let (text, fonts) = pdf_text(&pdf);
+    assert_eq!(text.len(), pages, "one PDF page per report page");
+    assert!(!fonts.is_empty(), "no text in the PDF");
+    for f in &fonts {
+        // A subset font's name is six capitals, '+', the font's name: "ABCDEF+DejaVuSans".
+        let (tag, name) = f.split_once('+').unwrap_or_else(|| panic!("font {f} is not a subset"));
+        assert!(tag.len() == 6 && tag.bytes().all(|b| b.is_ascii_uppercase()), "subset tag of {f}");
+        assert!(name.starts_with("DejaVuSans"), "text in {f}, not DejaVu Sans");
+    }
+    for (i, t) in text.iter().enumerate() {
+        // The running header (its "ff" is one ligature glyph, mapped back to two letters).
+        let head = "allowable subgrade differential settlement, CRTS I slab track";
+        assert!(t.contains(head), "page {}: no header in {t:?}", i + 1);
+        assert!(t.contains(&format!("page {}", i + 1)), "page {}: no page number in {t:?}", i + 1);
+    }
+    for &(page, s) in expect {
+        match page {
+            Some(p) => assert!(text[p - 1].contains(s), "page {p} lacks `{s}`: {:?}", text[p - 1]),
+            None => assert!(text.iter().any(|t| t.contains(s)), "no page contains `{s}`: {text:?}"),
         }
-        None => eprintln!("pdftotext not installed: PDF text not read back (font embedding checked)"),
     }
 }
 
@@ -110,7 +189,23 @@ fn simulate_report() {
         ],
     );
     assert_eq!(n, 5);
-    check_report(&d, "china-hsr");
+    check_report(
+        &d,
+        &[
+            (Some(1), "Allowable subgrade settlement report"),
+            (Some(1), "Vehicle (half car, one rail): car body 21931.25 kg"),
+            (Some(1), "static wheel load 68.75 kN"),
+            (Some(1), "Standard: china-hsr"),
+            (Some(1), "[b] wheel-load-reduction: wheel_load_reduction ≤ 0.6"),
+            (Some(1), "Simulation: 300 km/h, cosine trough λ = 20 m, A = 20 mm"),
+            (Some(1), "wheel load reduction rate PD (-)"),
+            (None, "Car body vertical acceleration"),
+            (None, "Wheel–rail forces"),
+            (None, "Static displacements before the train arrives"),
+            (None, "Static fastener forces before the train arrives"),
+            (None, "Gap between concrete base and settled subgrade"),
+        ],
+    );
 }
 
 #[test]
@@ -142,7 +237,17 @@ fn envelope_and_check_reports() {
             "marker: governed by",
         ],
     );
-    check_report(&d, "china-hsr");
+    check_report(
+        &d,
+        &[
+            (Some(1), "Allowable subgrade settlement report"),
+            (Some(1), "Standard: china-hsr"),
+            (Some(1), "Envelope: design value A* (mm), minimum over trough positions"),
+            (Some(1), "300 km/h"),
+            (None, "Metric values at A*, as a fraction of their limits — 300 km/h"),
+            (None, "A* (mm) by wavelength and trough position — 300 km/h"),
+        ],
+    );
     let c = tmp("chk");
     let profile = format!("{}/tests/data/measured_like.csv", env!("CARGO_MANIFEST_DIR"));
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
@@ -161,5 +266,15 @@ fn envelope_and_check_reports() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
     check_charts(&c, &["Measured settlement profile", "chainage (m)", "300 km/h FAIL"]);
-    check_report(&c, "japan-slab");
+    check_report(
+        &c,
+        &[
+            (Some(1), "Allowable subgrade settlement report"),
+            (Some(1), "Standard: japan-slab"),
+            (Some(1), "chord-20m: mid-chord offset over 20 m ≤ 12.5 mm"),
+            (Some(1), "Check of a measured settlement profile"),
+            (None, "Measured settlement profile"),
+            (None, "verdicts: 300 km/h FAIL"),
+        ],
+    );
 }

@@ -5,8 +5,8 @@
 //!
 //! Spectra and the generation method: `docs/sources.md` §6; defects §7.
 
+use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
