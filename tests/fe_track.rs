@@ -1,6 +1,7 @@
 //! The finite-element track (`solver.discretisation = "finite_element"`, an option; the modal
-//! discretisation is the default) against physical laws and closed forms: equilibrium of the static state, a uniform settlement as a rigid shift, and the
-//! vehicle's statically determinate wheel loads.
+//! discretisation is the default) against physical laws and closed forms: equilibrium of the
+//! static state, a uniform settlement as a rigid shift, and the vehicle's statically determinate
+//! wheel loads.
 
 use slabsettle::model::{CosineTrough, Settlement, TrackParams, VehicleParams};
 use slabsettle::solver::config::Discretisation;
