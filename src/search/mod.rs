@@ -432,11 +432,18 @@ pub fn search_point(
         let n = cfg.check_monotone;
         let mut first_fail: Option<f64> = None;
         for i in 0..n {
-            let a = cfg.amp_min_mm + (i + 1) as f64 / n as f64 * (cfg.amp_max_mm - cfg.amp_min_mm);
-            let p = eval(a)?;
-            runs += 1;
-            monotone_samples.push((a, p.pass));
-            if !p.pass && first_fail.is_none() {
+            let a = cfg.amp_min_mm + (i + 1) as f64 * (cfg.amp_max_mm - cfg.amp_min_mm) / n as f64;
+            // A sample at an amplitude the march already probed reuses its verdict (runs are
+            // deterministic: the same amplitude gives the same bits).
+            let pass = match b.probes.iter().find(|q| q.0.to_bits() == a.to_bits()) {
+                Some(q) => q.1,
+                None => {
+                    runs += 1;
+                    eval(a)?.pass
+                }
+            };
+            monotone_samples.push((a, pass));
+            if !pass && first_fail.is_none() {
                 first_fail = Some(a);
             }
         }
