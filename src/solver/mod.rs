@@ -14,6 +14,7 @@ pub mod railfft;
 pub mod recorder;
 pub mod run;
 pub mod stability;
+pub(crate) mod static_basis;
 pub mod statics;
 pub mod system;
 

@@ -12,6 +12,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::integrator::SecondOrderSystem;
+use super::static_basis::StaticBasis;
 use super::system::{System, VEHICLE_DOFS};
 use crate::error::SimError;
 
@@ -357,33 +358,6 @@ pub(crate) fn damping_matrix(sys: &System) -> DMatrix<f64> {
 
 /// The reference tangent K0 of a flexible-track configuration (all supports active, Hertz at
 /// the static wheel load, vehicle at `solver.car_start_m`) factorised once per model, with
-/// K0⁻¹ applied to every slab and base coordinate and to the four Hertz vectors. A Newton
-/// step then differs from K0 only by the slack supports (which act on slab and base
-/// coordinates only) and the change of the Hertz stiffnesses, so the step is solved exactly by
-/// the Woodbury identity at a cost of one K0 solve and a small dense system instead of a new
-/// factorisation.
-#[derive(Clone)]
-pub(crate) struct StaticBasis {
-    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
-    /// First slab coordinate and number of slab + base coordinates.
-    t0: usize,
-    /// K0⁻¹ E_T (n × nt).
-    w: DMatrix<f64>,
-    /// Hertz vectors (n × 4) and K0⁻¹ times them; empty without the vehicle.
-    ah: DMatrix<f64>,
-    wh: DMatrix<f64>,
-    /// Hertz stiffness in K0.
-    kh0: f64,
-    /// Car-body position the Hertz vectors belong to.
-    car_x_m: f64,
-}
-
-impl std::fmt::Debug for StaticBasis {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StaticBasis").field("t0", &self.t0).field("nt", &self.w.ncols()).finish()
-    }
-}
-
 impl StaticBasis {
     pub(crate) fn new(model: &super::system::Model, vehicle: bool) -> Option<Self> {
         let cfg = super::system::Config { flexible_track: true, vehicle, self_weight: true };

@@ -77,7 +77,7 @@ pub struct Model {
     /// (ω_max, damped Δt limit) for rigid / flexible track, built on demand.
     pub(crate) stability_cache: [OnceLock<(f64, f64)>; 2],
     /// Factorised reference tangents for the static solves without / with the vehicle.
-    pub(crate) static_basis: [OnceLock<Option<super::statics::StaticBasis>>; 2],
+    pub(crate) static_basis: [OnceLock<Option<super::static_basis::StaticBasis>>; 2],
     /// ω_k² of the slab modes.
     pub(crate) slab_omega2: Vec<f64>,
     /// ω_k² of the base modes.
