@@ -60,3 +60,8 @@ pub enum SimError {
         what: String,
     },
 }
+
+/// A chart or report page that could not be drawn (the message says why).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{0}")]
+pub struct ChartError(pub String);

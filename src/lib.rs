@@ -8,11 +8,12 @@
 //! * [`model`]: vehicle, track layout, settlement — parameters with units and defaults;
 //! * [`solver`]: modes, contact, supports, static equilibrium, integrator, run driver;
 //! * [`criteria`]: design standards as data and their evaluation;
-//! * [`study`]: the studies as functions returning their rows (convergence);
+//! * [`study`]: the paper's studies and the convergence study, as functions returning their rows;
 //! * [`search`]: the first-exceedance search and the allowable-settlement envelope;
 //! * [`check`]: a measured settlement profile against standards;
-//! * [`report`]: charts (SVG), A4 report pages and the PDF;
-//! * [`output`]: the summary record in the units of the interface (kN, mm, MPa).
+//! * [`report`]: charts (SVG), the report's page assembly from result data, A4 pages and the PDF;
+//! * [`output`]: the result records (summary, time series and static rows) in the units of the
+//!   interface (kN, mm, MPa).
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
 #![warn(missing_docs)]
@@ -27,4 +28,4 @@ pub mod search;
 pub mod solver;
 pub mod study;
 
-pub use error::{ParamError, SimError};
+pub use error::{ChartError, ParamError, SimError};

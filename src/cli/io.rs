@@ -1,4 +1,4 @@
-//! File input and output for the binary: parameter files and atomic writes.
+//! File input and output for the binary: parameter files, result files read back, atomic writes.
 
 use std::fs;
 use std::io::Write;
@@ -33,6 +33,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
     Ok(())
+}
+
+/// Read a CSV file with a header row into rows of `T` (errors name the file: exit code 2).
+pub fn read_csv<T: DeserializeOwned>(p: &Path) -> Result<Vec<T>> {
+    let mut r = csv::Reader::from_path(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+    r.deserialize().map(|x| x.map_err(|e| InputError(format!("{}: {e}", p.display())).into())).collect()
+}
+
+/// Read a JSON file into `T` (errors name the file: exit code 2).
+pub fn read_json<T: DeserializeOwned>(p: &Path) -> Result<T> {
+    let t = fs::read_to_string(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+    serde_json::from_str(&t).map_err(|e| InputError(format!("{}: {e}", p.display())).into())
 }
 
 /// Serialise rows to CSV bytes.

@@ -1,22 +1,16 @@
 //! `slabsettle report DIR`: charts and an A4 report (SVG + PDF) from the results in DIR
-//! (`envelope.json`, the `simulate` outputs, `check.json`, whichever are there).
+//! (`envelope.json`, the `simulate` outputs, `check.json`, whichever are there). The pages are
+//! laid out by [`slabsettle::report::assemble`]; this reads the files and writes the report.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use serde::Deserialize;
 
-use slabsettle::check::CheckResult;
-use slabsettle::criteria::Standard;
-use slabsettle::model::CosineTrough;
-use slabsettle::report::charts::{self, Series};
-use slabsettle::report::{document_svg, pdf, Page};
-use slabsettle::search::{cell_text, EnvelopeConfig, PointResult};
+use slabsettle::report::{assemble, document_svg, pdf, Inputs, SimulationFiles};
 use slabsettle::solver::Model;
 
-use super::io::{write_atomic, InputError};
-use super::simulate::{FastenerRow, SeriesRow, SupportRow};
+use super::io::{read_csv, read_json, write_atomic, InputError};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -31,24 +25,6 @@ pub struct ReportArgs {
     pub standard: Option<String>,
     #[command(flatten)]
     pub files: ModelArgs,
-}
-
-#[derive(Deserialize)]
-struct EnvelopeFile {
-    standard: Standard,
-    grid: EnvelopeConfig,
-    solver_runs: u64,
-    points: Vec<PointResult>,
-}
-
-fn read_csv<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Vec<T>> {
-    let mut r = csv::Reader::from_path(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
-    r.deserialize().map(|x| x.map_err(|e| InputError(format!("{}: {e}", p.display())).into())).collect()
-}
-
-fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<T> {
-    let t = std::fs::read_to_string(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
-    serde_json::from_str(&t).map_err(|e| InputError(format!("{}: {e}", p.display())).into())
 }
 
 /// Run `report`.
@@ -88,510 +64,35 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
         ))
         .into());
     }
-    let env: Option<EnvelopeFile> = if env_path.exists() { Some(read_json(&env_path)?) } else { None };
-    let std_pack = match (standard, &env) {
+    let mut inputs = Inputs::default();
+    if env_path.exists() {
+        inputs.envelope = Some(read_json(&env_path)?);
+    }
+    let std_pack = match (standard, &inputs.envelope) {
         (Some(s), _) => load_standard(s)?,
         (None, Some(e)) => e.standard.clone(),
         (None, None) => load_standard("china-hsr")?,
     };
-    let title = "slabsettle — allowable subgrade differential settlement, CRTS I slab track";
-    let mut pages: Vec<Page> = Vec::new();
-    let mut page = Page::new(title, 1);
-    page.y += 20.0;
-    page.text(34.0, true, "Allowable subgrade settlement report");
-    page.text(
-        20.0,
-        false,
-        &format!("CRTS I slab track, Zhai vehicle–track coupled dynamics with track self-weight — {}", today()),
-    );
-    page.y += 20.0;
-    page.text(22.0, true, "Inputs");
-    let v = &model.vehicle;
-    let t = &model.track;
-    page.para(
-        17.0,
-        &format!(
-            "Vehicle (half car, one rail): car body {} kg, {} kg·m²; bogie {} kg, {} kg·m²; wheelset {} kg; primary {:.3e} N/m, {:.3e} N·s/m per wheel; \
-             secondary {:.3e} N/m, {:.3e} N·s/m per bogie; half bogie spacing {} m, half wheelbase {} m, wheel radius {} m; static wheel load {:.2} kN.",
-            v.car_body_mass_kg,
-            v.car_body_pitch_inertia_kg_m2,
-            v.bogie_mass_kg,
-            v.bogie_pitch_inertia_kg_m2,
-            v.wheelset_mass_kg,
-            v.primary_stiffness_n_per_m,
-            v.primary_damping_n_s_per_m,
-            v.secondary_stiffness_n_per_m,
-            v.secondary_damping_n_s_per_m,
-            v.half_bogie_spacing_m,
-            v.half_wheelbase_m,
-            v.wheel_radius_m,
-            model.static_wheel_load_n() / 1e3
-        ),
-    );
-    page.para(
-        17.0,
-        &format!(
-            "Track (one rail): rail EI {:.4e} N·m², {} kg/m; fasteners {:.0} MN/m, {:.0} kN·s/m every {} m; slabs {} m + {} m gap, {} × {} m, E {:.3e} Pa; \
-             CA mortar {:.2e} N/m³, {:.1e} N·s/m³ (no tension); base sections of {} slabs, {} × {} m, E {:.3e} Pa; subgrade {:.2e} N/m³, {:.1e} N·s/m³ (no tension). \
-             Modes rail/slab/base {}/{}/{}. Sources: docs/sources.md (README, \"The model and its data\").",
-            t.rail.youngs_modulus_pa * t.rail.second_moment_m4,
-            t.rail.mass_per_length_kg_per_m,
-            t.fastener.stiffness_n_per_m / 1e6,
-            t.fastener.damping_n_s_per_m / 1e3,
-            t.fastener.spacing_m,
-            t.slab.length_m,
-            t.slab.gap_m,
-            t.slab.half_width_m,
-            t.slab.thickness_m,
-            t.slab.youngs_modulus_pa,
-            t.ca_mortar.stiffness_n_per_m3,
-            t.ca_mortar.damping_n_s_per_m3,
-            t.base.slabs_per_section,
-            t.base.half_width_m,
-            t.base.thickness_m,
-            t.base.youngs_modulus_pa,
-            t.subgrade.stiffness_n_per_m3,
-            t.subgrade.damping_n_s_per_m3,
-            model.nm,
-            model.ns,
-            model.nb
-        ),
-    );
-    page.text(22.0, true, &format!("Standard: {}", std_pack.name));
-    page.para(17.0, &format!("{} — edition: {}; source: {}.", std_pack.title, std_pack.edition, std_pack.source));
-    for (i, c) in std_pack.criteria.iter().enumerate() {
-        page.para(15.0, &format!("[{}] {}", (b'a' + i as u8) as char, c.describe()));
-    }
-    for c in &std_pack.chords {
-        page.para(
-            15.0,
-            &format!(
-                "{}: mid-chord offset over {} m ≤ {} {}; {} — {}",
-                c.id,
-                c.chord_m,
-                c.limit,
-                c.unit.symbol(),
-                c.status,
-                c.source
-            ),
-        );
-    }
-    let mut charts_queue: Vec<String> = Vec::new();
-    if let Some(e) = &env {
-        page.y += 10.0;
-        page.text(22.0, true, "Envelope: design value A* (mm), minimum over trough positions");
-        let mut header = vec!["λ (m)".to_string()];
-        header.extend(e.grid.speeds_km_h.iter().map(|v| format!("{v} km/h")));
-        let mut rows = Vec::new();
-        for &l in &e.grid.wavelengths_m {
-            let mut r = vec![format!("{l}")];
-            for &v in &e.grid.speeds_km_h {
-                let p = e
-                    .points
-                    .iter()
-                    .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                    .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm));
-                r.push(p.map_or("-".into(), |p| cell_text(&std_pack, &e.grid, p)));
-            }
-            rows.push(r);
-        }
-        let cols: Vec<f64> = (0..header.len()).map(|i| 150.0 * i as f64).collect();
-        page.table(16.0, &cols, &header, &rows);
-        page.para(
-            14.0,
-            &format!(
-                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then bisection of the first failing interval to {} mm, bracket up to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
-                e.grid.amp_min_mm,
-                e.grid.max_step_mm,
-                e.grid.tol_mm,
-                e.grid.amp_max_mm,
-                e.points.len(),
-                e.solver_runs
-            ),
-        );
-        let crit_names: Vec<String> = std_pack.criteria.iter().map(|c| c.id.clone()).collect();
-        let curves: Vec<(String, Vec<(f64, f64, usize)>)> = e
-            .grid
-            .speeds_km_h
-            .iter()
-            .map(|&v| {
-                let pts = e
-                    .grid
-                    .wavelengths_m
-                    .iter()
-                    .filter_map(|&l| {
-                        e.points
-                            .iter()
-                            .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                            .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))
-                            .map(|p| {
-                                (
-                                    l,
-                                    p.allowable_amplitude_mm,
-                                    std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len()),
-                                )
-                            })
-                    })
-                    .collect();
-                (format!("{v} km/h"), pts)
-            })
-            .collect();
-        charts_queue.push(
-            charts::envelope_chart(
-                &format!("Allowable settlement amplitude — {}", std_pack.name),
-                &curves,
-                &crit_names,
-                &format!(
-                    "Design curve: minimum of A* over positions {:?}; cosine trough, bracket {}–{} mm, tolerance {} mm; half CRH380A on CRTS I track.",
-                    e.grid.positions, e.grid.amp_min_mm, e.grid.amp_max_mm, e.grid.tol_mm
-                ),
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
-        // Utilisation (value / limit) of every criterion at the design point (the position with
-        // the smallest A*) against λ, one chart per speed.
-        let p0 = model.static_wheel_load_n();
-        for &v in &e.grid.speeds_km_h {
-            let lines: Vec<(String, Vec<(f64, f64)>)> = std_pack
-                .criteria
-                .iter()
-                .map(|c| {
-                    let pts = e
-                        .grid
-                        .wavelengths_m
-                        .iter()
-                        .filter_map(|&l| {
-                            let p = e
-                                .points
-                                .iter()
-                                .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                                .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))?;
-                            let val = p.at_allowable.as_ref()?.si(c.metric)?;
-                            Some((l, val / c.limit_si(v, p0)))
-                        })
-                        .collect();
-                    (c.id.clone(), pts)
-                })
-                .collect();
-            let series: Vec<Series> = lines.iter().map(|(n, p)| Series { label: n.clone(), points: p }).collect();
-            charts_queue.push(
-                charts::line_chart(
-                    &format!("Metric values at A*, as a fraction of their limits — {v} km/h"),
-                    "settlement wavelength λ (m)",
-                    "value at A* / limit (-)",
-                    &series,
-                    false,
-                    false,
-                    &format!(
-                        "{} at {v} km/h; each λ at its design position (smallest A*); 1 = at the limit.",
-                        std_pack.name
-                    ),
-                    None,
-                )
-                .map_err(anyhow::Error::msg)?,
-            );
-        }
-        for &v in &e.grid.speeds_km_h {
-            let f = |l: f64, p: u32| {
-                e.points
-                    .iter()
-                    .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map(|q| (q.allowable_amplitude_mm, cell_text(&std_pack, &e.grid, q)))
-            };
-            charts_queue.push(
-                charts::heat_map(
-                    &format!("A* (mm) by wavelength and trough position — {v} km/h"),
-                    &e.grid.wavelengths_m,
-                    &e.grid.positions,
-                    &f,
-                    e.grid.amp_max_mm,
-                    &format!(
-                        "{} at {v} km/h; darker = smaller allowable amplitude; letter = governing criterion.",
-                        std_pack.name
-                    ),
-                )
-                .map_err(anyhow::Error::msg)?,
-            );
-        }
-    }
     if sim_path.exists() {
-        let summary: serde_json::Value = read_json(&sim_path)?;
-        let ts: Vec<SeriesRow> = read_csv(&dir.join("timeseries.csv"))?;
-        let speed = summary["speed_km_h"].as_f64().unwrap_or(f64::NAN);
-        let desc = match (
-            summary["wavelength_m"].as_f64(),
-            summary["amplitude_mm"].as_f64(),
-            summary["trough_start_m"].as_f64(),
-        ) {
-            (Some(l), Some(a), Some(x0)) => {
-                format!("{speed} km/h, cosine trough λ = {l} m, A = {a} mm from x0 = {x0:.3} m")
-            }
-            _ => format!("{speed} km/h, no settlement"),
-        };
-        let (x0t, lt, at) = (
-            summary["trough_start_m"].as_f64().unwrap_or(0.0),
-            summary["wavelength_m"].as_f64().unwrap_or(1.0),
-            summary["amplitude_mm"].as_f64().unwrap_or(0.0),
-        );
-        // Depth in mm: the shape is linear in the amplitude, so pass it in mm.
-        let trough = CosineTrough { start_m: x0t, wavelength_m: lt, amplitude_m: at };
-        let sett: Vec<(f64, f64)> = (0..=2000)
-            .map(|i| {
-                let x = i as f64 * model.layout.rail_length_m / 2000.0;
-                (x, trough.depth_m(x))
-            })
-            .collect();
-        let centre: Vec<(f64, f64)> = ts.iter().map(|r| (r.car_x_m, r.car_accel_centre_m_s2)).collect();
-        let front: Vec<(f64, f64)> =
-            ts.iter().map(|r| (r.car_x_m + v.half_bogie_spacing_m, r.car_accel_front_bogie_m_s2)).collect();
-        let rear: Vec<(f64, f64)> =
-            ts.iter().map(|r| (r.car_x_m - v.half_bogie_spacing_m, r.car_accel_rear_bogie_m_s2)).collect();
-        let acc_lim = std_pack
-            .criteria
-            .iter()
-            .find(|c| c.metric.name() == "car_body_accel_bogie")
-            .map(|c| c.limit_si(speed, model.static_wheel_load_n()));
-        let mut limits = Vec::new();
-        if let Some(l) = acc_lim {
-            limits.push((format!("limit +{l:.3} m/s² ({})", std_pack.name), l));
-            limits.push((format!("limit −{l:.3} m/s²"), -l));
-        }
-        let sim_note = format!("{desc}; {}", std_pack.name);
-        charts_queue.push(
-            charts::track_chart(
-                "Car body vertical acceleration",
-                "position of the measuring point along the track (m)",
-                "acceleration (m/s², + down)",
-                &[
-                    Series { label: "above front bogie".into(), points: &front },
-                    Series { label: "above rear bogie".into(), points: &rear },
-                    Series { label: "car body centre".into(), points: &centre },
-                ],
-                &limits,
-                &model.layout,
-                &sett,
-                &sim_note,
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
-        let offs = v.wheel_offsets_m();
-        let wheels: Vec<Vec<(f64, f64)>> = (0..4)
-            .map(|j| {
-                ts.iter()
-                    .map(|r| {
-                        (
-                            r.car_x_m + offs[j],
-                            [r.wheel1_force_kn, r.wheel2_force_kn, r.wheel3_force_kn, r.wheel4_force_kn][j],
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
-        let p0 = model.static_wheel_load_n();
-        let mut wl = Vec::new();
-        for c in &std_pack.criteria {
-            match c.metric.name() {
-                "wheel_force_max" => wl.push((
-                    format!("max wheel force {:.1} kN ({})", c.limit_si(speed, p0) / 1e3, c.id),
-                    c.limit_si(speed, p0) / 1e3,
-                )),
-                "wheel_load_reduction" => wl.push((
-                    format!("P at PD = {} ({:.1} kN)", c.limit, (1.0 - c.limit_si(speed, p0)) * p0 / 1e3),
-                    (1.0 - c.limit_si(speed, p0)) * p0 / 1e3,
-                )),
-                _ => {}
-            }
-        }
-        let series: Vec<Series> =
-            (0..4).map(|j| Series { label: format!("wheel {}", j + 1), points: &wheels[j] }).collect();
-        charts_queue.push(
-            charts::track_chart(
-                "Wheel–rail forces",
-                "wheel position along the track (m)",
-                "wheel–rail force (kN)",
-                &series,
-                &wl,
-                &model.layout,
-                &sett,
-                &sim_note,
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
+        let summary = read_json(&sim_path)?;
+        let timeseries = read_csv(&dir.join("timeseries.csv"))?;
         let fpath = dir.join("static_fasteners.csv");
-        if fpath.exists() {
-            let fr: Vec<FastenerRow> = read_csv(&fpath)?;
-            let sr: Vec<SupportRow> = read_csv(&dir.join("static_supports.csv"))?;
-            let sg: Vec<&SupportRow> = sr.iter().filter(|r| r.kind == "subgrade").collect();
-            let zset: Vec<(f64, f64)> = sg.iter().map(|r| (r.x_m, r.settlement_mm.unwrap_or(0.0))).collect();
-            let base: Vec<(f64, f64)> = sg.iter().map(|r| (r.x_m, r.base_disp_mm)).collect();
-            let slab: Vec<(f64, f64)> = fr.iter().map(|r| (r.x_m, r.slab_disp_mm)).collect();
-            let rail: Vec<(f64, f64)> = fr.iter().map(|r| (r.x_m, r.rail_disp_mm)).collect();
-            let force: Vec<(f64, f64)> = fr.iter().map(|r| (r.x_m, r.fastener_force_kn)).collect();
-            let gap: Vec<(f64, f64)> = sg.iter().map(|r| (r.x_m, r.gap_mm)).collect();
-            let win = if at > 0.0 {
-                Some(((x0t - 10.0).max(0.0), (x0t + lt + 10.0).min(model.layout.rail_length_m)))
-            } else {
-                None
-            };
-            let note = format!("track at rest on the settled subgrade, without the train; {desc}");
-            charts_queue.push(
-                charts::line_chart(
-                    "Static displacements before the train arrives",
-                    "position along the track (m)",
-                    "displacement (mm, positive downward, drawn down)",
-                    &[
-                        Series { label: "subgrade settlement".into(), points: &zset },
-                        Series { label: "concrete base".into(), points: &base },
-                        Series { label: "track slab".into(), points: &slab },
-                        Series { label: "rail".into(), points: &rail },
-                    ],
-                    true,
-                    false,
-                    &note,
-                    win,
-                )
-                .map_err(anyhow::Error::msg)?,
-            );
-            charts_queue.push(
-                charts::line_chart(
-                    "Static fastener forces before the train arrives",
-                    "fastener position along the track (m)",
-                    "fastener force (kN, + compression, − tension)",
-                    &[Series { label: "fastener force".into(), points: &force }],
-                    false,
-                    true,
-                    &note,
-                    win,
-                )
-                .map_err(anyhow::Error::msg)?,
-            );
-            charts_queue.push(
-                charts::line_chart(
-                    "Gap between concrete base and settled subgrade",
-                    "position along the track (m)",
-                    "gap (mm)",
-                    &[Series { label: "base–subgrade gap".into(), points: &gap }],
-                    false,
-                    false,
-                    &note,
-                    win,
-                )
-                .map_err(anyhow::Error::msg)?,
-            );
-        }
-        page = flush_if_needed(page, &mut pages, title, 400.0);
-        page.text(22.0, true, &format!("Simulation: {desc}"));
-        let keys = [
-            ("car_body_accel_bogie_max_m_s2", "car body acceleration above bogies, max (m/s²)"),
-            ("car_body_accel_centre_max_m_s2", "car body acceleration at centre, max (m/s²)"),
-            ("wheel_load_reduction_max", "wheel load reduction rate PD (-)"),
-            ("wheel_force_max_kn", "wheel–rail force, max (kN)"),
-            ("fastener_compression_max_kn", "fastener compression during passage, max (kN)"),
-            ("fastener_tension_max_kn", "fastener tension during passage, max (kN)"),
-            ("fastener_compression_max_static_kn", "fastener compression without train, max (kN)"),
-            ("fastener_tension_max_static_kn", "fastener tension without train, max (kN)"),
-            ("ca_pressure_max_mpa", "CA mortar pressure during passage, max (MPa)"),
-            ("base_gap_max_static_mm", "base–subgrade gap without train, max (mm)"),
-        ];
-        let rows: Vec<Vec<String>> = keys
-            .iter()
-            .map(|(k, n)| vec![n.to_string(), summary[*k].as_f64().map_or("n/a".into(), |x| format!("{x:.4}"))])
-            .collect();
-        page.table(16.0, &[0.0, 700.0], &["quantity".into(), "value".into()], &rows);
+        let statics = if fpath.exists() {
+            Some((read_csv(&fpath)?, read_csv(&dir.join("static_supports.csv"))?))
+        } else {
+            None
+        };
+        inputs.simulation = Some(SimulationFiles { summary, timeseries, statics });
     }
     if chk_path.exists() {
-        let c: CheckResult = read_json(&chk_path)?;
-        page = flush_if_needed(page, &mut pages, title, 500.0);
-        page.text(22.0, true, "Check of a measured settlement profile");
-        let mut rows = Vec::new();
-        for (st, r) in &c.geometric {
-            rows.push(vec![
-                st.clone(),
-                "any".into(),
-                r.id.clone(),
-                format!("{:.3} {}", r.value.unwrap_or(f64::NAN), r.unit),
-                format!("{} {}", r.limit, r.unit),
-                verdict(r.pass),
-            ]);
-        }
-        for d in &c.dynamic {
-            let r = &d.result;
-            rows.push(vec![
-                d.standard.clone(),
-                format!("{}", d.speed_km_h),
-                r.id.clone(),
-                r.value.map_or("n/a".into(), |x| format!("{x:.4} {}", r.unit)),
-                format!("{:.4} {}", r.limit, r.unit),
-                verdict(r.pass),
-            ]);
-        }
-        page.table(
-            14.0,
-            &[0.0, 190.0, 300.0, 640.0, 820.0, 960.0],
-            &["standard".into(), "km/h".into(), "criterion".into(), "value".into(), "limit".into(), "verdict".into()],
-            &rows,
-        );
-        page.para(
-            16.0,
-            &format!(
-                "Highest speed at which every criterion passes: {}.",
-                c.highest_passing_speed_km_h.map_or("none of the speeds checked".into(), |v| format!("{v} km/h"))
-            ),
-        );
-        let pts: Vec<(f64, f64)> =
-            c.profile.chainage_m.iter().zip(&c.profile.settlement_m).map(|(x, z)| (*x, z * 1e3)).collect();
-        charts_queue.push(
-            charts::line_chart(
-                "Measured settlement profile",
-                "chainage (m)",
-                "settlement (mm, positive downward, drawn down)",
-                &[Series { label: "settlement".into(), points: &pts }],
-                true,
-                false,
-                &format!(
-                    "verdicts: {}",
-                    c.speeds_km_h
-                        .iter()
-                        .map(|&v| {
-                            let ok = c.geometric.iter().all(|g| g.1.pass)
-                                && c.dynamic.iter().filter(|d| d.speed_km_h == v).all(|d| d.result.pass);
-                            format!("{v} km/h {}", verdict(ok))
-                        })
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-                None,
-            )
-            .map_err(anyhow::Error::msg)?,
-        );
+        inputs.check = Some(read_json(&chk_path)?);
     }
-    // Charts, two per page.
-    for ch in charts_queue.iter() {
-        let h = (slabsettle::report::PAGE_W - 140.0) * charts::H as f64 / charts::W as f64 + 30.0;
-        page = flush_if_needed(page, &mut pages, title, h);
-        page.chart(ch);
-    }
-    pages.push(page);
-    let svgs: Vec<String> = pages.iter().map(|p| p.svg()).collect();
-    for (i, ch) in charts_queue.iter().enumerate() {
+    let report = assemble(&inputs, model, &std_pack, &today())?;
+    for (i, ch) in report.charts.iter().enumerate() {
         write_atomic(&dir.join(format!("chart-{:02}.svg", i + 1)), ch.as_bytes())?;
     }
-    write_atomic(&dir.join("report.svg"), document_svg(&svgs).as_bytes())?;
-    let bytes = pdf(&svgs).map_err(anyhow::Error::msg).context("building report.pdf")?;
+    write_atomic(&dir.join("report.svg"), document_svg(&report.pages).as_bytes())?;
+    let bytes = pdf(&report.pages).map_err(anyhow::Error::msg).context("building report.pdf")?;
     write_atomic(&dir.join("report.pdf"), &bytes)?;
-    Ok(svgs.len())
-}
-
-fn flush_if_needed(page: Page, pages: &mut Vec<Page>, title: &str, need: f64) -> Page {
-    if page.remaining() < need {
-        let n = pages.len() + 2;
-        pages.push(page);
-        Page::new(title, n)
-    } else {
-        page
-    }
-}
-
-fn verdict(pass: bool) -> String {
-    if pass { "PASS" } else { "FAIL" }.to_string()
+    Ok(report.pages.len())
 }

@@ -4,10 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 
 use slabsettle::model::{CosineTrough, Settlement};
-use slabsettle::output::{kmh_to_m_s, kn, mm, mpa, Summary};
+use slabsettle::output::{kmh_to_m_s, FastenerRow, SeriesRow, Summary, SupportRow};
 use slabsettle::solver::recorder::TimeSeriesRecorder;
 use slabsettle::solver::{simulate, Scenario};
 use slabsettle::ParamError;
@@ -59,46 +58,6 @@ pub struct SimulateArgs {
     pub files: ModelArgs,
     #[command(flatten)]
     pub rail: super::IrregularityArgs,
-}
-
-/// A row of `timeseries.csv` (read back by `report`).
-#[derive(Serialize, serde::Deserialize)]
-pub(super) struct SeriesRow {
-    pub(super) t_s: f64,
-    pub(super) car_x_m: f64,
-    pub(super) car_accel_centre_m_s2: f64,
-    pub(super) car_accel_front_bogie_m_s2: f64,
-    pub(super) car_accel_rear_bogie_m_s2: f64,
-    pub(super) wheel1_force_kn: f64,
-    pub(super) wheel2_force_kn: f64,
-    pub(super) wheel3_force_kn: f64,
-    pub(super) wheel4_force_kn: f64,
-    pub(super) car_disp_mm: f64,
-    pub(super) rail_disp_wheel1_mm: f64,
-    pub(super) fastener_compression_max_kn: f64,
-    pub(super) fastener_tension_max_kn: f64,
-}
-
-/// A row of `static_fasteners.csv`.
-#[derive(Serialize, serde::Deserialize)]
-pub(super) struct FastenerRow {
-    pub(super) x_m: f64,
-    pub(super) rail_disp_mm: f64,
-    pub(super) slab_disp_mm: f64,
-    pub(super) fastener_force_kn: f64,
-}
-
-/// A row of `static_supports.csv`.
-#[derive(Serialize, serde::Deserialize)]
-pub(super) struct SupportRow {
-    pub(super) kind: String,
-    pub(super) x_m: f64,
-    pub(super) force_kn: f64,
-    pub(super) ca_pressure_mpa: Option<f64>,
-    pub(super) settlement_mm: Option<f64>,
-    pub(super) upper_disp_mm: f64,
-    pub(super) base_disp_mm: f64,
-    pub(super) gap_mm: f64,
 }
 
 fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
@@ -171,51 +130,10 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
 
     let out = &a.out;
     write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-    let rows = rec.samples.iter().map(|s| SeriesRow {
-        t_s: s.t_s,
-        car_x_m: s.car_x_m,
-        car_accel_centre_m_s2: s.car_accel_centre_m_s2,
-        car_accel_front_bogie_m_s2: s.car_accel_front_m_s2,
-        car_accel_rear_bogie_m_s2: s.car_accel_rear_m_s2,
-        wheel1_force_kn: kn(s.wheel_force_n[0]),
-        wheel2_force_kn: kn(s.wheel_force_n[1]),
-        wheel3_force_kn: kn(s.wheel_force_n[2]),
-        wheel4_force_kn: kn(s.wheel_force_n[3]),
-        car_disp_mm: mm(s.car_disp_m),
-        rail_disp_wheel1_mm: mm(s.rail_disp_wheel1_m),
-        fastener_compression_max_kn: kn(s.fastener_compression_n),
-        fastener_tension_max_kn: kn(s.fastener_tension_n),
-    });
-    write_atomic(&out.join("timeseries.csv"), &csv_bytes(rows)?)?;
+    write_atomic(&out.join("timeseries.csv"), &csv_bytes(rec.samples.iter().map(SeriesRow::new))?)?;
     if let Some(st) = &r.static_track {
-        let rows = (0..st.fastener_x_m.len()).map(|i| FastenerRow {
-            x_m: st.fastener_x_m[i],
-            rail_disp_mm: mm(st.rail_disp_m[i]),
-            slab_disp_mm: mm(st.slab_disp_m[i]),
-            fastener_force_kn: kn(st.fastener_force_n[i]),
-        });
-        write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(rows)?)?;
-        let ca = (0..st.ca_x_m.len()).map(|i| SupportRow {
-            kind: "ca_mortar".into(),
-            x_m: st.ca_x_m[i],
-            force_kn: kn(st.ca_force_n[i]),
-            ca_pressure_mpa: Some(mpa(st.ca_pressure_pa[i])),
-            settlement_mm: None,
-            upper_disp_mm: mm(st.ca_slab_disp_m[i]),
-            base_disp_mm: mm(st.ca_base_disp_m[i]),
-            gap_mm: mm((st.ca_base_disp_m[i] - st.ca_slab_disp_m[i]).max(0.0)),
-        });
-        let sg = (0..st.sg_x_m.len()).map(|i| SupportRow {
-            kind: "subgrade".into(),
-            x_m: st.sg_x_m[i],
-            force_kn: kn(st.sg_force_n[i]),
-            ca_pressure_mpa: None,
-            settlement_mm: Some(mm(st.sg_settlement_m[i])),
-            upper_disp_mm: mm(st.sg_base_disp_m[i]),
-            base_disp_mm: mm(st.sg_base_disp_m[i]),
-            gap_mm: mm(st.sg_gap_m[i]),
-        });
-        write_atomic(&out.join("static_supports.csv"), &csv_bytes(ca.chain(sg))?)?;
+        write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(FastenerRow::rows(st))?)?;
+        write_atomic(&out.join("static_supports.csv"), &csv_bytes(SupportRow::rows(st))?)?;
     }
     if a.report {
         super::standards::load_standard(&a.standard)?;

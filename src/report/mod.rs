@@ -3,7 +3,10 @@
 //! the embedded DejaVu Sans font (no system fonts: an empty font database would drop every
 //! text node silently).
 
+pub mod assemble;
 pub mod charts;
+
+pub use assemble::{assemble, EnvelopeFile, Inputs, Report, SimulationFiles};
 
 use std::collections::HashMap;
 

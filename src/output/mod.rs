@@ -1,7 +1,12 @@
 //! The run summary in the units of the public interface (`summary.json`): kN, mm, MPa, m/s².
-//! Unit conversion from the solver's SI values happens here, at the edge.
+//! Unit conversion from the solver's SI values happens here, at the edge. The rows of the
+//! other `simulate` result files are in [`rows`].
 
 use serde::Serialize;
+
+pub mod rows;
+
+pub use rows::{FastenerRow, SeriesRow, SupportRow};
 
 use crate::model::Settlement;
 use crate::solver::{Model, RunResult, Scenario};
