@@ -4,10 +4,13 @@
 //! discretisation) and half the time step — at the short wavelengths and joint positions that
 //! govern the design values.
 
+use std::fmt::Write as _;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{ParamError, SimError};
+use super::Rendered;
 use crate::search::{trough_at_position, Metrics};
 use crate::solver::config::Discretisation;
 use crate::solver::{simulate, Model, Scenario, SolverParams};
@@ -166,4 +169,91 @@ pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
     model.stability(true);
     fine.stability(true);
     cases.par_iter().map(|c| Ok(Row { case: *c, default: metrics(model, c)?, refined: metrics(&fine, c)? })).collect()
+}
+
+/// `study.csv` and the markdown of the rows (`model`: the default discretisation they were run
+/// with; no charts).
+pub fn render(model: &Model, rows: &[Row]) -> Rendered {
+    let fine = refined(&model.solver);
+    let mut csv = String::from("speed_km_h,wavelength_m,position,amplitude_mm");
+    for (name, unit, _) in METRICS {
+        let _ = write!(csv, ",{name}_default_{unit},{name}_refined_{unit}");
+    }
+    csv.push_str(",worst_metric,worst_fraction_of_tolerance,pass\n");
+    let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
+    let _ = writeln!(
+        md,
+        "Every reported metric of the default discretisation against a refined one, at 2 speeds × 6 wavelengths × \
+         3 trough positions × 2 amplitudes (72 cases). Default: {:?}, rail modes per bay {}, finite elements per spring \
+         interval {}, time step {:.1e} s. Refined: rail modes per bay {}, elements per interval {}, time step {:.1e} s \
+         (every body at twice the resolution, half the step). Acceptance: car body accelerations, PD and wheel forces \
+         within 1 %; fastener forces and CA pressure within 2 %; base gap within 0.05 mm. Values are the maxima of the \
+         passage (wheel force min: the smallest).\n",
+        model.solver.discretisation,
+        model.solver.rail_modes_per_bay,
+        model.solver.fe_subdivisions,
+        model.solver.max_dt_s,
+        fine.rail_modes_per_bay,
+        fine.fe_subdivisions,
+        fine.max_dt_s
+    );
+    md.push_str("| v (km/h) | λ (m) | pos | A (mm) |");
+    for (name, unit, tol) in METRICS {
+        let t = match tol {
+            Tolerance::Relative(t) => format!("{:.0} %", t * 100.0),
+            Tolerance::Absolute(t) => format!("{t} {unit}"),
+        };
+        let _ = write!(md, " {name} ({unit}; ≤ {t}) |");
+    }
+    md.push_str(" worst |\n|---:|---:|---:|---:|");
+    for _ in METRICS {
+        md.push_str("---:|");
+    }
+    md.push_str("---|\n");
+    let mut fails = 0;
+    let mut worst_rows: Vec<(f64, usize)> = Vec::new();
+    for (ri, r) in rows.iter().enumerate() {
+        let c = r.case;
+        let v = r.values();
+        let d = r.relative();
+        let (ratio, wi) = r.worst_ratio();
+        worst_rows.push((ratio, ri));
+        let pass = ratio <= 1.0;
+        fails += usize::from(!pass);
+        let _ = write!(csv, "{},{},{},{}", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        let _ = write!(md, "| {} | {} | {} | {} |", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        for i in 0..METRICS.len() {
+            let _ = write!(csv, ",{},{}", v[i].0, v[i].1);
+            let diff = match METRICS[i].2 {
+                Tolerance::Relative(_) => format!("{:+.2} %", 100.0 * (v[i].0 - v[i].1) / v[i].1.abs().max(1e-12)),
+                Tolerance::Absolute(_) => format!("{:+.3}", v[i].0 - v[i].1),
+            };
+            let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
+            let _ = d;
+        }
+        let _ = writeln!(csv, ",{},{ratio},{pass}", METRICS[wi].0);
+        let _ = writeln!(md, " {} {:.2}{} |", METRICS[wi].0, ratio, if pass { "" } else { " **FAIL**" });
+    }
+    worst_rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let _ = writeln!(
+        md,
+        "\nEach cell: the default value and (in brackets) its difference from the refined value. Worst: the metric \
+         closest to its tolerance, as a fraction of it (≤ 1 passes).\n\n**{} of {} rows within the acceptance.** \
+         The three worst rows: {}.\n",
+        rows.len() - fails,
+        rows.len(),
+        worst_rows
+            .iter()
+            .take(3)
+            .map(|&(ratio, i)| {
+                let c = rows[i].case;
+                format!(
+                    "{} km/h λ {} m pos {} A {} mm ({:.2})",
+                    c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm, ratio
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    Rendered { csv, md, charts: Vec::new() }
 }

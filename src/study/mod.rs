@@ -1,4 +1,52 @@
-//! The studies as library functions that return their data (rows with units); writing them
-//! out is the caller's.
+//! The studies as library functions that return their data (rows with units): the paper's
+//! verification cases ([`verify`]), its parameter studies ([`amplitude`], [`wavelength`],
+//! [`position`]) and the [`convergence`] study. Each study's `render` turns its data into the
+//! text of `study.csv`, the body of `study.md` and its charts (SVG); writing them out is the
+//! caller's.
 
+pub mod amplitude;
 pub mod convergence;
+pub mod position;
+pub mod verify;
+pub mod wavelength;
+
+use crate::error::SimError;
+use crate::model::Settlement;
+use crate::output::kmh_to_m_s;
+use crate::search::trough_at_position;
+use crate::solver::{simulate, Model, RunResult, Scenario};
+
+/// Standard gravity (m/s²), for the 0.13 g car body acceleration limit the paper quotes.
+pub const G: f64 = 9.80665;
+
+/// A study rendered as text: `study.csv`, the body of `study.md` (before the caller's footer)
+/// and the charts (`chart-01.svg`, …).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    /// `study.csv`.
+    pub csv: String,
+    /// The markdown body of `study.md`.
+    pub md: String,
+    /// The charts (SVG), in order.
+    pub charts: Vec<String>,
+}
+
+/// A cosine trough of `amplitude_mm` (mm) and `wavelength_m` (m) at trough position 1..8.
+fn trough(model: &Model, position: u32, wavelength_m: f64, amplitude_mm: f64) -> Result<Settlement, SimError> {
+    trough_at_position(model, wavelength_m, position, amplitude_mm)
+}
+
+/// One passage at `speed_km_h` (km/h) over a settlement, smooth rail, default scenario.
+fn run(model: &Model, speed_km_h: f64, s: Settlement) -> Result<RunResult, SimError> {
+    simulate(model, &Scenario::new(kmh_to_m_s(speed_km_h), s), &mut ())
+}
+
+/// The common head of a study's markdown: title and the model's modes.
+fn header(title: &str, model: &Model) -> String {
+    format!(
+        "# Study: {title}\n\nModel: default half CRH380A on the default CRTS I track (README, \"The model and its data\"), rail/slab/base \
+         modes {}/{}/{}, self-weight included, one-sided CA mortar and subgrade. The paper's own parameter set is not fully published, so \
+         numbers are compared for trend and order of magnitude; differences are discussed below each table.\n\n",
+        model.nm, model.ns, model.nb
+    )
+}
