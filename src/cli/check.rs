@@ -1,13 +1,13 @@
 //! `slabsettle check PROFILE.csv`: a measured settlement profile against design standards.
 //! Exit code 0 if everything passes, 1 if any criterion fails, 2 on bad input.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
 
-use slabsettle::check::{run_check, Alignment, CheckResult, Profile, ProfileRules};
+use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
+use slabsettle::output::check::markdown;
 use slabsettle::criteria::Standard;
 
 use super::io::{write_atomic, InputError};
@@ -111,7 +111,7 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     let model = a.files.model()?;
     let profiles = a.rail.profiles(&slabsettle::check::model_for_profile(&model, &profile, &alignment)?.0)?;
     let r = run_check(&model, &standards, &profile, &a.speeds, &alignment, &profiles)?;
-    let md = markdown(&a.profile, &standards, &profile, &r);
+    let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
     print!("{md}");
     write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&r)?.as_bytes())?;
     write_atomic(&a.out.join("check.md"), md.as_bytes())?;
@@ -121,98 +121,4 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     }
     eprintln!("wrote {}", a.out.display());
     Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))
-}
-
-fn verdict(pass: bool) -> &'static str {
-    if pass {
-        "PASS"
-    } else {
-        "FAIL"
-    }
-}
-
-fn markdown(path: &Path, standards: &[Standard], profile: &Profile, r: &CheckResult) -> String {
-    let mut s = String::new();
-    let zmax = profile.settlement_m.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let _ = writeln!(s, "# Settlement check — {}\n", path.display());
-    let _ = writeln!(
-        s,
-        "Profile: {} points over {:.3} m, largest settlement {:.2} mm. Standards: {}. Alignments tried: {} \
-         (profile start on the model, m; position 1–8 across the settlement base section, about 2.15 m apart — alignments in between are not tried). Model: {} base sections. {} solver runs.\n",
-        profile.chainage_m.len(),
-        profile.length_m(),
-        zmax * 1e3,
-        standards.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
-        r.alignments.iter().map(|(p, x)| if *p > 0 { format!("{p}: {x:.3}") } else { format!("{x:.3}") }).collect::<Vec<_>>().join(", "),
-        r.base_sections,
-        r.runs
-    );
-    if !r.geometric.is_empty() {
-        let _ = writeln!(s, "## Geometric criteria (any speed)\n");
-        let _ =
-            writeln!(s, "| standard | criterion | value | limit | margin | verdict |\n|---|---|---:|---:|---:|---|");
-        for (st, c) in &r.geometric {
-            let _ = writeln!(
-                s,
-                "| {st} | {} ({}) | {:.3} {} | {} {} | {:.1} % | {} |",
-                c.id,
-                c.metric,
-                c.value.unwrap_or(f64::NAN),
-                c.unit,
-                c.limit,
-                c.unit,
-                100.0 * c.margin.unwrap_or(f64::NAN),
-                verdict(c.pass)
-            );
-        }
-        let _ = writeln!(s);
-    }
-    for &v in &r.speeds_km_h {
-        let rows: Vec<_> = r.dynamic.iter().filter(|d| d.speed_km_h == v).collect();
-        if rows.is_empty() {
-            continue;
-        }
-        let _ = writeln!(s, "## {v} km/h\n");
-        let _ = writeln!(s, "| standard | criterion | value | limit | margin | verdict | governing alignment |\n|---|---|---:|---:|---:|---|---|");
-        for d in rows {
-            let c = &d.result;
-            let al = if d.position > 0 {
-                format!("position {} (start {:.3} m)", d.position, d.profile_start_m)
-            } else {
-                format!("start {:.3} m", d.profile_start_m)
-            };
-            let al = match d.median_value {
-                Some(m) => format!("{al}; median over samples {m:.4} {}", c.unit),
-                None => al,
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} {} | {:.4} {} | {} | {} | {al} |",
-                d.standard,
-                c.id,
-                c.value.map_or("n/a".into(), |x| format!("{x:.4}")),
-                c.unit,
-                c.limit,
-                c.unit,
-                c.margin.map_or("n/a".into(), |m| format!("{:.1} %", 100.0 * m)),
-                verdict(c.pass)
-            );
-        }
-        let _ = writeln!(s);
-    }
-    let _ = writeln!(
-        s,
-        "**Highest speed at which every criterion passes: {}.** Overall: {}.",
-        r.highest_passing_speed_km_h.map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h")),
-        if r.all_pass { "PASS at every speed" } else { "FAIL" }
-    );
-    if !r.geometric.iter().all(|(_, c)| c.pass) && r.dynamic.iter().any(|_| true) {
-        let _ = writeln!(
-            s,
-            "The geometric criteria fail whatever the speed; the dynamic criteria alone pass up to {}.",
-            r.highest_dynamic_passing_speed_km_h
-                .map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h"))
-        );
-    }
-    s
 }

@@ -1,7 +1,6 @@
 //! `slabsettle envelope`: the allowable-settlement envelope with journal, resume, progress
-//! bar and the final tables.
+//! bar; the result files are laid out by [`slabsettle::output::envelope`].
 
-use std::fmt::Write as _;
 use std::fs::{File, OpenOptions};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -13,10 +12,8 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use slabsettle::criteria::Standard;
-use slabsettle::search::march::SearchStatus;
-use slabsettle::search::{cell_text, model_for_grid, run_envelope, EnvelopeConfig, PointResult};
-use slabsettle::solver::Model;
+use slabsettle::output::envelope::{design_table, markdown, EnvelopeJson, EnvelopeRow};
+use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 
 use super::io::{csv_bytes, write_atomic, InputError};
 use super::standards::load_standard;
@@ -126,69 +123,6 @@ fn read_journal(path: &Path, hash: &str) -> Result<Option<Vec<PointResult>>> {
     Ok(Some(points))
 }
 
-#[derive(Serialize)]
-struct Row<'a> {
-    speed_km_h: f64,
-    wavelength_m: f64,
-    position: u32,
-    allowable_amplitude_mm: f64,
-    governing: &'a str,
-    runs: u32,
-    status: &'a str,
-    bracket_lo_mm: f64,
-    bracket_hi_mm: f64,
-    max_step_mm: f64,
-    min_step_mm: f64,
-    trough_start_m: f64,
-    monotone: &'a str,
-    car_body_accel_centre_m_s2: Option<f64>,
-    car_body_accel_bogie_m_s2: Option<f64>,
-    wheel_load_reduction: Option<f64>,
-    wheel_force_max_kn: Option<f64>,
-    wheel_force_min_kn: Option<f64>,
-    fastener_compression_max_kn: Option<f64>,
-    fastener_tension_max_kn: Option<f64>,
-    ca_pressure_max_mpa: Option<f64>,
-    base_gap_max_mm: Option<f64>,
-    fastener_compression_max_static_kn: Option<f64>,
-    fastener_tension_max_static_kn: Option<f64>,
-}
-
-fn status_name(s: SearchStatus) -> &'static str {
-    match s {
-        SearchStatus::Converged => "converged",
-        SearchStatus::FailsAtMin => "fails_at_min",
-        SearchStatus::PassesAtMax => "passes_at_max",
-    }
-}
-
-#[derive(Serialize)]
-struct ModelInfo {
-    base_sections: usize,
-    base_sections_added: usize,
-    rail_length_m: f64,
-    rail_modes: usize,
-    slab_modes: usize,
-    base_modes: usize,
-}
-
-/// What `allowable_amplitude_mm` means, stated in every envelope.json.
-const DEFINITION: &str = "allowable_amplitude_mm is the first exceedance: the largest amplitude A* such that every \
-amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
-amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
-at most grid.max_step_mm (shorter where the worst margin is small) and a bisection of the first failing interval to \
-grid.tol_mm; a failure window narrower than the step taken can be missed (docs/envelope.md).";
-
-#[derive(Serialize)]
-struct EnvelopeJson<'a> {
-    definition: &'a str,
-    standard: &'a Standard,
-    grid: &'a EnvelopeConfig,
-    model: ModelInfo,
-    solver_runs: u64,
-    points: &'a [PointResult],
-}
-
 /// Run `envelope`.
 pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let standard = load_standard(&a.standard)?;
@@ -272,7 +206,10 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         return Err(anyhow::Error::new(e).context("writing the journal"));
     }
     let elapsed = clock.elapsed().as_secs_f64();
-    write_outputs(&out, &standard, &cfg, &model, added, &points)?;
+    write_atomic(&out.join("envelope.csv"), &csv_bytes(points.iter().map(EnvelopeRow::new))?)?;
+    let json = EnvelopeJson::new(&standard, &cfg, &model, added, &points);
+    write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(&out.join("envelope.md"), markdown(&standard, &cfg, &model, added, &points).as_bytes())?;
     if a.report {
         let n = super::report::build(&out, &model, Some(&a.standard))?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
@@ -289,179 +226,3 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn write_outputs(
-    out: &Path,
-    standard: &Standard,
-    cfg: &EnvelopeConfig,
-    model: &Model,
-    added: usize,
-    points: &[PointResult],
-) -> Result<()> {
-    let rows = points.iter().map(|p| {
-        let m = p.at_allowable;
-        Row {
-            speed_km_h: p.speed_km_h,
-            wavelength_m: p.wavelength_m,
-            position: p.position,
-            allowable_amplitude_mm: p.allowable_amplitude_mm,
-            governing: &p.governing,
-            runs: p.runs,
-            status: status_name(p.status),
-            bracket_lo_mm: p.bracket_lo_mm,
-            bracket_hi_mm: p.bracket_hi_mm,
-            max_step_mm: p.max_step_mm,
-            min_step_mm: p.min_step_mm,
-            trough_start_m: p.trough_start_m,
-            monotone: match p.monotone {
-                None => "",
-                Some(true) => "yes",
-                Some(false) => "NO",
-            },
-            car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
-            car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
-            wheel_load_reduction: m.map(|m| m.wheel_load_reduction),
-            wheel_force_max_kn: m.map(|m| m.wheel_force_max_kn),
-            wheel_force_min_kn: m.map(|m| m.wheel_force_min_kn),
-            fastener_compression_max_kn: m.map(|m| m.fastener_compression_max_kn),
-            fastener_tension_max_kn: m.map(|m| m.fastener_tension_max_kn),
-            ca_pressure_max_mpa: m.map(|m| m.ca_pressure_max_mpa),
-            base_gap_max_mm: m.map(|m| m.base_gap_max_mm),
-            fastener_compression_max_static_kn: m.map(|m| m.fastener_compression_max_static_kn),
-            fastener_tension_max_static_kn: m.map(|m| m.fastener_tension_max_static_kn),
-        }
-    });
-    write_atomic(&out.join("envelope.csv"), &csv_bytes(rows)?)?;
-    let info = ModelInfo {
-        base_sections: model.layout.n_bases,
-        base_sections_added: added,
-        rail_length_m: model.layout.rail_length_m,
-        rail_modes: model.nm,
-        slab_modes: model.ns,
-        base_modes: model.nb,
-    };
-    let runs = points.iter().map(|p| u64::from(p.runs)).sum();
-    let json = EnvelopeJson { definition: DEFINITION, standard, grid: cfg, model: info, solver_runs: runs, points };
-    write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    write_atomic(&out.join("envelope.md"), markdown(standard, cfg, model, added, points).as_bytes())?;
-    Ok(())
-}
-
-fn legend(standard: &Standard) -> String {
-    let dynamic =
-        standard.criteria.iter().map(|c| format!("{} ({} ≤ {} {})", c.id, c.metric.name(), c.limit, c.unit.symbol()));
-    let chords = standard
-        .chords
-        .iter()
-        .map(|c| format!("{} (mid-chord offset over {} m ≤ {} {})", c.id, c.chord_m, c.limit, c.unit.symbol()));
-    dynamic
-        .chain(chords)
-        .enumerate()
-        .map(|(i, s)| format!("[{}] {s}", (b'a' + i as u8) as char))
-        .collect::<Vec<_>>()
-        .join("; ")
-}
-
-/// Per speed and wavelength, the minimum of A* over the positions (the design value).
-fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Design value: allowable amplitude A* (mm), minimum over positions {:?} — standard {}",
-        cfg.positions, standard.name
-    );
-    let _ = write!(s, "{:>12}", "λ (m)");
-    for v in &cfg.speeds_km_h {
-        let _ = write!(s, " {:>16}", format!("{v} km/h"));
-    }
-    let _ = writeln!(s);
-    for &l in &cfg.wavelengths_m {
-        let _ = write!(s, "{l:>12}");
-        for &v in &cfg.speeds_km_h {
-            let _ = write!(s, " {:>16}", minimum_cell(standard, cfg, points, v, l).0);
-        }
-        let _ = writeln!(s);
-    }
-    let _ = write!(s, "criteria: {}", legend(standard));
-    s
-}
-
-fn minimum_cell(
-    standard: &Standard,
-    cfg: &EnvelopeConfig,
-    points: &[PointResult],
-    speed: f64,
-    wavelength: f64,
-) -> (String, u32) {
-    let pts = points.iter().filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
-    match pts
-        .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
-    {
-        Some(p) => (cell_text(standard, cfg, p), p.position),
-        None => ("-".into(), 0),
-    }
-}
-
-fn markdown(standard: &Standard, cfg: &EnvelopeConfig, model: &Model, added: usize, points: &[PointResult]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "# Allowable subgrade settlement envelope — {}\n", standard.name);
-    let _ = writeln!(
-        s,
-        "Standard: **{}** — {}; edition: {}; source: {}.\n",
-        standard.name, standard.title, standard.edition, standard.source
-    );
-    let _ = writeln!(s, "Criteria (all must hold):\n");
-    for (i, c) in standard.criteria.iter().enumerate() {
-        let _ = writeln!(s, "- [{}] {}", (b'a' + i as u8) as char, c.describe());
-    }
-    let _ = writeln!(
-        s,
-        "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
-         keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
-         it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the worst margin \
-         shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
-         be missed. The letter marks the criterion that fails just above A*. \
-         Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
-         (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
-        cfg.amp_min_mm,
-        cfg.amp_min_mm,
-        cfg.max_step_mm,
-        cfg.tol_mm,
-        model.layout.n_bases,
-        model.layout.rail_length_m,
-        if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },
-        model.nm,
-        model.ns,
-        model.nb,
-        model.layout.settlement_section + 1,
-        model.layout.base_start_m[model.layout.settlement_section],
-    );
-    for &v in &cfg.speeds_km_h {
-        let _ = writeln!(s, "## {v} km/h\n");
-        let _ = write!(s, "| λ (m) |");
-        for p in &cfg.positions {
-            let _ = write!(s, " pos {p} |");
-        }
-        let _ = writeln!(s, " **design value** (min) |");
-        let _ = write!(s, "|---:|");
-        for _ in &cfg.positions {
-            let _ = write!(s, "---:|");
-        }
-        let _ = writeln!(s, "---:|");
-        for &l in &cfg.wavelengths_m {
-            let _ = write!(s, "| {l} |");
-            for &p in &cfg.positions {
-                let c = points
-                    .iter()
-                    .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map_or("-".to_string(), |q| cell_text(standard, cfg, q));
-                let _ = write!(s, " {c} |");
-            }
-            let (c, pos) = minimum_cell(standard, cfg, points, v, l);
-            let _ = writeln!(s, " **{c}** (pos {pos}) |");
-        }
-        let _ = writeln!(s);
-    }
-    let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
-    let _ = writeln!(s, "Criteria: {}.\n\n{} grid points, {} solver runs.", legend(standard), points.len(), runs);
-    s
-}

@@ -1,9 +1,12 @@
 //! The run summary in the units of the public interface (`summary.json`): kN, mm, MPa, m/s².
 //! Unit conversion from the solver's SI values happens here, at the edge. The rows of the
-//! other `simulate` result files are in [`rows`].
+//! other `simulate` result files are in [`rows`], the envelope's files in [`envelope`], the text of
+//! `check.md` in [`check`].
 
 use serde::Serialize;
 
+pub mod check;
+pub mod envelope;
 pub mod rows;
 
 pub use rows::{FastenerRow, SeriesRow, SupportRow};

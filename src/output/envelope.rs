@@ -1,0 +1,303 @@
+//! The envelope's result files: the rows of `envelope.csv`, the `envelope.json` record, the
+//! text of `envelope.md` and the design table printed on the terminal.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::criteria::Standard;
+use crate::search::march::SearchStatus;
+use crate::search::{cell_text, EnvelopeConfig, PointResult};
+use crate::solver::Model;
+
+/// A row of `envelope.csv`: one grid point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvelopeRow<'a> {
+    /// Train speed (km/h).
+    pub speed_km_h: f64,
+    /// Trough wavelength λ (m).
+    pub wavelength_m: f64,
+    /// Trough position 1..8.
+    pub position: u32,
+    /// Allowable amplitude A*, the first exceedance (mm).
+    pub allowable_amplitude_mm: f64,
+    /// Id of the criterion that fails just above A* (empty if none).
+    pub governing: &'a str,
+    /// Solver runs of the search.
+    pub runs: u32,
+    /// How the search ended: converged, fails_at_min or passes_at_max.
+    pub status: &'a str,
+    /// Largest amplitude known to pass (mm).
+    pub bracket_lo_mm: f64,
+    /// Smallest amplitude known to fail (mm).
+    pub bracket_hi_mm: f64,
+    /// Largest march step taken (mm).
+    pub max_step_mm: f64,
+    /// Smallest march step taken (mm).
+    pub min_step_mm: f64,
+    /// Trough start x0 (m).
+    pub trough_start_m: f64,
+    /// Monotonicity check above A*: yes, NO, or empty when not checked.
+    pub monotone: &'a str,
+    /// At A*: max |car body acceleration| at the centre (m/s²).
+    pub car_body_accel_centre_m_s2: Option<f64>,
+    /// At A*: max |car body acceleration| above the bogies (m/s²).
+    pub car_body_accel_bogie_m_s2: Option<f64>,
+    /// At A*: wheel load reduction rate PD (-).
+    pub wheel_load_reduction: Option<f64>,
+    /// At A*: largest wheel–rail force (kN).
+    pub wheel_force_max_kn: Option<f64>,
+    /// At A*: smallest wheel–rail force (kN).
+    pub wheel_force_min_kn: Option<f64>,
+    /// At A*: largest fastener compression during the passage (kN).
+    pub fastener_compression_max_kn: Option<f64>,
+    /// At A*: largest fastener tension during the passage (kN).
+    pub fastener_tension_max_kn: Option<f64>,
+    /// At A*: largest CA mortar pressure (MPa).
+    pub ca_pressure_max_mpa: Option<f64>,
+    /// At A*: largest base–subgrade gap (mm).
+    pub base_gap_max_mm: Option<f64>,
+    /// At A*: largest fastener compression without the train (kN).
+    pub fastener_compression_max_static_kn: Option<f64>,
+    /// At A*: largest fastener tension without the train (kN).
+    pub fastener_tension_max_static_kn: Option<f64>,
+}
+
+/// The name of a search status in `envelope.csv`.
+pub fn status_name(s: SearchStatus) -> &'static str {
+    match s {
+        SearchStatus::Converged => "converged",
+        SearchStatus::FailsAtMin => "fails_at_min",
+        SearchStatus::PassesAtMax => "passes_at_max",
+    }
+}
+
+/// The model an envelope was computed on (`envelope.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelInfo {
+    /// Base sections of the model.
+    pub base_sections: usize,
+    /// Base sections added so that every trough fits.
+    pub base_sections_added: usize,
+    /// Rail length (m).
+    pub rail_length_m: f64,
+    /// Rail modes NM.
+    pub rail_modes: usize,
+    /// Modes per slab NS.
+    pub slab_modes: usize,
+    /// Modes per base section NB.
+    pub base_modes: usize,
+}
+
+/// What `allowable_amplitude_mm` means, stated in every envelope.json.
+pub const DEFINITION: &str =
+    "allowable_amplitude_mm is the first exceedance: the largest amplitude A* such that every \
+amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
+amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
+at most grid.max_step_mm (shorter where the worst margin is small) and a bisection of the first failing interval to \
+grid.tol_mm; a failure window narrower than the step taken can be missed (docs/envelope.md).";
+
+/// `envelope.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EnvelopeJson<'a> {
+    /// What `allowable_amplitude_mm` means ([`DEFINITION`]).
+    pub definition: &'a str,
+    /// The standard searched against.
+    pub standard: &'a Standard,
+    /// The grid and search settings.
+    pub grid: &'a EnvelopeConfig,
+    /// The model.
+    pub model: ModelInfo,
+    /// Solver runs in all.
+    pub solver_runs: u64,
+    /// One result per grid point.
+    pub points: &'a [PointResult],
+}
+
+impl<'a> EnvelopeRow<'a> {
+    /// The row of a grid point.
+    pub fn new(p: &'a PointResult) -> Self {
+        let m = p.at_allowable;
+        Self {
+            speed_km_h: p.speed_km_h,
+            wavelength_m: p.wavelength_m,
+            position: p.position,
+            allowable_amplitude_mm: p.allowable_amplitude_mm,
+            governing: &p.governing,
+            runs: p.runs,
+            status: status_name(p.status),
+            bracket_lo_mm: p.bracket_lo_mm,
+            bracket_hi_mm: p.bracket_hi_mm,
+            max_step_mm: p.max_step_mm,
+            min_step_mm: p.min_step_mm,
+            trough_start_m: p.trough_start_m,
+            monotone: match p.monotone {
+                None => "",
+                Some(true) => "yes",
+                Some(false) => "NO",
+            },
+            car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
+            car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
+            wheel_load_reduction: m.map(|m| m.wheel_load_reduction),
+            wheel_force_max_kn: m.map(|m| m.wheel_force_max_kn),
+            wheel_force_min_kn: m.map(|m| m.wheel_force_min_kn),
+            fastener_compression_max_kn: m.map(|m| m.fastener_compression_max_kn),
+            fastener_tension_max_kn: m.map(|m| m.fastener_tension_max_kn),
+            ca_pressure_max_mpa: m.map(|m| m.ca_pressure_max_mpa),
+            base_gap_max_mm: m.map(|m| m.base_gap_max_mm),
+            fastener_compression_max_static_kn: m.map(|m| m.fastener_compression_max_static_kn),
+            fastener_tension_max_static_kn: m.map(|m| m.fastener_tension_max_static_kn),
+        }
+    }
+}
+
+impl<'a> EnvelopeJson<'a> {
+    /// The record of an envelope on `model` (`added`: base sections added to fit the grid).
+    pub fn new(
+        standard: &'a Standard,
+        cfg: &'a EnvelopeConfig,
+        model: &Model,
+        added: usize,
+        points: &'a [PointResult],
+    ) -> Self {
+        let info = ModelInfo {
+            base_sections: model.layout.n_bases,
+            base_sections_added: added,
+            rail_length_m: model.layout.rail_length_m,
+            rail_modes: model.nm,
+            slab_modes: model.ns,
+            base_modes: model.nb,
+        };
+        let runs = points.iter().map(|p| u64::from(p.runs)).sum();
+        Self { definition: DEFINITION, standard, grid: cfg, model: info, solver_runs: runs, points }
+    }
+}
+
+/// The criteria of a pack with their letters: `[a] id (metric ≤ limit unit); …`.
+pub fn legend(standard: &Standard) -> String {
+    let dynamic =
+        standard.criteria.iter().map(|c| format!("{} ({} ≤ {} {})", c.id, c.metric.name(), c.limit, c.unit.symbol()));
+    let chords = standard
+        .chords
+        .iter()
+        .map(|c| format!("{} (mid-chord offset over {} m ≤ {} {})", c.id, c.chord_m, c.limit, c.unit.symbol()));
+    dynamic
+        .chain(chords)
+        .enumerate()
+        .map(|(i, s)| format!("[{}] {s}", (b'a' + i as u8) as char))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Per speed and wavelength, the minimum of A* over the positions (the design value).
+pub fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Design value: allowable amplitude A* (mm), minimum over positions {:?} — standard {}",
+        cfg.positions, standard.name
+    );
+    let _ = write!(s, "{:>12}", "λ (m)");
+    for v in &cfg.speeds_km_h {
+        let _ = write!(s, " {:>16}", format!("{v} km/h"));
+    }
+    let _ = writeln!(s);
+    for &l in &cfg.wavelengths_m {
+        let _ = write!(s, "{l:>12}");
+        for &v in &cfg.speeds_km_h {
+            let _ = write!(s, " {:>16}", minimum_cell(standard, cfg, points, v, l).0);
+        }
+        let _ = writeln!(s);
+    }
+    let _ = write!(s, "criteria: {}", legend(standard));
+    s
+}
+
+/// The design-value cell of a speed and wavelength (minimum over the positions) and its position.
+pub fn minimum_cell(
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    points: &[PointResult],
+    speed: f64,
+    wavelength: f64,
+) -> (String, u32) {
+    let pts = points.iter().filter(|p| p.speed_km_h == speed && p.wavelength_m == wavelength);
+    match pts
+        .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
+    {
+        Some(p) => (cell_text(standard, cfg, p), p.position),
+        None => ("-".into(), 0),
+    }
+}
+
+/// `envelope.md`: the standard, the definition of A*, the model and one table per speed.
+pub fn markdown(
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    model: &Model,
+    added: usize,
+    points: &[PointResult],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Allowable subgrade settlement envelope — {}\n", standard.name);
+    let _ = writeln!(
+        s,
+        "Standard: **{}** — {}; edition: {}; source: {}.\n",
+        standard.name, standard.title, standard.edition, standard.source
+    );
+    let _ = writeln!(s, "Criteria (all must hold):\n");
+    for (i, c) in standard.criteria.iter().enumerate() {
+        let _ = writeln!(s, "- [{}] {}", (b'a' + i as u8) as char, c.describe());
+    }
+    let _ = writeln!(
+        s,
+        "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
+         keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
+         it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the worst margin \
+         shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
+         be missed. The letter marks the criterion that fails just above A*. \
+         Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
+         (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
+        cfg.amp_min_mm,
+        cfg.amp_min_mm,
+        cfg.max_step_mm,
+        cfg.tol_mm,
+        model.layout.n_bases,
+        model.layout.rail_length_m,
+        if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },
+        model.nm,
+        model.ns,
+        model.nb,
+        model.layout.settlement_section + 1,
+        model.layout.base_start_m[model.layout.settlement_section],
+    );
+    for &v in &cfg.speeds_km_h {
+        let _ = writeln!(s, "## {v} km/h\n");
+        let _ = write!(s, "| λ (m) |");
+        for p in &cfg.positions {
+            let _ = write!(s, " pos {p} |");
+        }
+        let _ = writeln!(s, " **design value** (min) |");
+        let _ = write!(s, "|---:|");
+        for _ in &cfg.positions {
+            let _ = write!(s, "---:|");
+        }
+        let _ = writeln!(s, "---:|");
+        for &l in &cfg.wavelengths_m {
+            let _ = write!(s, "| {l} |");
+            for &p in &cfg.positions {
+                let c = points
+                    .iter()
+                    .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
+                    .map_or("-".to_string(), |q| cell_text(standard, cfg, q));
+                let _ = write!(s, " {c} |");
+            }
+            let (c, pos) = minimum_cell(standard, cfg, points, v, l);
+            let _ = writeln!(s, " **{c}** (pos {pos}) |");
+        }
+        let _ = writeln!(s);
+    }
+    let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
+    let _ = writeln!(s, "Criteria: {}.\n\n{} grid points, {} solver runs.", legend(standard), points.len(), runs);
+    s
+}
