@@ -13,7 +13,9 @@
 //! * [`check`]: a measured settlement profile against standards;
 //! * [`report`]: charts (SVG), the report's page assembly from result data, A4 pages and the PDF;
 //! * [`output`]: the result records (summary, time series and static rows) in the units of the
-//!   interface (kN, mm, MPa).
+//!   interface (kN, mm, MPa);
+//! * [`files`]: the contents of the `envelope` and `check` result files (CSV rows, JSON record,
+//!   markdown).
 //!
 //! The library does no I/O; the `slabsettle` binary reads files and writes results.
 #![warn(missing_docs)]
@@ -21,6 +23,7 @@
 pub mod check;
 pub mod criteria;
 pub mod error;
+pub mod files;
 pub mod model;
 pub mod output;
 pub mod report;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 
 use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
-use slabsettle::output::check::markdown;
+use slabsettle::files::check::markdown;
 use slabsettle::criteria::Standard;
 
 use super::io::{write_atomic, InputError};

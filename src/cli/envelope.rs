@@ -1,5 +1,5 @@
 //! `slabsettle envelope`: the allowable-settlement envelope with journal, resume, progress
-//! bar; the result files are laid out by [`slabsettle::output::envelope`].
+//! bar; the result files are laid out by [`slabsettle::files::envelope`].
 
 use std::fs::{File, OpenOptions};
 use std::io::{IsTerminal, Write};
@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use slabsettle::output::envelope::{design_table, markdown, EnvelopeJson, EnvelopeRow};
+use slabsettle::files::envelope::{design_table, markdown, EnvelopeJson, EnvelopeRow};
 use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 
 use super::io::{csv_bytes, write_atomic, InputError};

@@ -1,12 +1,9 @@
 //! The run summary in the units of the public interface (`summary.json`): kN, mm, MPa, m/s².
 //! Unit conversion from the solver's SI values happens here, at the edge. The rows of the
-//! other `simulate` result files are in [`rows`], the envelope's files in [`envelope`], the text of
-//! `check.md` in [`check`].
+//! other `simulate` result files are in [`rows`].
 
 use serde::Serialize;
 
-pub mod check;
-pub mod envelope;
 pub mod rows;
 
 pub use rows::{FastenerRow, SeriesRow, SupportRow};
