@@ -159,7 +159,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                     .iter()
                     .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
                     .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm));
-                r.push(p.map_or("-".into(), |p| cell_text(&std_pack, &e.grid, p)));
+                r.push(p.map_or("-".into(), |p| cell_text(std_pack, &e.grid, p)));
             }
             rows.push(r);
         }
@@ -264,7 +264,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                 e.points
                     .iter()
                     .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map(|q| (q.allowable_amplitude_mm, cell_text(&std_pack, &e.grid, q)))
+                    .map(|q| (q.allowable_amplitude_mm, cell_text(std_pack, &e.grid, q)))
             };
             charts_queue.push(
                 charts::heat_map(

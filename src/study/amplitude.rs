@@ -53,10 +53,7 @@ impl Row {
 pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
     model.stability(true);
     let cases: Vec<(f64, f64)> = SPEEDS_KM_H.iter().flat_map(|&v| AMPLITUDES_MM.map(|a| (v, a))).collect();
-    cases
-        .par_iter()
-        .map(|&(v, a)| Ok(Row::new(v, a, &run(model, v, trough(model, 1, WAVELENGTH_M, a)?)?)))
-        .collect()
+    cases.par_iter().map(|&(v, a)| Ok(Row::new(v, a, &run(model, v, trough(model, 1, WAVELENGTH_M, a)?)?))).collect()
 }
 
 /// `study.csv`, the markdown and the chart (paper Fig. 5) of the rows.
@@ -130,4 +127,36 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
          Wheel force above 250 kN: {p_over}.\n"
     );
     Ok(Rendered { csv, md, charts: vec![chart] })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(speed_km_h: f64, amplitude_mm: f64, accel: f64, pd: f64, p_kn: f64) -> Row {
+        Row {
+            speed_km_h,
+            amplitude_mm,
+            car_body_accel_bogie_m_s2: accel,
+            car_body_accel_centre_m_s2: 0.5 * accel,
+            wheel_load_reduction: pd,
+            wheel_force_max_kn: p_kn,
+        }
+    }
+
+    /// The rendering reads only the rows: one CSV line per row, and the cases over each limit
+    /// named in the text (0.13 g = 1.2749 m/s², PD 0.6, 250 kN), without running a simulation.
+    #[test]
+    fn render_lists_the_cases_over_each_limit() {
+        let model = Model::default_model();
+        let rows =
+            [row(100.0, 10.0, 0.2, 0.1, 90.0), row(300.0, 20.0, 1.3, 0.7, 120.0), row(300.0, 40.0, 1.27, 0.2, 260.0)];
+        let r = render(&model, &rows).expect("chart");
+        assert_eq!(r.csv.lines().count(), 1 + rows.len());
+        assert!(r.csv.contains("\n300,20,1.3,0.65,0.7,120\n"), "{}", r.csv);
+        assert!(r.md.contains("): 300 km/h 20 mm — "), "{}", r.md);
+        assert!(r.md.contains("PD above 0.6: 300 km/h 20 mm — "), "{}", r.md);
+        assert!(r.md.contains("Wheel force above 250 kN: 300 km/h 40 mm."), "{}", r.md);
+        assert_eq!(r.charts.len(), 1);
+    }
 }
