@@ -88,7 +88,7 @@ pub fn markdown(name: &str, standards: &[Standard], profile: &Profile, r: &Check
     }
     let _ = writeln!(
         s,
-        "**Highest speed at which every criterion passes: {}.** Overall: {}.",
+        "**Highest speed up to which every criterion passes (every checked speed up to it passes): {}.** Overall: {}.",
         r.highest_passing_speed_km_h.map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h")),
         if r.all_pass { "PASS at every speed" } else { "FAIL" }
     );
