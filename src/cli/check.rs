@@ -5,10 +5,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
+use serde::Serialize;
 
 use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
-use slabsettle::files::check::markdown;
 use slabsettle::criteria::Standard;
+use slabsettle::files::check::{markdown, CheckJson};
+use slabsettle::model::{TrackParams, VehicleParams};
+use slabsettle::provenance::{fnv1a, Provenance};
+use slabsettle::solver::SolverParams;
 
 use super::io::{write_atomic, InputError};
 use super::standards::load_standard;
@@ -49,6 +53,35 @@ pub struct CheckArgs {
     pub files: ModelArgs,
     #[command(flatten)]
     pub rail: super::IrregularityArgs,
+}
+
+/// The effective inputs of a check (the provenance of `check.json`).
+#[derive(Serialize)]
+struct CheckInputs<'a> {
+    vehicle: &'a VehicleParams,
+    /// The track as given (the check extends it by whole base sections when the profile is
+    /// long: `base_sections` of the result).
+    track: &'a TrackParams,
+    solver: &'a SolverParams,
+    standards: &'a [Standard],
+    rail: serde_json::Value,
+    scenario: CheckScenario<'a>,
+}
+
+/// The profile and how it is placed and run.
+#[derive(Serialize)]
+struct CheckScenario<'a> {
+    speeds_km_h: &'a [f64],
+    /// The profile file as named on the command line.
+    profile_file: String,
+    /// FNV-1a hash of the profile file's bytes.
+    profile_hash_fnv1a: String,
+    chainage_col: &'a str,
+    settlement_col: &'a str,
+    max_spacing_m: f64,
+    /// Profile start after the start of the settlement base section (m); `None`: the 8
+    /// positions across it, the worst governing.
+    offset_m: Option<f64>,
 }
 
 /// Read the profile CSV: (line, chainage m, settlement m) per data row.
@@ -110,13 +143,33 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     };
     let model = a.files.model()?;
     let profiles = a.rail.profiles(&slabsettle::check::model_for_profile(&model, &profile, &alignment)?.0)?;
+    let bytes = std::fs::read(&a.profile)
+        .map_err(|e| InputError(format!("{}: cannot read: {e}", a.profile.display())))?;
+    let inputs = CheckInputs {
+        vehicle: &model.vehicle,
+        track: &model.track,
+        solver: &model.solver,
+        standards: &standards,
+        rail: a.rail.settings(),
+        scenario: CheckScenario {
+            speeds_km_h: &a.speeds,
+            profile_file: a.profile.display().to_string(),
+            profile_hash_fnv1a: fnv1a(&bytes),
+            chainage_col: &a.chainage_col,
+            settlement_col: &a.settlement_col,
+            max_spacing_m: a.max_spacing,
+            offset_m: a.offset,
+        },
+    };
+    let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let r = run_check(&model, &standards, &profile, &a.speeds, &alignment, &profiles)?;
     let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
     print!("{md}");
-    write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&r)?.as_bytes())?;
+    let json = CheckJson { result: &r, provenance: &provenance };
+    write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     write_atomic(&a.out.join("check.md"), md.as_bytes())?;
     if a.report {
-        let n = super::report::build(&a.out, &model, Some(&a.standard[0]))?;
+        let n = super::report::build(&a.out)?;
         eprintln!("report: {n} pages in {}", a.out.join("report.pdf").display());
     }
     eprintln!("wrote {}", a.out.display());

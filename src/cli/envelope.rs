@@ -242,7 +242,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     write_atomic(&out.join("envelope.md"), md.as_bytes())?;
     if a.report {
-        let n = super::report::build(&out, &model, Some(&a.standard))?;
+        let n = super::report::build(&out)?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();

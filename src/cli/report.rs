@@ -6,31 +6,58 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use serde_json::Value;
 
-use slabsettle::report::{assemble, document_svg, pdf, Inputs, SimulationFiles};
+use slabsettle::report::{
+    assemble, check_envelope_csv, document_svg, folder_inputs, pdf, CsvPoint, Inputs, SimulationFiles,
+};
 use slabsettle::solver::Model;
 
 use super::io::{read_csv, read_json, write_atomic, InputError};
-use super::standards::load_standard;
-use super::ModelArgs;
 
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]
 pub struct ReportArgs {
     /// Folder with results of `envelope`, `simulate` or `check`; the report is written there.
+    /// The vehicle, track, solver, standard and rail settings are read from the results'
+    /// provenance; the result files must agree with each other.
     pub dir: PathBuf,
-    /// Standard whose limits are drawn on the simulate charts (default: the envelope's, or
-    /// china-hsr).
-    #[arg(long, value_name = "NAME|FILE")]
+    /// Not accepted: the standard is the one the results were made with (their provenance).
+    #[arg(long, hide = true, value_name = "NAME|FILE")]
     pub standard: Option<String>,
-    #[command(flatten)]
-    pub files: ModelArgs,
+    /// Not accepted: the vehicle is the one of the results.
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// Not accepted: the track is the one of the results.
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub track: Option<PathBuf>,
+    /// Not accepted: the solver settings are those of the results.
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub solver: Option<PathBuf>,
 }
 
 /// Run `report`.
 pub fn run(a: ReportArgs) -> Result<ExitCode> {
-    let model = a.files.model()?;
-    let n = build(&a.dir, &model, a.standard.as_deref())?;
+    let given: Vec<&str> = [
+        ("--standard", a.standard.is_some()),
+        ("--vehicle", a.vehicle.is_some()),
+        ("--track", a.track.is_some()),
+        ("--solver", a.solver.is_some()),
+    ]
+    .iter()
+    .filter_map(|&(f, g)| g.then_some(f))
+    .collect();
+    if !given.is_empty() {
+        return Err(InputError(format!(
+            "report takes the vehicle, track, solver and standard from the provenance of the results in {}; {} not accepted \
+             (give {} to the command that makes the results: simulate, envelope or check)",
+            a.dir.display(),
+            if given.len() == 1 { format!("{} is", given[0]) } else { format!("{} are", given.join(", ")) },
+            if given.len() == 1 { "it" } else { "them" }
+        ))
+        .into());
+    }
+    let n = build(&a.dir)?;
     eprintln!("wrote {} ({n} pages) and report.pdf in {}", "report.svg", a.dir.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -52,29 +79,37 @@ fn today() -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
-/// Build the report in `dir`; returns the number of pages.
-pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize> {
-    let env_path = dir.join("envelope.json");
-    let sim_path = dir.join("summary.json");
-    let chk_path = dir.join("check.json");
-    if !env_path.exists() && !sim_path.exists() && !chk_path.exists() {
+/// Build the report in `dir` from the result files there; returns the number of pages. The
+/// inputs stated and the model drawn come from the files' provenance; a folder whose files
+/// lack it or disagree with each other is refused (exit 2).
+pub fn build(dir: &Path) -> Result<usize> {
+    let names = ["envelope.json", "summary.json", "check.json"];
+    let present: Vec<&str> = names.iter().copied().filter(|n| dir.join(n).exists()).collect();
+    if present.is_empty() {
         return Err(InputError(format!(
             "{}: no results to report (expected envelope.json, summary.json or check.json)",
             dir.display()
         ))
         .into());
     }
-    let mut inputs = Inputs::default();
-    if env_path.exists() {
-        inputs.envelope = Some(read_json(&env_path)?);
+    let jsons: Vec<(&str, Value)> =
+        present.iter().map(|&n| Ok((n, read_json::<Value>(&dir.join(n))?))).collect::<Result<_>>()?;
+    let files: Vec<(&str, &Value)> = jsons.iter().map(|(n, v)| (*n, v)).collect();
+    let bad = |e: String| InputError(format!("{}: {e}", dir.display()));
+    let folder = folder_inputs(&files).map_err(|e| bad(e.0))?;
+    let json = |name: &str| jsons.iter().find(|(n, _)| *n == name).map(|(_, v)| v.clone());
+    let mut inputs = Inputs { sources: folder.sources.clone(), rail: folder.rail.clone(), ..Inputs::default() };
+    if let Some(v) = json("envelope.json") {
+        let env: slabsettle::report::EnvelopeFile =
+            serde_json::from_value(v).map_err(|e| bad(format!("envelope.json: {e}")))?;
+        let csv_path = dir.join("envelope.csv");
+        if csv_path.exists() {
+            let rows: Vec<CsvPoint> = read_csv(&csv_path)?;
+            check_envelope_csv(&rows, &env.points).map_err(|e| bad(e.0))?;
+        }
+        inputs.envelope = Some(env);
     }
-    let std_pack = match (standard, &inputs.envelope) {
-        (Some(s), _) => load_standard(s)?,
-        (None, Some(e)) => e.standard.clone(),
-        (None, None) => load_standard("china-hsr")?,
-    };
-    if sim_path.exists() {
-        let summary = read_json(&sim_path)?;
+    if let Some(summary) = json("summary.json") {
         let timeseries = read_csv(&dir.join("timeseries.csv"))?;
         let fpath = dir.join("static_fasteners.csv");
         let statics = if fpath.exists() {
@@ -84,10 +119,12 @@ pub fn build(dir: &Path, model: &Model, standard: Option<&str>) -> Result<usize>
         };
         inputs.simulation = Some(SimulationFiles { summary, timeseries, statics });
     }
-    if chk_path.exists() {
-        inputs.check = Some(read_json(&chk_path)?);
+    if let Some(v) = json("check.json") {
+        inputs.check = Some(serde_json::from_value(v).map_err(|e| bad(format!("check.json: {e}")))?);
     }
-    let report = assemble(&inputs, model, &std_pack, &today())?;
+    let model = Model::new(folder.vehicle, folder.track, folder.solver)
+        .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
+    let report = assemble(&inputs, &model, &folder.standard, &today())?;
     for (i, ch) in report.charts.iter().enumerate() {
         write_atomic(&dir.join(format!("chart-{:02}.svg", i + 1)), ch.as_bytes())?;
     }

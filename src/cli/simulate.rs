@@ -5,8 +5,13 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 
-use slabsettle::model::{CosineTrough, Settlement};
-use slabsettle::output::{kmh_to_m_s, FastenerRow, SeriesRow, Summary, SupportRow};
+use serde::Serialize;
+
+use slabsettle::criteria::Standard;
+use slabsettle::model::{CosineTrough, Settlement, TrackParams, VehicleParams};
+use slabsettle::output::{kmh_to_m_s, FastenerRow, SeriesRow, Summary, SummaryJson, SupportRow};
+use slabsettle::provenance::Provenance;
+use slabsettle::solver::SolverParams;
 use slabsettle::solver::recorder::TimeSeriesRecorder;
 use slabsettle::solver::{simulate, Scenario};
 use slabsettle::ParamError;
@@ -48,7 +53,7 @@ pub struct SimulateArgs {
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
-    /// Standard whose limits the report's charts show.
+    /// Standard whose limits the report's charts show (recorded in summary.json's provenance).
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
     /// Keep one time step in N in timeseries.csv.
@@ -58,6 +63,39 @@ pub struct SimulateArgs {
     pub files: ModelArgs,
     #[command(flatten)]
     pub rail: super::IrregularityArgs,
+}
+
+/// The effective inputs of a passage (the provenance of `summary.json`).
+#[derive(Serialize)]
+struct SimulateInputs<'a> {
+    vehicle: &'a VehicleParams,
+    track: &'a TrackParams,
+    solver: &'a SolverParams,
+    /// The pack whose limits the report's charts draw (`simulate` itself judges nothing).
+    standard: &'a Standard,
+    rail: serde_json::Value,
+    scenario: ScenarioInputs,
+}
+
+/// The passage: speed, trough and run settings as given and as placed.
+#[derive(Serialize)]
+struct ScenarioInputs {
+    speed_km_h: f64,
+    /// "none" or "cosine".
+    settlement: &'static str,
+    wavelength_m: Option<f64>,
+    amplitude_mm: f64,
+    /// Trough position 1..8 as given (`None` with --x0 or without a trough).
+    position: Option<u32>,
+    /// Trough start x0 as given with --x0 (m).
+    x0_m: Option<f64>,
+    /// Trough start x0 as placed (m).
+    trough_start_m: Option<f64>,
+    self_weight: bool,
+    rigid_track: bool,
+    /// Requested time step (s); `None`: automatic.
+    dt_s: Option<f64>,
+    record_every: u64,
 }
 
 fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
@@ -124,20 +162,46 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         rail_profile: a.rail.profile(&model)?,
         dt_s: a.dt,
     };
+    let standard = super::standards::load_standard(&a.standard)?;
+    let (wl, x0) = match &sc.settlement {
+        Settlement::Cosine(c) => (Some(c.wavelength_m), Some(c.start_m)),
+        _ => (None, None),
+    };
+    let inputs = SimulateInputs {
+        vehicle: &model.vehicle,
+        track: &model.track,
+        solver: &model.solver,
+        standard: &standard,
+        rail: a.rail.settings(),
+        scenario: ScenarioInputs {
+            speed_km_h: speed,
+            settlement: if x0.is_some() { "cosine" } else { "none" },
+            wavelength_m: wl,
+            amplitude_mm: amp_mm,
+            position: if x0.is_some() && a.x0.is_none() { Some(a.position.unwrap_or(1)) } else { None },
+            x0_m: a.x0,
+            trough_start_m: x0,
+            self_weight: sc.self_weight,
+            rigid_track: sc.rigid_track,
+            dt_s: a.dt,
+            record_every: a.record_every,
+        },
+    };
+    let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let mut rec = TimeSeriesRecorder::new(a.record_every);
     let r = simulate(&model, &sc, &mut rec)?;
     let summary = Summary::new(&model, &sc, &r);
 
     let out = &a.out;
-    write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    let json = SummaryJson { summary: &summary, provenance: &provenance };
+    write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     write_atomic(&out.join("timeseries.csv"), &csv_bytes(rec.samples.iter().map(SeriesRow::new))?)?;
     if let Some(st) = &r.static_track {
         write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(FastenerRow::rows(st))?)?;
         write_atomic(&out.join("static_supports.csv"), &csv_bytes(SupportRow::rows(st))?)?;
     }
     if a.report {
-        super::standards::load_standard(&a.standard)?;
-        let n = super::report::build(out, &model, Some(&a.standard))?;
+        let n = super::report::build(out)?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     print_summary(&summary);

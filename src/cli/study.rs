@@ -7,7 +7,12 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 
-use slabsettle::study::{amplitude, convergence, position, verify, wavelength, Rendered};
+use serde::Serialize;
+
+use slabsettle::model::{TrackParams, VehicleParams};
+use slabsettle::provenance::Provenance;
+use slabsettle::solver::SolverParams;
+use slabsettle::study::{amplitude, convergence, position, verify, wavelength, Rendered, StudyJson};
 
 use super::io::write_atomic;
 use super::ModelArgs;
@@ -23,6 +28,16 @@ pub struct StudyArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub files: ModelArgs,
+}
+
+/// The effective inputs of a study (the provenance of `study.json`); its cases are fixed by
+/// the study and listed in its rows.
+#[derive(Serialize)]
+struct StudyInputs<'a> {
+    study: &'a str,
+    vehicle: &'a VehicleParams,
+    track: &'a TrackParams,
+    solver: &'a SolverParams,
 }
 
 /// Run `study`.
@@ -54,7 +69,12 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let files: Vec<String> = (1..=charts.len()).map(|i| format!("`chart-{i:02}.svg`")).collect();
     let charts_line = if files.is_empty() { String::new() } else { format!("\nCharts: {}.\n", files.join(", ")) };
     let md = format!("{md}{charts_line}\n---\nRegenerate with `{cmd}` (writes `{}`).\n", out.display());
+    let inputs = StudyInputs { study: &a.name, vehicle: &model.vehicle, track: &model.track, solver: &model.solver };
+    let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    let json = StudyJson::new(&a.name, &csv, &provenance)
+        .map_err(|e| anyhow::anyhow!("study {}: study.csv does not parse back: {e}", a.name))?;
     write_atomic(&out.join("study.csv"), csv.as_bytes())?;
+    write_atomic(&out.join("study.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     write_atomic(&out.join("study.md"), md.as_bytes())?;
     print!("{md}");
     Ok(ExitCode::SUCCESS)

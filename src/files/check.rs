@@ -1,10 +1,25 @@
-//! The text of `check.md`, the result of a settlement check (`check.json` is
-//! [`crate::check::CheckResult`] itself).
+//! The result files of a settlement check: `check.json` ([`CheckJson`]: the
+//! [`crate::check::CheckResult`] fields and the provenance) and the text of `check.md`.
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
+
 use crate::check::{CheckResult, Profile};
 use crate::criteria::Standard;
+use crate::provenance::Provenance;
+
+/// `check.json`: the [`CheckResult`] fields at the top level, in their order, then the
+/// `provenance` block (the complete effective inputs, the profile file's name and content hash
+/// among them).
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckJson<'a> {
+    /// The check's result.
+    #[serde(flatten)]
+    pub result: &'a CheckResult,
+    /// Where the result comes from.
+    pub provenance: &'a Provenance,
+}
 
 /// PASS or FAIL.
 pub fn verdict(pass: bool) -> &'static str {

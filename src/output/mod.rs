@@ -9,6 +9,7 @@ pub mod rows;
 pub use rows::{FastenerRow, SeriesRow, SupportRow};
 
 use crate::model::Settlement;
+use crate::provenance::Provenance;
 use crate::solver::{Model, RunResult, Scenario};
 
 /// N → kN.
@@ -102,6 +103,17 @@ pub struct Summary {
     pub stopped_early: bool,
     /// Wall-clock time of the run (s).
     pub run_time_s: f64,
+}
+
+/// `summary.json` as written: the [`Summary`] fields, then the `provenance` block (program,
+/// version, commit, command line and the complete effective inputs of the run).
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryJson<'a> {
+    /// The run summary (its fields at the top level, in their order).
+    #[serde(flatten)]
+    pub summary: &'a Summary,
+    /// Where the result comes from.
+    pub provenance: &'a Provenance,
 }
 
 impl Summary {

@@ -48,6 +48,47 @@ pub struct Inputs {
     pub simulation: Option<SimulationFiles>,
     /// `check.json`.
     pub check: Option<CheckResult>,
+    /// The provenance of each result file (shown on the Inputs page).
+    pub sources: Vec<super::sources::Source>,
+    /// Rail irregularity and defect settings of the results (`null`: not recorded).
+    pub rail: serde_json::Value,
+}
+
+/// The rail irregularity and defect settings in words.
+fn rail_text(rail: &serde_json::Value) -> Option<String> {
+    if rail.is_null() {
+        return None;
+    }
+    let f = |k: &str| rail[k].as_f64();
+    let mut parts = Vec::new();
+    if let Some(name) = rail["irregularity"].as_str() {
+        let band = match rail["band_m"].as_array() {
+            Some(b) if b.len() == 2 => format!("{}–{} m", b[0], b[1]),
+            _ => "the spectrum's default band".into(),
+        };
+        let seeds = rail["seeds"].as_u64().unwrap_or(1);
+        let seed = rail["seed"].as_u64().unwrap_or(1);
+        parts.push(if seeds > 1 {
+            format!("random irregularity {name} over {band}, {seeds} samples from seed {seed} (the worst governs)")
+        } else {
+            format!("random irregularity {name} over {band}, seed {seed}")
+        });
+    }
+    if let Some(x) = f("dipped_joint_m") {
+        parts.push(format!(
+            "dipped joint at {x} m (2α = {} rad, {} m each side)",
+            f("joint_angle_rad").unwrap_or(f64::NAN),
+            f("joint_half_length_m").unwrap_or(f64::NAN)
+        ));
+    }
+    if let Some(x) = f("weld_m") {
+        parts.push(format!("weld irregularity at {x} m"));
+    }
+    Some(if parts.is_empty() {
+        "Rail: smooth (no irregularity, no local defects).".into()
+    } else {
+        format!("Rail: {}.", parts.join("; "))
+    })
 }
 
 /// The assembled report: one SVG per A4 page, and every chart on its own.
@@ -125,6 +166,29 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             model.nb
         ),
     );
+    if let Some(r) = rail_text(&inputs.rail) {
+        page.para(17.0, &r);
+    }
+    for src in &inputs.sources {
+        let mut cmd: Vec<String> = src.command_line.clone();
+        if let Some(first) = cmd.first_mut() {
+            // The program by name, not by the path it was run from.
+            *first = std::path::Path::new(first.as_str())
+                .file_name()
+                .map_or(first.clone(), |n| n.to_string_lossy().into_owned());
+        }
+        page.para(
+            14.0,
+            &format!(
+                "{}: slabsettle {}, commit {}, inputs hash {}; command: {}",
+                src.file,
+                src.version,
+                src.git_commit,
+                src.inputs_hash,
+                cmd.join(" ")
+            ),
+        );
+    }
     page.text(22.0, true, &format!("Standard: {}", std_pack.name));
     page.para(17.0, &format!("{} — edition: {}; source: {}.", std_pack.title, std_pack.edition, std_pack.source));
     for (i, c) in std_pack.criteria.iter().enumerate() {
@@ -146,6 +210,8 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
     }
     let mut charts_queue: Vec<String> = Vec::new();
     if let Some(e) = &inputs.envelope {
+        // The table and its note on one page.
+        page = flush_if_needed(page, &mut pages, title, 230.0 + 22.4 * e.grid.wavelengths_m.len() as f64);
         page.y += 10.0;
         page.text(22.0, true, "Envelope: design value A* (mm), minimum over trough positions");
         let mut header = vec!["λ (m)".to_string()];

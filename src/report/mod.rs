@@ -5,8 +5,10 @@
 
 pub mod assemble;
 pub mod charts;
+pub mod sources;
 
 pub use assemble::{assemble, EnvelopeFile, Inputs, Report, SimulationFiles};
+pub use sources::{check_envelope_csv, folder_inputs, CsvPoint, FolderError, FolderInputs, Source};
 
 use std::collections::HashMap;
 

@@ -50,3 +50,64 @@ fn header(title: &str, model: &Model) -> String {
         model.nm, model.ns, model.nb
     )
 }
+
+/// `study.json`, the companion of `study.csv`: the study's name, the provenance (the complete
+/// effective inputs: vehicle, track, solver) and the rows of `study.csv` as objects keyed by
+/// its column names (units in the names), in `columns` order.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StudyJson<'a> {
+    /// The study (`verify`, `amplitude`, …).
+    pub study: &'a str,
+    /// The columns of `study.csv`, in order.
+    pub columns: Vec<String>,
+    /// The rows of `study.csv`: numbers as numbers, empty cells as `null`, text as strings.
+    pub rows: Vec<serde_json::Map<String, serde_json::Value>>,
+    /// Where the result comes from.
+    pub provenance: &'a crate::provenance::Provenance,
+}
+
+impl<'a> StudyJson<'a> {
+    /// The record of a study from the text of its `study.csv`.
+    pub fn new(study: &'a str, csv_text: &str, provenance: &'a crate::provenance::Provenance) -> Result<Self, csv::Error> {
+        let mut r = csv::ReaderBuilder::new().has_headers(true).from_reader(csv_text.as_bytes());
+        let columns: Vec<String> = r.headers()?.iter().map(str::to_string).collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec?;
+            let row = columns
+                .iter()
+                .zip(rec.iter())
+                .map(|(k, v)| {
+                    let value = if v.is_empty() {
+                        serde_json::Value::Null
+                    } else {
+                        match v.parse::<f64>().ok().and_then(serde_json::Number::from_f64) {
+                            Some(n) => serde_json::Value::Number(n),
+                            None => serde_json::Value::String(v.to_string()),
+                        }
+                    };
+                    (k.clone(), value)
+                })
+                .collect();
+            rows.push(row);
+        }
+        Ok(Self { study, columns, rows, provenance })
+    }
+}
+
+#[cfg(test)]
+mod json_tests {
+    use super::*;
+
+    #[test]
+    fn study_json_keeps_the_rows_of_the_csv() {
+        let p = crate::provenance::Provenance::new(vec!["slabsettle".into()], &serde_json::json!({"x": 1})).unwrap();
+        let j = StudyJson::new("verify", "case,ours,paper,unit\njoint,105.5,,kN\n", &p).unwrap();
+        assert_eq!(j.columns, ["case", "ours", "paper", "unit"]);
+        assert_eq!(j.rows.len(), 1);
+        assert_eq!(j.rows[0]["case"], "joint");
+        assert_eq!(j.rows[0]["ours"], 105.5);
+        assert!(j.rows[0]["paper"].is_null());
+        assert_eq!(j.rows[0]["unit"], "kN");
+    }
+}

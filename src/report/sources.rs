@@ -1,0 +1,335 @@
+//! Where a report's inputs come from: the `provenance` blocks of the result files in a folder
+//! (`envelope.json`, `summary.json`, `check.json`). A report states the vehicle, track, solver,
+//! standard and rail settings the results were made with, so the files of a folder must agree
+//! on them; this reads the provenance, checks each file's inputs hash, and compares the files.
+//! Reading the files is the caller's.
+
+use serde::Deserialize;
+use serde_json::Value;
+
+use crate::criteria::Standard;
+use crate::files::envelope::status_name;
+use crate::model::{TrackParams, VehicleParams};
+use crate::provenance::fnv1a;
+use crate::search::PointResult;
+use crate::solver::SolverParams;
+
+/// A folder whose results cannot be reported: no provenance, an edited file, or files that
+/// disagree with each other (bad input: exit code 2 in the CLI).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct FolderError(pub String);
+
+fn err(s: String) -> FolderError {
+    FolderError(s)
+}
+
+/// The provenance of one result file, as shown on the report's Inputs page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// The file (`envelope.json`, …).
+    pub file: String,
+    /// Program version that wrote it.
+    pub version: String,
+    /// Git commit of that build.
+    pub git_commit: String,
+    /// Its command line.
+    pub command_line: Vec<String>,
+    /// Hash of its effective inputs.
+    pub inputs_hash: String,
+}
+
+/// What a folder's results were made with, agreed by every result file in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FolderInputs {
+    /// Vehicle parameters.
+    pub vehicle: VehicleParams,
+    /// Track parameters (of `summary.json` if there is one, as simulated; otherwise of the
+    /// envelope as searched, extended by the base sections it added; otherwise of the check).
+    pub track: TrackParams,
+    /// Solver parameters.
+    pub solver: SolverParams,
+    /// The standard whose limits the report draws: the envelope's, the simulation's, or the
+    /// check's first.
+    pub standard: Standard,
+    /// Rail irregularity and defect settings (`IrregularityArgs::settings` of the binary).
+    pub rail: Value,
+    /// The provenance of each file, in the order given.
+    pub sources: Vec<Source>,
+}
+
+/// The model-defining parts of one file's inputs, normalised for comparison.
+struct Parts {
+    file: String,
+    /// (name, value) in comparison order.
+    parts: Vec<(&'static str, Value)>,
+    /// The track as recorded (not normalised).
+    track: Value,
+}
+
+fn field<'a>(v: &'a Value, key: &str, file: &str) -> Result<&'a Value, FolderError> {
+    v.get(key).ok_or_else(|| err(format!("{file}: provenance.inputs has no `{key}`")))
+}
+
+fn text(v: &Value, key: &str, file: &str) -> Result<String, FolderError> {
+    v.get(key)
+        .and_then(Value::as_str)
+        .map(str::to_string)
+        .ok_or_else(|| err(format!("{file}: provenance has no `{key}`")))
+}
+
+/// Read and check one file's provenance: present, its hash matching its inputs.
+fn provenance(file: &str, json: &Value) -> Result<(Source, Value), FolderError> {
+    let p = json.get("provenance").ok_or_else(|| {
+        err(format!(
+            "{file} has no provenance (it was written by a slabsettle without one): `report` takes the vehicle, \
+             track, solver and standard from the results, so rerun the command that made {file}"
+        ))
+    })?;
+    let inputs = p.get("inputs").cloned().ok_or_else(|| err(format!("{file}: provenance has no `inputs`")))?;
+    let hash = text(p, "inputs_hash", file)?;
+    let actual = fnv1a(serde_json::to_string(&inputs).expect("a JSON value serialises").as_bytes());
+    if actual != hash {
+        return Err(err(format!(
+            "{file}: provenance.inputs_hash is {hash} but its inputs hash to {actual}: the inputs were edited after the run"
+        )));
+    }
+    let command_line = p
+        .get("command_line")
+        .and_then(Value::as_array)
+        .map(|a| a.iter().map(|s| s.as_str().unwrap_or("").to_string()).collect())
+        .unwrap_or_default();
+    let src = Source {
+        file: file.to_string(),
+        version: text(p, "version", file)?,
+        git_commit: text(p, "git_commit", file)?,
+        command_line,
+        inputs_hash: hash,
+    };
+    Ok((src, inputs))
+}
+
+/// The first place where two JSON values differ, as `path: a vs b`.
+fn first_difference(path: &str, a: &Value, b: &Value) -> Option<String> {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let p = format!("{path}.{k}");
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => first_difference(&p, u, v),
+                    (u, v) => Some(format!("{p}: {} vs {}", short(u), short(v))),
+                }
+            })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            x.iter().zip(y).enumerate().find_map(|(i, (u, v))| first_difference(&format!("{path}[{i}]"), u, v))
+        }
+        _ if a == b => None,
+        _ => Some(format!("{path}: {} vs {}", short(Some(a)), short(Some(b)))),
+    }
+}
+
+fn short(v: Option<&Value>) -> String {
+    match v {
+        None => "absent".into(),
+        Some(Value::Object(_)) => "{…}".into(),
+        Some(Value::Array(a)) => format!("[{} items]", a.len()),
+        Some(v) => v.to_string(),
+    }
+}
+
+/// The inputs of the results in a folder: `files` are (file name, parsed JSON) of the result
+/// files present (`envelope.json`, `summary.json`, `check.json`). Refused: a file without
+/// provenance, a file whose inputs do not match their hash or (envelope) its own standard and
+/// grid, and files that disagree on the build, vehicle, track, solver, standard or rail.
+pub fn folder_inputs(files: &[(&str, &Value)]) -> Result<FolderInputs, FolderError> {
+    if files.is_empty() {
+        return Err(err("no result files".into()));
+    }
+    let mut all: Vec<(Source, Parts)> = Vec::new();
+    for &(file, json) in files {
+        let (src, inputs) = provenance(file, json)?;
+        let standard = if file == "check.json" {
+            field(&inputs, "standards", file)?
+                .as_array()
+                .and_then(|a| a.first())
+                .cloned()
+                .ok_or_else(|| err(format!("{file}: provenance.inputs.standards is empty")))?
+        } else {
+            field(&inputs, "standard", file)?.clone()
+        };
+        let track = field(&inputs, "track", file)?.clone();
+        let mut normalised = track.clone();
+        if file == "envelope.json" {
+            for key in ["standard", "grid"] {
+                let own = json.get(key).ok_or_else(|| err(format!("{file}: no `{key}`")))?;
+                if let Some(d) = first_difference(key, own, field(&inputs, key, file)?) {
+                    return Err(err(format!("{file}: its {key} differs from the one in its provenance ({d})")));
+                }
+            }
+            // The envelope extends the model by whole base sections so that every trough fits;
+            // compare the track as given.
+            let added = json.pointer("/model/base_sections_added").and_then(Value::as_u64).unwrap_or(0);
+            if let Some(n) = normalised.pointer_mut("/layout/base_sections") {
+                if let Some(v) = n.as_u64() {
+                    *n = Value::from(v.saturating_sub(added));
+                }
+            }
+        }
+        let parts = vec![
+            ("build", Value::String(format!("{} (commit {})", src.version, src.git_commit))),
+            ("vehicle", field(&inputs, "vehicle", file)?.clone()),
+            ("track", normalised),
+            ("solver", field(&inputs, "solver", file)?.clone()),
+            ("standard", standard),
+            ("rail", field(&inputs, "rail", file)?.clone()),
+        ];
+        all.push((src, Parts { file: file.to_string(), parts, track }));
+    }
+    let (_, first) = &all[0];
+    let mut diffs = Vec::new();
+    for (_, other) in &all[1..] {
+        for ((name, a), (_, b)) in first.parts.iter().zip(&other.parts) {
+            if let Some(d) = first_difference(name, a, b) {
+                diffs.push(format!("{d} ({} vs {})", first.file, other.file));
+            }
+        }
+    }
+    if !diffs.is_empty() {
+        let names: Vec<&str> = all.iter().map(|(_, p)| p.file.as_str()).collect();
+        return Err(err(format!(
+            "the result files {} disagree, so no report can state their inputs: {}; write each run to its own folder",
+            names.join(", "),
+            diffs.join("; ")
+        )));
+    }
+    let pick = |name: &str| -> &Parts {
+        all.iter().find(|(_, p)| p.file == name).map(|(_, p)| p).unwrap_or(&all[0].1)
+    };
+    let base = pick("summary.json");
+    let get = |name: &str| base.parts.iter().find(|(n, _)| *n == name).map(|(_, v)| v.clone()).expect("part");
+    let parse = |what: &str| format!("{}: provenance.inputs.{what}", base.file);
+    let vehicle: VehicleParams =
+        serde_json::from_value(get("vehicle")).map_err(|e| err(format!("{}: {e}", parse("vehicle"))))?;
+    let track: TrackParams =
+        serde_json::from_value(base.track.clone()).map_err(|e| err(format!("{}: {e}", parse("track"))))?;
+    let solver: SolverParams =
+        serde_json::from_value(get("solver")).map_err(|e| err(format!("{}: {e}", parse("solver"))))?;
+    // The standard drawn: the envelope's (what its A* were searched against) when there is one.
+    let std_src = if all.iter().any(|(_, p)| p.file == "envelope.json") { pick("envelope.json") } else { base };
+    let standard_value = std_src.parts.iter().find(|(n, _)| *n == "standard").map(|(_, v)| v.clone()).expect("part");
+    let standard: Standard = serde_json::from_value(standard_value)
+        .map_err(|e| err(format!("{}: provenance.inputs.standard: {e}", std_src.file)))?;
+    Ok(FolderInputs { vehicle, track, solver, standard, rail: get("rail"), sources: all.into_iter().map(|(s, _)| s).collect() })
+}
+
+/// The columns of an `envelope.csv` row that identify a point and its result.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct CsvPoint {
+    /// Speed (km/h).
+    pub speed_km_h: f64,
+    /// Wavelength (m).
+    pub wavelength_m: f64,
+    /// Trough position 1..8.
+    pub position: u32,
+    /// A* (mm); empty allowed (a row without a result value).
+    pub allowable_amplitude_mm: Option<f64>,
+    /// Governing criterion.
+    pub governing: String,
+    /// Search status.
+    pub status: String,
+}
+
+/// `envelope.csv` must hold the points of `envelope.json`, row for row.
+pub fn check_envelope_csv(rows: &[CsvPoint], points: &[PointResult]) -> Result<(), FolderError> {
+    let which = "envelope.csv and envelope.json disagree";
+    if rows.len() != points.len() {
+        return Err(err(format!(
+            "{which}: {} rows vs {} points; they come from different runs (write each run to its own folder)",
+            rows.len(),
+            points.len()
+        )));
+    }
+    for (i, (r, p)) in rows.iter().zip(points).enumerate() {
+        let same = r.speed_km_h == p.speed_km_h
+            && r.wavelength_m == p.wavelength_m
+            && r.position == p.position
+            && r.allowable_amplitude_mm.is_none_or(|a| a == p.allowable_amplitude_mm)
+            && r.governing == p.governing
+            && r.status == status_name(p.status);
+        if !same {
+            return Err(err(format!(
+                "{which} at row {} (line {}): csv {} km/h, λ {} m, position {}, A* {} mm, {} / {}; json {} km/h, λ {} m, position {}, A* {} mm, {} / {}; they come from different runs",
+                i + 1,
+                i + 2,
+                r.speed_km_h,
+                r.wavelength_m,
+                r.position,
+                r.allowable_amplitude_mm.map_or("(empty)".into(), |a| a.to_string()),
+                r.governing,
+                r.status,
+                p.speed_km_h,
+                p.wavelength_m,
+                p.position,
+                p.allowable_amplitude_mm,
+                p.governing,
+                status_name(p.status)
+            )));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::provenance::Provenance;
+    use serde_json::json;
+
+    fn file(track_thickness: f64, extra: &str) -> Value {
+        let mut track = serde_json::to_value(TrackParams::default()).unwrap();
+        track["base"]["thickness_m"] = json!(track_thickness);
+        let inputs = json!({
+            "vehicle": VehicleParams::default(),
+            "track": track,
+            "solver": SolverParams::default(),
+            "standard": {"name": "x"},
+            "rail": {"irregularity": null, "extra": extra},
+        });
+        let p = Provenance::new(vec!["slabsettle".into()], &inputs).unwrap();
+        json!({ "provenance": p })
+    }
+
+    #[test]
+    fn agreeing_files_give_their_inputs() {
+        let (a, b) = (file(0.35, ""), file(0.35, ""));
+        let f = folder_inputs(&[("summary.json", &a), ("summary.json", &b)]).unwrap();
+        assert_eq!(f.track.base.thickness_m, 0.35);
+        assert_eq!(f.standard.name, "x");
+        assert_eq!(f.sources.len(), 2);
+    }
+
+    #[test]
+    fn disagreeing_files_are_refused_with_the_difference() {
+        let (a, b) = (file(0.35, ""), file(0.3, ""));
+        let e = folder_inputs(&[("summary.json", &a), ("check.json", &b)]).unwrap_err().0;
+        assert!(e.contains("track.base.thickness_m: 0.35 vs 0.3"), "{e}");
+        assert!(e.contains("summary.json") && e.contains("check.json"), "{e}");
+        let (a, b) = (file(0.3, "a"), file(0.3, "b"));
+        let e = folder_inputs(&[("summary.json", &a), ("summary.json", &b)]).unwrap_err().0;
+        assert!(e.contains("rail.extra"), "{e}");
+    }
+
+    #[test]
+    fn missing_or_edited_provenance_is_refused() {
+        let e = folder_inputs(&[("summary.json", &json!({"speed_km_h": 300.0}))]).unwrap_err().0;
+        assert!(e.contains("summary.json has no provenance"), "{e}");
+        let mut a = file(0.3, "");
+        a["provenance"]["inputs"]["track"]["base"]["thickness_m"] = json!(0.4);
+        let e = folder_inputs(&[("summary.json", &a)]).unwrap_err().0;
+        assert!(e.contains("inputs were edited"), "{e}");
+    }
+}
