@@ -109,27 +109,40 @@ fn provenance(file: &str, json: &Value) -> Result<(Source, Value), FolderError> 
     Ok((src, inputs))
 }
 
-/// The first place where two JSON values differ, as `path: a vs b`.
-fn first_difference(path: &str, a: &Value, b: &Value) -> Option<String> {
+/// The places where two JSON values differ, each as `path: a vs b` (at most `max`).
+fn differences(path: &str, a: &Value, b: &Value, out: &mut Vec<String>, max: usize) {
+    if out.len() >= max {
+        return;
+    }
     match (a, b) {
         (Value::Object(x), Value::Object(y)) => {
             let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
             keys.sort();
             keys.dedup();
-            keys.into_iter().find_map(|k| {
+            for k in keys {
                 let p = format!("{path}.{k}");
                 match (x.get(k), y.get(k)) {
-                    (Some(u), Some(v)) => first_difference(&p, u, v),
-                    (u, v) => Some(format!("{p}: {} vs {}", short(u), short(v))),
+                    (Some(u), Some(v)) => differences(&p, u, v, out, max),
+                    (u, v) if out.len() < max => out.push(format!("{p}: {} vs {}", short(u), short(v))),
+                    _ => {}
                 }
-            })
+            }
         }
         (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
-            x.iter().zip(y).enumerate().find_map(|(i, (u, v))| first_difference(&format!("{path}[{i}]"), u, v))
+            for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                differences(&format!("{path}[{i}]"), u, v, out, max);
+            }
         }
-        _ if a == b => None,
-        _ => Some(format!("{path}: {} vs {}", short(Some(a)), short(Some(b)))),
+        _ if a == b => {}
+        _ => out.push(format!("{path}: {} vs {}", short(Some(a)), short(Some(b)))),
     }
+}
+
+/// The first place where two JSON values differ.
+fn first_difference(path: &str, a: &Value, b: &Value) -> Option<String> {
+    let mut v = Vec::new();
+    differences(path, a, b, &mut v, 1);
+    v.pop()
 }
 
 fn short(v: Option<&Value>) -> String {
@@ -192,10 +205,12 @@ pub fn folder_inputs(files: &[(&str, &Value)]) -> Result<FolderInputs, FolderErr
     let (_, first) = &all[0];
     let mut diffs = Vec::new();
     for (_, other) in &all[1..] {
+        let mut d = Vec::new();
         for ((name, a), (_, b)) in first.parts.iter().zip(&other.parts) {
-            if let Some(d) = first_difference(name, a, b) {
-                diffs.push(format!("{d} ({} vs {})", first.file, other.file));
-            }
+            differences(name, a, b, &mut d, 8);
+        }
+        if !d.is_empty() {
+            diffs.push(format!("{} vs {}: {}", first.file, other.file, d.join(", ")));
         }
     }
     if !diffs.is_empty() {

@@ -60,7 +60,8 @@ pub struct StudyJson<'a> {
     pub study: &'a str,
     /// The columns of `study.csv`, in order.
     pub columns: Vec<String>,
-    /// The rows of `study.csv`: numbers as numbers, empty cells as `null`, text as strings.
+    /// The rows of `study.csv`: numbers as numbers (integers as integers), empty cells as
+    /// `null`, text as strings.
     pub rows: Vec<serde_json::Map<String, serde_json::Value>>,
     /// Where the result comes from.
     pub provenance: &'a crate::provenance::Provenance,
@@ -81,10 +82,11 @@ impl<'a> StudyJson<'a> {
                     let value = if v.is_empty() {
                         serde_json::Value::Null
                     } else {
-                        match v.parse::<f64>().ok().and_then(serde_json::Number::from_f64) {
-                            Some(n) => serde_json::Value::Number(n),
-                            None => serde_json::Value::String(v.to_string()),
-                        }
+                        let number = match v.parse::<i64>() {
+                            Ok(i) => Some(serde_json::Number::from(i)),
+                            Err(_) => v.parse::<f64>().ok().and_then(serde_json::Number::from_f64),
+                        };
+                        number.map_or_else(|| serde_json::Value::String(v.to_string()), serde_json::Value::Number)
                     };
                     (k.clone(), value)
                 })
@@ -102,8 +104,9 @@ mod json_tests {
     #[test]
     fn study_json_keeps_the_rows_of_the_csv() {
         let p = crate::provenance::Provenance::new(vec!["slabsettle".into()], &serde_json::json!({"x": 1})).unwrap();
-        let j = StudyJson::new("verify", "case,ours,paper,unit\njoint,105.5,,kN\n", &p).unwrap();
-        assert_eq!(j.columns, ["case", "ours", "paper", "unit"]);
+        let j = StudyJson::new("verify", "case,ours,paper,unit,n\njoint,105.5,,kN,3\n", &p).unwrap();
+        assert_eq!(j.columns, ["case", "ours", "paper", "unit", "n"]);
+        assert_eq!(serde_json::to_string(&j.rows[0]["n"]).unwrap(), "3");
         assert_eq!(j.rows.len(), 1);
         assert_eq!(j.rows[0]["case"], "joint");
         assert_eq!(j.rows[0]["ours"], 105.5);
