@@ -73,7 +73,9 @@ fn svg_text(p: &Path) -> String {
         let after = &rest[i..];
         let open = after.find('>').unwrap() + 1;
         let close = after.find("</text>").unwrap();
-        out.push(after[open..close].replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">").replace("&quot;", "\""));
+        out.push(
+            after[open..close].replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">").replace("&quot;", "\""),
+        );
         rest = &after[close..];
     }
     out.join(" ")
@@ -90,8 +92,19 @@ fn simulate(out: &Path, track: Option<&Path>) {
 fn envelope(out: &Path) {
     run_ok(
         &[
-            "envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1,5", "--amp-max", "20", "--tol", "1",
-            "--out", out.to_str().unwrap(),
+            "envelope",
+            "--speeds",
+            "300",
+            "--wavelengths",
+            "20",
+            "--positions",
+            "1,5",
+            "--amp-max",
+            "20",
+            "--tol",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
         ],
         0,
     );
@@ -146,8 +159,20 @@ fn check_and_study_json_carry_the_effective_inputs() {
     let out = d.join("check");
     run_ok(
         &[
-            "check", &profile, "--speeds", "300", "--standard", "japan-slab", "--offset", "0", "--irregularity",
-            "german-low", "--seed", "7", "--out", out.to_str().unwrap(),
+            "check",
+            &profile,
+            "--speeds",
+            "300",
+            "--standard",
+            "japan-slab",
+            "--offset",
+            "0",
+            "--irregularity",
+            "german-low",
+            "--seed",
+            "7",
+            "--out",
+            out.to_str().unwrap(),
         ],
         1,
     );
@@ -247,7 +272,16 @@ fn mismatched_folders_are_refused() {
     // summary.json made with another track in the envelope's folder.
     let mixed = copy("mixed");
     simulate(&mixed, Some(&t));
-    refused(&mixed, &["envelope.json", "summary.json", "disagree", "track.base.thickness_m: 0.3 vs 0.35", "track.fastener.stiffness_n_per_m"]);
+    refused(
+        &mixed,
+        &[
+            "envelope.json",
+            "summary.json",
+            "disagree",
+            "track.base.thickness_m: 0.3 vs 0.35",
+            "track.fastener.stiffness_n_per_m",
+        ],
+    );
 
     // The same simulation with the envelope's (default) track agrees.
     let same = copy("same");
@@ -288,8 +322,16 @@ fn mismatched_folders_are_refused() {
     // `simulate --report` into a folder with an envelope of another track refuses the report.
     let sim_report = copy("simreport");
     let o = slabsettle(&[
-        "simulate", "--amplitude", "10", "--record-every", "20", "--track", t.to_str().unwrap(), "--out",
-        sim_report.to_str().unwrap(), "--report",
+        "simulate",
+        "--amplitude",
+        "10",
+        "--record-every",
+        "20",
+        "--track",
+        t.to_str().unwrap(),
+        "--out",
+        sim_report.to_str().unwrap(),
+        "--report",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }

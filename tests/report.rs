@@ -195,6 +195,8 @@ fn simulate_report() {
             (Some(1), "Allowable subgrade settlement report"),
             (Some(1), "Vehicle (half car, one rail): car body 21931.25 kg"),
             (Some(1), "static wheel load 68.75 kN"),
+            (Some(1), "Rail: smooth (no irregularity, no local defects)."),
+            (Some(1), "summary.json: slabsettle"),
             (Some(1), "Standard: china-hsr"),
             (Some(1), "[b] wheel-load-reduction: wheel_load_reduction ≤ 0.6"),
             (Some(1), "Simulation: 300 km/h, cosine trough λ = 20 m, A = 20 mm"),

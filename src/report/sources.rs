@@ -221,9 +221,7 @@ pub fn folder_inputs(files: &[(&str, &Value)]) -> Result<FolderInputs, FolderErr
             diffs.join("; ")
         )));
     }
-    let pick = |name: &str| -> &Parts {
-        all.iter().find(|(_, p)| p.file == name).map(|(_, p)| p).unwrap_or(&all[0].1)
-    };
+    let pick = |name: &str| -> &Parts { all.iter().find(|(_, p)| p.file == name).map(|(_, p)| p).unwrap_or(&all[0].1) };
     let base = pick("summary.json");
     let get = |name: &str| base.parts.iter().find(|(n, _)| *n == name).map(|(_, v)| v.clone()).expect("part");
     let parse = |what: &str| format!("{}: provenance.inputs.{what}", base.file);
@@ -238,7 +236,14 @@ pub fn folder_inputs(files: &[(&str, &Value)]) -> Result<FolderInputs, FolderErr
     let standard_value = std_src.parts.iter().find(|(n, _)| *n == "standard").map(|(_, v)| v.clone()).expect("part");
     let standard: Standard = serde_json::from_value(standard_value)
         .map_err(|e| err(format!("{}: provenance.inputs.standard: {e}", std_src.file)))?;
-    Ok(FolderInputs { vehicle, track, solver, standard, rail: get("rail"), sources: all.into_iter().map(|(s, _)| s).collect() })
+    Ok(FolderInputs {
+        vehicle,
+        track,
+        solver,
+        standard,
+        rail: get("rail"),
+        sources: all.into_iter().map(|(s, _)| s).collect(),
+    })
 }
 
 /// The columns of an `envelope.csv` row that identify a point and its result.
@@ -312,6 +317,7 @@ mod tests {
             "track": track,
             "solver": SolverParams::default(),
             "standard": {"name": "x"},
+            "standards": [{"name": "x"}],
             "rail": {"irregularity": null, "extra": extra},
         });
         let p = Provenance::new(vec!["slabsettle".into()], &inputs).unwrap();
