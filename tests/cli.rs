@@ -218,6 +218,8 @@ fn simulate_is_deterministic() {
         let mut v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
         v.as_object_mut().unwrap().remove("run_time_s");
+        // The command line names the output folder; the inputs and their hash must agree.
+        v["provenance"].as_object_mut().unwrap().remove("command_line");
         v
     };
     assert_eq!(strip(&a), strip(&b));

@@ -84,14 +84,10 @@ struct CheckScenario<'a> {
     offset_m: Option<f64>,
 }
 
-/// Read the profile CSV: (line, chainage m, settlement m) per data row.
-fn read_profile(path: &Path, xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
+/// Parse the profile CSV (`bytes`, read from `path`): (line, chainage m, settlement m) per data row.
+fn read_profile(path: &Path, bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
     let bad = |msg: String| InputError(format!("{}: {msg}", path.display()));
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(bytes);
     let headers = rdr.headers().map_err(|e| bad(format!("line 1: bad header: {e}")))?.clone();
     let find = |name: &str| {
         headers.iter().position(|h| h == name).ok_or_else(|| {
@@ -134,7 +130,10 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     }
     let longest_chord = standards.iter().flat_map(|s| s.chords.iter().map(|c| c.chord_m)).fold(20.0, f64::max);
     let rules = ProfileRules { max_spacing_m: a.max_spacing, min_length_m: longest_chord, ..ProfileRules::default() };
-    let points = read_profile(&a.profile, &a.chainage_col, &a.settlement_col)?;
+    // Read once: the bytes checked are the bytes hashed in the provenance.
+    let bytes =
+        std::fs::read(&a.profile).map_err(|e| InputError(format!("{}: cannot read: {e}", a.profile.display())))?;
+    let points = read_profile(&a.profile, &bytes, &a.chainage_col, &a.settlement_col)?;
     let profile = Profile::new(&points, &rules).map_err(|e| InputError(format!("{}: {e}", a.profile.display())))?;
     let alignment = match a.offset {
         Some(o) if o.is_finite() => Alignment::Offset(o),
@@ -143,8 +142,6 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     };
     let model = a.files.model()?;
     let profiles = a.rail.profiles(&slabsettle::check::model_for_profile(&model, &profile, &alignment)?.0)?;
-    let bytes = std::fs::read(&a.profile)
-        .map_err(|e| InputError(format!("{}: cannot read: {e}", a.profile.display())))?;
     let inputs = CheckInputs {
         vehicle: &model.vehicle,
         track: &model.track,
