@@ -53,26 +53,27 @@ fn non_monotone_point_reports_the_first_exceedance() {
 /// At the short-wavelength points where a sampled scan found failures below the bisected A*
 /// (350/5/7, 300/10/4, 300/8/4, 200/5/6), and where the march once stepped over a failure
 /// window narrower than its step (300/8/8: window 17.7–18.4 mm; 350/10/4: a failure at 6.2 mm
-/// between passes at 5.2 and 7.8 mm), every amplitude sampled below the new A* passes. The
-/// samples lie between the march's own probes (odd multiples of 1.25 mm, off its 2.5 mm grid), so
+/// between passes at 5.2 and 7.8 mm; 350/10/1: a window at 6.5–7.8 mm that a 2.5 mm step with
+/// the per-criterion bound stepped over), every amplitude sampled below the new A* passes. The
+/// samples lie between the march's own probes (odd multiples of 0.625 mm, off its 1.25 mm grid), so
 /// they are independent of the search.
 #[test]
 fn no_sample_below_the_allowable_amplitude_fails() {
     let model = Model::default_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
-    for (v, l, pos) in [(350.0, 5.0, 7), (300.0, 10.0, 4), (300.0, 8.0, 4), (200.0, 5.0, 6), (300.0, 8.0, 8), (350.0, 10.0, 4)] {
+    for (v, l, pos) in [(350.0, 5.0, 7), (300.0, 10.0, 4), (300.0, 8.0, 4), (200.0, 5.0, 6), (300.0, 8.0, 8), (350.0, 10.0, 4), (350.0, 10.0, 1)] {
         let cfg =
             EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
         let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
         eprintln!("{v}/{l}/{pos}: A* = {} mm ({:?}), {} runs", p.allowable_amplitude_mm, p.status, p.runs);
-        let mut a = 1.25;
+        let mut a = 0.625;
         while a < p.allowable_amplitude_mm {
             assert!(
                 passes(&model, &standard, &p, a),
                 "{v}/{l}/{pos}: {a} mm fails below A* = {}",
                 p.allowable_amplitude_mm
             );
-            a += 2.5;
+            a += 1.25;
         }
     }
 }

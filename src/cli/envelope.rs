@@ -49,7 +49,7 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value_t = 0.25, value_name = "MM")]
     pub tol: f64,
     /// Longest step of the upward march for the first exceedance (mm); the step shrinks as
-    /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 2.5, or
+    /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 1.25, or
     /// --tol if that is larger.
     #[arg(long, value_name = "MM")]
     pub max_step: Option<f64>,

@@ -36,10 +36,10 @@ pub struct EnvelopeConfig {
     pub amp_max_mm: f64,
     /// Width of the final bracket around A* (mm). Default 0.25.
     pub tol_mm: f64,
-    /// Longest step of the upward march (mm). Default 2.5: with the step bounded on the worst
-    /// margin alone a 2.5 mm step missed failure windows at 2 of the 160 points at λ 5–10 m;
-    /// with the per-criterion bound it finds both, and off-grid samples at those 160 points
-    /// found no failure below A* (docs/envelope.md).
+    /// Longest step of the upward march (mm). Default 1.25: a 2.5 mm step missed failure
+    /// windows at λ 5–10 m, with the step bounded on the worst margin (2 of 160 points) and
+    /// still with the per-criterion bound (350 km/h λ 10 m position 1: a window at
+    /// 6.5–7.8 mm; docs/envelope.md).
     #[serde(default = "default_max_step")]
     pub max_step_mm: f64,
     /// Fraction of the margin-predicted distance to failure taken as a march step. Default 0.5.
@@ -73,7 +73,7 @@ impl Default for EnvelopeConfig {
 }
 
 fn default_max_step() -> f64 {
-    2.5
+    1.25
 }
 
 fn default_margin_safety() -> f64 {
