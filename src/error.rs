@@ -19,6 +19,16 @@ impl ParamError {
     }
 }
 
+/// A number for a message: plain when of ordinary size, in exponent form when tiny or huge
+/// (`1e-300`, not three hundred zeros).
+pub fn show(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Errors of a simulation run.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]

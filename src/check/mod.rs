@@ -206,7 +206,12 @@ pub fn model_for_profile(
         Alignment::Offset(o) => vec![(0, base0 + o)],
     };
     let scenarios: Vec<Scenario> = starts.iter().map(|&(_, x)| Scenario::new(1.0, profile.placed(x))).collect();
-    let (m, _) = extend_model_to_fit(model, &scenarios)?;
+    // The culprit of a placement that does not fit: the user's offset, or the profile's length.
+    let (m, _) = extend_model_to_fit(model, &scenarios).map_err(|e| match (alignment, e.field.as_str()) {
+        (Alignment::Offset(o), "settlement") => ParamError::new("--offset", format!("{o} m: {}", e.message)),
+        (Alignment::AllPositions, "settlement") => ParamError::new("profile", e.message),
+        _ => e,
+    })?;
     Ok((m, starts))
 }
 
@@ -221,6 +226,9 @@ pub fn run_check(
 ) -> Result<CheckResult, SimError> {
     if speeds_km_h.is_empty() || speeds_km_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(ParamError::new("--speeds", format!("need finite speeds > 0 km/h, got {speeds_km_h:?}")).into());
+    }
+    for &v in speeds_km_h {
+        crate::solver::config::check_speed_km_h("--speeds", v)?;
     }
     let (model, starts) = model_for_profile(model, profile, alignment)?;
     let dynamic_needed = standards.iter().any(|s| !s.criteria.is_empty());

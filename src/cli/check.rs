@@ -27,14 +27,14 @@ pub struct CheckArgs {
     #[arg(long, default_value = "settlement_mm", value_name = "NAME")]
     pub settlement_col: String,
     /// Largest allowed spacing between profile points (m).
-    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    #[arg(long, default_value_t = 1.0, value_name = "M", allow_negative_numbers = true)]
     pub max_spacing: f64,
     /// Place the profile start this far (m) after the start of the settlement base section,
     /// instead of trying the 8 alignments across one base section (worst governs).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub offset: Option<f64>,
     /// Speeds (km/h), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..")]
+    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..", allow_hyphen_values = true)]
     pub speeds: Vec<f64>,
     /// Standard packs (built-in names or TOML files); repeat or comma-separate for several.
     #[arg(long, value_delimiter = ',', default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
@@ -95,6 +95,7 @@ fn read_profile(path: &Path, xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, 
 
 /// Run `check`.
 pub fn run(a: CheckArgs) -> Result<ExitCode> {
+    super::io::check_out(&a.out, "--out")?;
     let standards: Vec<Standard> = a.standard.iter().map(|s| load_standard(s)).collect::<Result<_>>()?;
     if !(a.max_spacing.is_finite() && a.max_spacing > 0.0) {
         return Err(InputError(format!("--max-spacing must be > 0 m, got {}", a.max_spacing)).into());

@@ -20,7 +20,7 @@ use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::verify::{design_points, refined_model, verify_design_values};
 use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 
-use super::io::{csv_bytes, write_atomic, InputError};
+use super::io::{csv_bytes, InputError};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -31,27 +31,27 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
     /// Speeds (km/h), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..")]
+    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..", allow_hyphen_values = true)]
     pub speeds: Vec<f64>,
     /// Settlement wavelengths (m), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "5,6,7,8,10,15,20,30", value_name = "M,..")]
+    #[arg(long, value_delimiter = ',', default_value = "5,6,7,8,10,15,20,30", value_name = "M,..", allow_hyphen_values = true)]
     pub wavelengths: Vec<f64>,
     /// Trough positions 1..8, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8", value_name = "P,..")]
     pub positions: Vec<u32>,
     /// Smallest amplitude of the search bracket (mm).
-    #[arg(long, default_value_t = 0.0, value_name = "MM")]
+    #[arg(long, default_value_t = 0.0, value_name = "MM", allow_negative_numbers = true)]
     pub amp_min: f64,
     /// Largest amplitude of the search bracket (mm).
-    #[arg(long, default_value_t = 60.0, value_name = "MM")]
+    #[arg(long, default_value_t = 60.0, value_name = "MM", allow_negative_numbers = true)]
     pub amp_max: f64,
     /// Width of the final bracket around A* (mm): A* passes, A* + tol fails.
-    #[arg(long, default_value_t = 0.25, value_name = "MM")]
+    #[arg(long, default_value_t = 0.25, value_name = "MM", allow_negative_numbers = true)]
     pub tol: f64,
     /// Longest step of the upward march for the first exceedance (mm); the step shrinks as
     /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 1.25, or
     /// --tol if that is larger.
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     pub max_step: Option<f64>,
     /// Also sample N equally spaced amplitudes per point: flags points where pass/fail is not
     /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.
@@ -61,8 +61,12 @@ pub struct EnvelopeArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue an interrupted run from the journal in the output folder.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "force")]
     pub resume: bool,
+    /// Start afresh in an output folder that already holds a journal or envelope results,
+    /// replacing them (without it, such a folder is refused).
+    #[arg(long)]
+    pub force: bool,
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
@@ -99,7 +103,7 @@ struct EnvelopeInputs<'a> {
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
 /// while writing it) and rewriting the file without it. `None`: the file has no complete
 /// header line (killed while creating it) and is to be started afresh.
-fn read_journal(path: &Path, hash: &str) -> Result<Option<Vec<PointResult>>> {
+fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<Vec<PointResult>>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
@@ -122,10 +126,28 @@ fn read_journal(path: &Path, hash: &str) -> Result<Option<Vec<PointResult>>> {
         ))
         .into());
     }
-    let mut points = Vec::new();
+    // Every record must be a point of this grid, consistent in itself; a record repeated
+    // identically (a duplicated line) counts once, two different records of one point are refused.
+    let mut points: Vec<PointResult> = Vec::new();
+    let mut line_of: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
     for (n, l) in lines.enumerate() {
-        let p: PointResult = serde_json::from_str(l)
-            .map_err(|e| InputError(format!("journal {} line {}: {e}", path.display(), n + 2)))?;
+        let line = n + 2;
+        let bad = |msg: String| InputError(format!("journal {} line {line}: {msg}", path.display()));
+        let p: PointResult = serde_json::from_str(l).map_err(|e| bad(e.to_string()))?;
+        p.validate_record(cfg).map_err(|m| bad(format!("{m}; run with --force to start afresh")))?;
+        if let Some(&first) = line_of.get(&p.index) {
+            let earlier = points.iter().find(|q| q.index == p.index).expect("recorded");
+            if *earlier != p {
+                return Err(bad(format!(
+                    "point {} is recorded twice with different results (lines {first} and {line}); run with \
+                     --force to start afresh",
+                    p.index
+                ))
+                .into());
+            }
+            continue;
+        }
+        line_of.insert(p.index, line);
         points.push(p);
     }
     if complete.len() != text.len() {
@@ -150,13 +172,25 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         ..EnvelopeConfig::default()
     };
     cfg.validate()?;
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
+    super::io::check_out(&out, "--out")?;
+    let journal_path = out.join("journal.jsonl");
+    // Past results are never replaced without being asked.
+    if !a.resume && !a.force {
+        if let Some(f) = ["journal.jsonl", "envelope.json", "envelope.csv"].iter().find(|f| out.join(f).exists()) {
+            return Err(InputError(format!(
+                "--out {} already holds the results of an envelope ({f}): continue its journal with --resume, \
+                 replace them with --force, or choose another --out folder",
+                out.display()
+            ))
+            .into());
+        }
+    }
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
     let fine = if a.verify { Some(refined_model(&model)?) } else { None };
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let inputs = EnvelopeInputs {
         standard: &standard,
         grid: &cfg,
@@ -169,8 +203,19 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     // The journal belongs to these inputs and this build: a journal of another build is not
     // resumed (its points could differ).
     let hash = fnv1a(format!("{}/{}", provenance.inputs_hash, build_id()).as_bytes());
-    let journal_path = out.join("journal.jsonl");
-    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash)? } else { None };
+    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg)? } else { None };
+    // From here on the folder is being computed into: the results of an earlier run go first
+    // (the commit file envelope.json first), so that a killed run never leaves them beside a new
+    // journal.
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    for f in ["envelope.json", "envelope.csv", "envelope.md"] {
+        match std::fs::remove_file(out.join(f)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
+            }
+            _ => {}
+        }
+    }
     let journal = if resumed.is_some() {
         OpenOptions::new().append(true).open(&journal_path)?
     } else {
@@ -233,14 +278,16 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     };
     let elapsed = clock.elapsed().as_secs_f64();
     let certs = certificates.as_deref();
-    write_atomic(&out.join("envelope.csv"), &csv_bytes(points.iter().map(|p| EnvelopeRow::new(p, certs)))?)?;
+    let csv = csv_bytes(points.iter().map(|p| EnvelopeRow::new(p, certs)))?;
     let json = EnvelopeJson::new(&provenance, &standard, &cfg, (&model, added), &points, certs);
-    write_atomic(&out.join("envelope.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     let mut md = markdown(&standard, &cfg, &model, added, &points);
     if let Some(c) = certs {
         md.push_str(&certificate_markdown(c));
     }
-    write_atomic(&out.join("envelope.md"), md.as_bytes())?;
+    // One set, envelope.json (what `report` reads) last as its commit.
+    let files =
+        [("envelope.csv", csv), ("envelope.md", md.into_bytes()), ("envelope.json", serde_json::to_string_pretty(&json)?.into_bytes())];
+    super::io::write_set(&out, &files, &["envelope.csv", "envelope.md", "envelope.json"])?;
     if a.report {
         let n = super::report::build(&out, &model, Some(&a.standard))?;
         eprintln!("report: {n} pages in {}", out.join("report.pdf").display());

@@ -35,6 +35,93 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// Check an output folder before any work: it must be a folder (or not exist yet, below a
+/// folder) that can be written. A probe file is created and removed; nothing else is created.
+/// A problem is a usage error (exit code 2), naming `flag`.
+pub fn check_out(path: &Path, flag: &str) -> Result<()> {
+    let bad = |msg: String| InputError(format!("{flag} {}: {msg}", path.display()));
+    // The folder itself, or the nearest existing ancestor that would hold it.
+    let mut probe_dir = path.to_path_buf();
+    loop {
+        match fs::metadata(&probe_dir) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) if probe_dir == path => return Err(bad("is a file, not a folder".into()).into()),
+            Ok(_) => {
+                return Err(bad(format!("cannot create the folder: {} is a file", probe_dir.display())).into());
+            }
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory) => {
+                probe_dir = match probe_dir.parent() {
+                    Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                    _ => PathBuf::from("."),
+                };
+            }
+            Err(e) => return Err(bad(format!("cannot be used: {e}")).into()),
+        }
+    }
+    let probe = probe_dir.join(format!(".slabsettle-probe.{}.tmp", std::process::id()));
+    match fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
+        Ok(_) => {
+            fs::remove_file(&probe).ok();
+            Ok(())
+        }
+        Err(e) => Err(bad(format!("cannot write into {}: {e}", probe_dir.display())).into()),
+    }
+}
+
+/// Write a result set into `dir` as one set: every file first to a temporary file beside it,
+/// then the stale files of the set (`set`, names this run does not produce) and the commit
+/// file (the last of `files`) are removed, the others renamed into place, and the commit file
+/// renamed last. An interrupted write leaves either the old set or the new one whole, or a
+/// set without its commit file (incomplete, never mixed); leftover temporary files of an
+/// earlier interrupted run are removed.
+pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
+    remove_stale_temps(dir, set);
+    let pid = std::process::id();
+    let tmp = |name: &str| dir.join(format!(".{name}.{pid}.tmp"));
+    for (name, bytes) in files {
+        let t = tmp(name);
+        let mut f = fs::File::create(&t).with_context(|| format!("cannot create {}", t.display()))?;
+        f.write_all(bytes).with_context(|| format!("cannot write {}", t.display()))?;
+        f.sync_all().ok();
+    }
+    let Some(((commit, _), rest)) = files.split_last() else { return Ok(()) };
+    let remove = |p: &Path| match fs::remove_file(p) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(anyhow::Error::new(e).context(format!("cannot remove {}", p.display())))
+        }
+        _ => Ok(()),
+    };
+    remove(&dir.join(commit))?;
+    for stale in set.iter().filter(|n| !files.iter().any(|(f, _)| f == *n)) {
+        remove(&dir.join(stale))?;
+    }
+    for (name, _) in rest.iter().chain(std::iter::once(&files[files.len() - 1])) {
+        let (t, p) = (tmp(name), dir.join(name));
+        fs::rename(&t, &p).with_context(|| format!("cannot rename {} to {}", t.display(), p.display()))?;
+    }
+    if let Ok(d) = fs::File::open(dir) {
+        d.sync_all().ok();
+    }
+    Ok(())
+}
+
+/// Remove the temporary files `.NAME.PID.tmp` of `set` left in `dir` by an interrupted run.
+fn remove_stale_temps(dir: &Path, set: &[&str]) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        let ours = set.iter().any(|s| {
+            n.strip_prefix(&format!(".{s}."))
+                .and_then(|r| r.strip_suffix(".tmp"))
+                .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        });
+        if ours {
+            fs::remove_file(e.path()).ok();
+        }
+    }
+}
+
 /// Read a CSV file with a header row into rows of `T` (errors name the file: exit code 2).
 pub fn read_csv<T: DeserializeOwned>(p: &Path) -> Result<Vec<T>> {
     let mut r = csv::Reader::from_path(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
@@ -54,4 +141,49 @@ pub fn csv_bytes<R: serde::Serialize>(rows: impl IntoIterator<Item = R>) -> Resu
         w.serialize(r)?;
     }
     Ok(w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tempdir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("slabsettle-io-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// A result set replaces the old one whole: stale files of the set go, the leftover
+    /// temporary file of a killed run goes, files outside the set stay.
+    #[test]
+    fn write_set_replaces_the_whole_set() {
+        let d = tempdir("set");
+        let set = ["a.csv", "b.csv", "summary.json"];
+        for n in ["a.csv", "b.csv", "summary.json", "mine.txt"] {
+            fs::write(d.join(n), "old").unwrap();
+        }
+        fs::write(d.join(".a.csv.99999.tmp"), "half").unwrap();
+        write_set(&d, &[("a.csv", b"new a".to_vec()), ("summary.json", b"new s".to_vec())], &set).unwrap();
+        let mut names: Vec<String> = fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        names.sort();
+        assert_eq!(names, ["a.csv", "mine.txt", "summary.json"]);
+        assert_eq!(fs::read_to_string(d.join("a.csv")).unwrap(), "new a");
+        assert_eq!(fs::read_to_string(d.join("summary.json")).unwrap(), "new s");
+        fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
+    fn check_out_refuses_a_file_and_creates_nothing() {
+        let d = tempdir("out");
+        fs::write(d.join("f"), "x").unwrap();
+        let e = check_out(&d.join("f"), "--out").unwrap_err();
+        assert!(e.downcast_ref::<InputError>().is_some() && e.to_string().contains("is a file"), "{e}");
+        let e = check_out(&d.join("f").join("sub"), "--out").unwrap_err();
+        assert!(e.to_string().contains("is a file"), "{e}");
+        check_out(&d.join("new").join("deeper"), "--out").unwrap();
+        assert!(!d.join("new").exists(), "the check creates nothing");
+        assert_eq!(fs::read_dir(&d).unwrap().count(), 1);
+        fs::remove_dir_all(&d).ok();
+    }
 }

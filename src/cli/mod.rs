@@ -134,20 +134,20 @@ pub struct IrregularityArgs {
     pub seed: u64,
     /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120
     /// for china-ballastless).
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", allow_hyphen_values = true)]
     pub band: Option<Vec<f64>>,
     /// A dipped welded joint at this position (m).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub dipped_joint: Option<f64>,
     /// Total dip angle 2α of the joint (rad). The paper prints "5°" for its 100 km/h case, which
     /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
-    #[arg(long, default_value_t = 0.005, value_name = "RAD")]
+    #[arg(long, default_value_t = 0.005, value_name = "RAD", allow_negative_numbers = true)]
     pub joint_angle: f64,
     /// Length of each side of the joint's V dip (m).
-    #[arg(long, default_value_t = 0.5, value_name = "M")]
+    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
     pub joint_half_length: f64,
     /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub weld: Option<f64>,
     /// Number of random irregularity samples (seeds seed, seed+1, …): the worst governs
     /// (envelope, check), and check reports the median too.
@@ -164,7 +164,7 @@ impl IrregularityArgs {
         let k = if self.irregularity.is_some() { self.seeds } else { 1 };
         let mut v = Vec::new();
         for i in 0..k {
-            let one = IrregularityArgs { seed: self.seed + i, ..self.clone() };
+            let one = IrregularityArgs { seed: self.seed.wrapping_add(i), ..self.clone() };
             if let Some(p) = one.profile(model)? {
                 v.push(p);
             }
@@ -215,10 +215,14 @@ impl IrregularityArgs {
         if let Some(x) = self.dipped_joint {
             if !(x.is_finite() && x > 0.0 && x < l)
                 || !(self.joint_angle.is_finite() && self.joint_angle > 0.0 && self.joint_angle < 0.1)
+                || !(self.joint_half_length > 0.0 && self.joint_half_length <= 5.0)
             {
                 return Err(ParamError::new(
                     "--dipped-joint",
-                    format!("needs a position inside the rail (0, {l:.3}) m and 0 < --joint-angle < 0.1 rad"),
+                    format!(
+                        "needs a position inside the rail (0, {l:.3}) m, 0 < --joint-angle < 0.1 rad and \
+                         0 < --joint-half-length <= 5 m"
+                    ),
                 )
                 .into());
             }

@@ -11,27 +11,27 @@ use slabsettle::solver::recorder::TimeSeriesRecorder;
 use slabsettle::solver::{simulate, Scenario};
 use slabsettle::ParamError;
 
-use super::io::{csv_bytes, write_atomic};
+use super::io::csv_bytes;
 use super::ModelArgs;
 
 /// Arguments of `simulate`.
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
     /// Train speed (km/h).
-    #[arg(long, default_value_t = 300.0, value_name = "KMH")]
+    #[arg(long, default_value_t = 300.0, value_name = "KMH", allow_negative_numbers = true)]
     pub speed: f64,
     /// Settlement wavelength λ = trough length (m).
-    #[arg(long, default_value_t = 20.0, value_name = "M")]
+    #[arg(long, default_value_t = 20.0, value_name = "M", allow_negative_numbers = true)]
     pub wavelength: f64,
     /// Settlement amplitude A = maximum depth (mm); omitted or 0 = no settlement.
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     pub amplitude: Option<f64>,
     /// Trough position 1..8 across the settlement base section (1 = trough starts at the
     /// section start, 8 = at its end). Default 1.
     #[arg(long, value_name = "1..8", conflicts_with = "x0")]
     pub position: Option<u32>,
     /// Trough start x0 along the model (m), instead of --position.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub x0: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "reports/simulate", value_name = "DIR")]
@@ -43,7 +43,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub rigid_track: bool,
     /// Time step (s); default: 0.8 × the stability limit, at most solver.max_dt_s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
@@ -70,10 +70,12 @@ fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
 
 /// Run `simulate`.
 pub fn run(a: SimulateArgs) -> Result<ExitCode> {
+    super::io::check_out(&a.out, "--out")?;
     let model = a.files.model()?;
-    let speed = finite("--speed", a.speed)?;
-    if speed <= 0.0 {
-        return Err(ParamError::new("--speed", format!("must be > 0 km/h, got {speed}")).into());
+    let speed = a.speed;
+    slabsettle::solver::config::check_speed_km_h("--speed", speed)?;
+    if a.record_every == 0 {
+        return Err(ParamError::new("--record-every", "must be at least 1 (keep one time step in N)").into());
     }
     let amp_mm = finite("--amplitude", a.amplitude.unwrap_or(0.0))?;
     if amp_mm < 0.0 {
@@ -129,12 +131,15 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     let summary = Summary::new(&model, &sc, &r);
 
     let out = &a.out;
-    write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-    write_atomic(&out.join("timeseries.csv"), &csv_bytes(rec.samples.iter().map(SeriesRow::new))?)?;
+    // One set, summary.json last as its commit (super::io::write_set).
+    let mut files = vec![("timeseries.csv", csv_bytes(rec.samples.iter().map(SeriesRow::new))?)];
     if let Some(st) = &r.static_track {
-        write_atomic(&out.join("static_fasteners.csv"), &csv_bytes(FastenerRow::rows(st))?)?;
-        write_atomic(&out.join("static_supports.csv"), &csv_bytes(SupportRow::rows(st))?)?;
+        files.push(("static_fasteners.csv", csv_bytes(FastenerRow::rows(st))?));
+        files.push(("static_supports.csv", csv_bytes(SupportRow::rows(st))?));
     }
+    files.push(("summary.json", serde_json::to_string_pretty(&summary)?.into_bytes()));
+    let set = ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json"];
+    super::io::write_set(out, &files, &set)?;
     if a.report {
         super::standards::load_standard(&a.standard)?;
         let n = super::report::build(out, &model, Some(&a.standard))?;

@@ -27,9 +27,10 @@ pub struct StudyArgs {
 
 /// Run `study`.
 pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
+    super::io::check_out(&out, "--out")?;
     let model = a.files.model()?;
     model.stability(true);
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
     let Rendered { csv, md, charts } = match a.name.as_str() {
         "verify" => verify::render(&model, &verify::run_study(&model)?)?,
         "amplitude" => amplitude::render(&model, &amplitude::run_study(&model)?)?,

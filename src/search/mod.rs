@@ -70,6 +70,17 @@ impl Default for EnvelopeConfig {
     }
 }
 
+/// Most grid points of one envelope (speeds × wavelengths × positions; the default grid has 256).
+pub const MAX_GRID_POINTS: usize = 10_000;
+/// Largest amplitude of the search bracket (mm): 0.5 m, the largest settlement a profile may hold.
+pub const MAX_AMPLITUDE_MM: f64 = 500.0;
+/// Smallest bracket width `--tol` (mm): 1 µm, far below any survey's resolution.
+pub const MIN_TOL_MM: f64 = 0.001;
+/// Most march steps across the bracket ((amp-max − amp-min) / max-step).
+pub const MAX_MARCH_STEPS: f64 = 10_000.0;
+/// Most monotonicity samples per point (`--check-monotone`).
+pub const MAX_MONOTONE_SAMPLES: usize = 1000;
+
 fn default_max_step() -> f64 {
     1.25
 }
@@ -97,11 +108,14 @@ impl EnvelopeConfig {
                 return Err(ParamError::new(name, "needs at least one value"));
             }
             if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-                return Err(ParamError::new(name, format!("values must be finite and > 0, got {x}")));
+                return Err(ParamError::new(name, format!("values must be finite and > 0, got {}", crate::error::show(*x))));
             }
             Ok(())
         };
         list("--speeds", &self.speeds_km_h)?;
+        for &v in &self.speeds_km_h {
+            crate::solver::config::check_speed_km_h("--speeds", v)?;
+        }
         list("--wavelengths", &self.wavelengths_m)?;
         if self.positions.is_empty() || self.positions.iter().any(|p| !(1..=8).contains(p)) {
             return Err(ParamError::new(
@@ -109,25 +123,69 @@ impl EnvelopeConfig {
                 format!("values must be integers 1..8, got {:?}", self.positions),
             ));
         }
+        let distinct = |name: &str, v: &[f64]| -> Result<(), ParamError> {
+            for (i, x) in v.iter().enumerate() {
+                if v[..i].contains(x) {
+                    return Err(ParamError::new(name, format!("values must be distinct, {x} is given twice")));
+                }
+            }
+            Ok(())
+        };
+        distinct("--speeds", &self.speeds_km_h)?;
+        distinct("--wavelengths", &self.wavelengths_m)?;
+        distinct("--positions", &self.positions.iter().map(|&p| f64::from(p)).collect::<Vec<_>>())?;
+        let n = self.speeds_km_h.len() * self.wavelengths_m.len() * self.positions.len();
+        if n > MAX_GRID_POINTS {
+            return Err(ParamError::new(
+                "--speeds/--wavelengths/--positions",
+                format!("the grid has {n} points, more than the limit of {MAX_GRID_POINTS}"),
+            ));
+        }
         if !(self.amp_min_mm.is_finite() && self.amp_min_mm >= 0.0) {
             return Err(ParamError::new("--amp-min", format!("must be >= 0 mm, got {}", self.amp_min_mm)));
         }
-        if !(self.amp_max_mm.is_finite() && self.amp_max_mm > self.amp_min_mm) {
+        if !(self.amp_max_mm.is_finite() && self.amp_max_mm > self.amp_min_mm && self.amp_max_mm <= MAX_AMPLITUDE_MM) {
             return Err(ParamError::new(
                 "--amp-max",
-                format!("must be finite and above the minimum {} mm, got {}", self.amp_min_mm, self.amp_max_mm),
+                format!(
+                    "must be above the minimum {} mm and at most {MAX_AMPLITUDE_MM} mm, got {} mm",
+                    self.amp_min_mm,
+                    crate::error::show(self.amp_max_mm)
+                ),
             ));
         }
-        if !(self.tol_mm.is_finite() && self.tol_mm > 0.0 && self.tol_mm < self.amp_max_mm - self.amp_min_mm) {
+        if !(self.tol_mm.is_finite() && self.tol_mm >= MIN_TOL_MM && self.tol_mm < self.amp_max_mm - self.amp_min_mm) {
             return Err(ParamError::new(
                 "--tol",
-                format!("must be > 0 and smaller than the bracket, got {} mm", self.tol_mm),
+                format!(
+                    "must be at least {MIN_TOL_MM} mm and smaller than the bracket ({} mm), got {} mm",
+                    self.amp_max_mm - self.amp_min_mm,
+                    crate::error::show(self.tol_mm)
+                ),
             ));
         }
         if !(self.max_step_mm.is_finite() && self.max_step_mm >= self.tol_mm) {
             return Err(ParamError::new(
                 "--max-step",
                 format!("must be at least the tolerance --tol = {} mm, got {} mm", self.tol_mm, self.max_step_mm),
+            ));
+        }
+        let march = (self.amp_max_mm - self.amp_min_mm) / self.max_step_mm;
+        if march > MAX_MARCH_STEPS {
+            return Err(ParamError::new(
+                "--max-step",
+                format!(
+                    "a {} mm step needs {march:.0} steps to cross the bracket, more than the limit of {MAX_MARCH_STEPS}: \
+                     use a step of at least {} mm",
+                    self.max_step_mm,
+                    (self.amp_max_mm - self.amp_min_mm) / MAX_MARCH_STEPS
+                ),
+            ));
+        }
+        if self.check_monotone > MAX_MONOTONE_SAMPLES {
+            return Err(ParamError::new(
+                "--check-monotone",
+                format!("must be 0..{MAX_MONOTONE_SAMPLES} samples per point, got {}", self.check_monotone),
             ));
         }
         if !(self.margin_safety > 0.0 && self.margin_safety <= 1.0) {
@@ -286,6 +344,51 @@ pub struct PointResult {
     pub monotone: Option<bool>,
 }
 
+impl PointResult {
+    /// Check a recorded point (read back from a journal) against the grid of `cfg`: it must be
+    /// one of the grid's points at its index, and its A* and bracket consistent with its status
+    /// and the bracket of the search. The message says what is wrong.
+    pub fn validate_record(&self, cfg: &EnvelopeConfig) -> Result<(), String> {
+        let points = cfg.points();
+        let here = (self.speed_km_h, self.wavelength_m, self.position);
+        match points.get(self.index) {
+            Some(&p) if p == here => {}
+            _ => {
+                return Err(format!(
+                    "point {} ({} km/h, {} m, position {}) is not a point of this grid ({} points)",
+                    self.index,
+                    here.0,
+                    here.1,
+                    here.2,
+                    points.len()
+                ))
+            }
+        }
+        let (a, lo, hi) = (self.allowable_amplitude_mm, self.bracket_lo_mm, self.bracket_hi_mm);
+        let (min, max) = (cfg.amp_min_mm, cfg.amp_max_mm);
+        let slack = 1e-9 * max.max(1.0);
+        let consistent = a.is_finite()
+            && hi.is_finite()
+            && a == lo
+            && min <= lo
+            && lo <= hi
+            && hi <= max
+            && match self.status {
+                SearchStatus::FailsAtMin => lo == min && hi == min,
+                SearchStatus::PassesAtMax => lo == max && hi == max,
+                SearchStatus::Converged => hi > lo && hi - lo <= cfg.tol_mm + slack,
+            };
+        if !consistent {
+            return Err(format!(
+                "A* = {a} mm with bracket [{lo}, {hi}] mm ({:?}) is inconsistent with the search bracket \
+                 [{min}, {max}] mm and --tol {} mm",
+                self.status, cfg.tol_mm
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Table cell of a grid point: A* with the governing criterion's letter, or the
 /// out-of-bracket statement.
 pub fn cell_text(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
@@ -309,7 +412,10 @@ pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usi
             scenarios.push(Scenario::new(1.0, Settlement::Cosine(trough)));
         }
     }
-    extend_model_to_fit(model, &scenarios)
+    extend_model_to_fit(model, &scenarios).map_err(|e| match e.field.as_str() {
+        "settlement" | "wavelength" => ParamError::new("--wavelengths", e.message),
+        _ => e,
+    })
 }
 
 fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {

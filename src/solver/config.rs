@@ -5,6 +5,29 @@ use serde::{Deserialize, Serialize};
 use crate::error::ParamError;
 use crate::model::{at_least, positive};
 
+/// Train speeds the model is run at (km/h): above 600 km/h no slab track line exists and the
+/// run would be shorter than the start-up transient; below 1 km/h a passage needs millions of
+/// time steps for a quasi-static answer.
+pub const SPEED_RANGE_KM_H: (f64, f64) = (1.0, 600.0);
+
+/// Most time steps one run may take (about 20 minutes of work on the default model): a bound
+/// on the work of a run whatever the speed, time step and trough length ask for.
+pub const MAX_STEPS: u64 = 20_000_000;
+
+/// Most base sections a model may be lengthened by to fit a trough with its run-out (each
+/// section adds its slabs, springs and modes: 20 more sections is ~3.5 × the default model).
+pub const MAX_ADDED_SECTIONS: usize = 20;
+
+/// Refuse a speed outside [`SPEED_RANGE_KM_H`], naming `field` (a flag or a field).
+pub fn check_speed_km_h(field: &str, v: f64) -> Result<(), ParamError> {
+    let (lo, hi) = SPEED_RANGE_KM_H;
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must be a speed in {lo}..{hi} km/h, got {} km/h", crate::error::show(v))))
+    }
+}
+
 /// How the slabs and concrete bases are discretised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

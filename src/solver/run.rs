@@ -428,7 +428,21 @@ pub fn extend_model_to_fit(model: &Model, scenarios: &[Scenario]) -> Result<(Mod
         return Ok((model.clone(), 0));
     }
     let section = l / model.layout.n_bases as f64;
-    let added = ((need - l) / section).ceil() as usize;
+    let added = ((need - l) / section).ceil();
+    let max = super::config::MAX_ADDED_SECTIONS;
+    if !(added <= max as f64) {
+        return Err(ParamError::new(
+            "settlement",
+            format!(
+                "the troughs with their run-out need {need:.1} m of rail, {:.0} base sections more than the model's {} \
+                 ({l:.1} m); at most {max} sections ({:.1} m of rail) may be added",
+                added,
+                model.layout.n_bases,
+                l + max as f64 * section
+            ),
+        ));
+    }
+    let added = added as usize;
     let mut track = model.track.clone();
     track.layout.base_sections += added;
     Ok((Model::new(model.vehicle.clone(), track, model.solver.clone())?, added))
@@ -459,6 +473,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     if !(sc.speed_m_s.is_finite() && sc.speed_m_s > 0.0) {
         return Err(ParamError::new("speed", format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s)).into());
     }
+    super::config::check_speed_km_h("speed", sc.speed_m_s * 3.6)?;
     sc.settlement.validate()?;
     let (x_start, x_end) = car_path(model, sc)?;
     let (omega, limit) = model.stability(!sc.rigid_track);
@@ -485,6 +500,19 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
         }
         None => (model.solver.dt_safety_factor * limit).min(model.solver.max_dt_s),
     };
+    let steps = (duration / dt).ceil();
+    if !(steps <= super::config::MAX_STEPS as f64) {
+        let field = if sc.dt_s.is_some() { "dt" } else { "speed" };
+        return Err(ParamError::new(
+            field,
+            format!(
+                "the run of {duration:.4} s at a time step of {dt:.3e} s would take {steps:.3e} time steps, more than the \
+                 limit of {} per run: raise the speed or the time step (--speed, --dt)",
+                super::config::MAX_STEPS
+            ),
+        )
+        .into());
+    }
     if !sc.rigid_track {
         if let Some(fe) = model.fe.as_ref() {
             return simulate_fe(model, fe, sc, observer, (x_start, x_end), dt, (omega, limit), clock);
