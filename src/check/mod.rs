@@ -3,10 +3,14 @@
 //! base section, or a given offset), simulation at each speed, and the verdict per speed and
 //! criterion with its margin.
 //!
-//! Pure computation: the binary reads the CSV and writes the results.
+//! Pure computation and the profile's CSV reader ([`read_profile_csv`]); the binary reads the
+//! file and writes the results.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+mod read;
+pub use read::{read_profile_csv, MAX_PROFILE_ROWS};
 
 use crate::criteria::{evaluate, evaluate_chords, CriterionResult, Standard};
 use crate::error::{ParamError, SimError};

@@ -27,11 +27,11 @@ pub struct CheckArgs {
     #[arg(long, default_value = "settlement_mm", value_name = "NAME")]
     pub settlement_col: String,
     /// Largest allowed spacing between profile points (m).
-    #[arg(long, default_value_t = 1.0, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, value_name = "M", allow_hyphen_values = true)]
     pub max_spacing: f64,
     /// Place the profile start this far (m) after the start of the settlement base section,
     /// instead of trying the 8 alignments across one base section (worst governs).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub offset: Option<f64>,
     /// Speeds (km/h), comma separated.
     #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..", allow_hyphen_values = true)]
@@ -53,44 +53,8 @@ pub struct CheckArgs {
 
 /// Read the profile CSV: (line, chainage m, settlement m) per data row.
 fn read_profile(path: &Path, xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
-    let bad = |msg: String| InputError(format!("{}: {msg}", path.display()));
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| bad(format!("cannot read: {e}")))?;
-    let headers = rdr.headers().map_err(|e| bad(format!("line 1: bad header: {e}")))?.clone();
-    let find = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            bad(format!(
-                "line 1: no column `{name}` in the header ({}); name the columns with --chainage-col / --settlement-col",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ))
-        })
-    };
-    let (ix, iz) = (find(xcol)?, find(zcol)?);
-    let mut out = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
-            bad(format!("line {line}: {e}"))
-        })?;
-        let line = rec.position().map_or(0, |p| p.line()) as usize;
-        let field = |i: usize, name: &str| -> Result<f64, InputError> {
-            let s = rec.get(i).unwrap_or("");
-            if s.is_empty() {
-                return Err(bad(format!("line {line}: missing value in column `{name}`")));
-            }
-            let v: f64 =
-                s.parse().map_err(|_| bad(format!("line {line}: `{s}` in column `{name}` is not a number")))?;
-            if !v.is_finite() {
-                return Err(bad(format!("line {line}: `{s}` in column `{name}` is not a finite number")));
-            }
-            Ok(v)
-        };
-        out.push((line, field(ix, xcol)?, field(iz, zcol)? / 1e3));
-    }
-    Ok(out)
+    let bytes = std::fs::read(path).map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())))?;
+    Ok(slabsettle::check::read_profile_csv(&bytes, xcol, zcol).map_err(|e| InputError(format!("{}: {e}", path.display())))?)
 }
 
 /// Run `check`.

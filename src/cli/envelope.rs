@@ -40,18 +40,18 @@ pub struct EnvelopeArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8", value_name = "P,..")]
     pub positions: Vec<u32>,
     /// Smallest amplitude of the search bracket (mm).
-    #[arg(long, default_value_t = 0.0, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, value_name = "MM", allow_hyphen_values = true)]
     pub amp_min: f64,
     /// Largest amplitude of the search bracket (mm).
-    #[arg(long, default_value_t = 60.0, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 60.0, value_name = "MM", allow_hyphen_values = true)]
     pub amp_max: f64,
     /// Width of the final bracket around A* (mm): A* passes, A* + tol fails.
-    #[arg(long, default_value_t = 0.25, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.25, value_name = "MM", allow_hyphen_values = true)]
     pub tol: f64,
     /// Longest step of the upward march for the first exceedance (mm); the step shrinks as
     /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 1.25, or
     /// --tol if that is larger.
-    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub max_step: Option<f64>,
     /// Also sample N equally spaced amplitudes per point: flags points where pass/fail is not
     /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.

@@ -137,17 +137,17 @@ pub struct IrregularityArgs {
     #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", allow_hyphen_values = true)]
     pub band: Option<Vec<f64>>,
     /// A dipped welded joint at this position (m).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub dipped_joint: Option<f64>,
     /// Total dip angle 2α of the joint (rad). The paper prints "5°" for its 100 km/h case, which
     /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
-    #[arg(long, default_value_t = 0.005, value_name = "RAD", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.005, value_name = "RAD", allow_hyphen_values = true)]
     pub joint_angle: f64,
     /// Length of each side of the joint's V dip (m).
-    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.5, value_name = "M", allow_hyphen_values = true)]
     pub joint_half_length: f64,
     /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub weld: Option<f64>,
     /// Number of random irregularity samples (seeds seed, seed+1, …): the worst governs
     /// (envelope, check), and check reports the median too.

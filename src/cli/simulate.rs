@@ -18,20 +18,20 @@ use super::ModelArgs;
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
     /// Train speed (km/h).
-    #[arg(long, default_value_t = 300.0, value_name = "KMH", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 300.0, value_name = "KMH", allow_hyphen_values = true)]
     pub speed: f64,
     /// Settlement wavelength λ = trough length (m).
-    #[arg(long, default_value_t = 20.0, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 20.0, value_name = "M", allow_hyphen_values = true)]
     pub wavelength: f64,
     /// Settlement amplitude A = maximum depth (mm); omitted or 0 = no settlement.
-    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub amplitude: Option<f64>,
     /// Trough position 1..8 across the settlement base section (1 = trough starts at the
     /// section start, 8 = at its end). Default 1.
     #[arg(long, value_name = "1..8", conflicts_with = "x0")]
     pub position: Option<u32>,
     /// Trough start x0 along the model (m), instead of --position.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub x0: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "reports/simulate", value_name = "DIR")]
@@ -43,7 +43,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub rigid_track: bool,
     /// Time step (s); default: 0.8 × the stability limit, at most solver.max_dt_s.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{at_least, non_negative, positive};
+use super::{non_negative, positive};
 use crate::error::ParamError;
 
 /// The rail: CHN60, Euler beam (eq. 1, 2).
@@ -205,9 +205,27 @@ impl TrackParams {
         nn("fastener.damping_n_s_per_m", self.fastener.damping_n_s_per_m)?;
         p("fastener.spacing_m", self.fastener.spacing_m)?;
         nn("fastener.first_offset_m", self.fastener.first_offset_m)?;
-        at_least("track.fastener.per_slab", self.fastener.per_slab, 1)?;
+        // Counts that scale the model (rail modes follow the fasteners) are bounded.
+        let count = |name: &str, v: usize, lo: usize, hi: usize| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(ParamError::new(format!("track.{name}"), format!("must be an integer {lo}..{hi}, got {v}")))
+            }
+        };
+        count("fastener.per_slab", self.fastener.per_slab, 1, 20)?;
         p("slab.length_m", self.slab.length_m)?;
         p("slab.gap_m", self.slab.gap_m)?;
+        if self.slab.length_m > 10.0 || self.slab.gap_m > 1.0 {
+            return Err(ParamError::new(
+                "track.slab.length_m/gap_m",
+                format!(
+                    "a slab is at most 10 m long with a gap of at most 1 m, got {} m and {} m",
+                    crate::error::show(self.slab.length_m),
+                    crate::error::show(self.slab.gap_m)
+                ),
+            ));
+        }
         p("slab.half_width_m", self.slab.half_width_m)?;
         p("slab.thickness_m", self.slab.thickness_m)?;
         p("slab.youngs_modulus_pa", self.slab.youngs_modulus_pa)?;
@@ -215,8 +233,8 @@ impl TrackParams {
         p("ca_mortar.stiffness_n_per_m3", self.ca_mortar.stiffness_n_per_m3)?;
         nn("ca_mortar.damping_n_s_per_m3", self.ca_mortar.damping_n_s_per_m3)?;
         p("ca_mortar.half_width_m", self.ca_mortar.half_width_m)?;
-        at_least("track.ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2)?;
-        at_least("track.base.slabs_per_section", self.base.slabs_per_section, 1)?;
+        count("ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2, 64)?;
+        count("base.slabs_per_section", self.base.slabs_per_section, 1, 8)?;
         p("base.half_width_m", self.base.half_width_m)?;
         p("base.thickness_m", self.base.thickness_m)?;
         p("base.youngs_modulus_pa", self.base.youngs_modulus_pa)?;
@@ -224,8 +242,8 @@ impl TrackParams {
         p("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3)?;
         nn("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3)?;
         p("subgrade.half_width_m", self.subgrade.half_width_m)?;
-        at_least("track.subgrade.springs_per_section", self.subgrade.springs_per_section, 2)?;
-        at_least("track.layout.base_sections", self.layout.base_sections, 1)?;
+        count("subgrade.springs_per_section", self.subgrade.springs_per_section, 2, 256)?;
+        count("layout.base_sections", self.layout.base_sections, 1, 60)?;
         if self.layout.settlement_section == 0 || self.layout.settlement_section > self.layout.base_sections {
             return Err(ParamError::new(
                 "track.layout.settlement_section",

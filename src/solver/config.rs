@@ -188,7 +188,12 @@ impl SolverParams {
             ));
         }
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;
-        at_least("solver.static_max_iterations", self.static_max_iterations, 1)?;
+        if !(1..=10_000).contains(&self.static_max_iterations) {
+            return Err(ParamError::new(
+                "solver.static_max_iterations",
+                format!("must be an integer 1..10000, got {}", self.static_max_iterations),
+            ));
+        }
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
             return Err(ParamError::new("solver.car_start_m", "must be finite"));
         }

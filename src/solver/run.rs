@@ -480,7 +480,7 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     let duration = (x_end - x_start) / sc.speed_m_s;
     if duration <= model.solver.settle_time_s {
         return Err(ParamError::new(
-            "settlement",
+            "solver.settle_time_s",
             format!(
                 "the run would last {duration:.4} s, not longer than the settle time solver.settle_time_s = {} s before which no maxima are taken",
                 model.solver.settle_time_s
@@ -502,7 +502,13 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     };
     let steps = (duration / dt).ceil();
     if !(steps <= super::config::MAX_STEPS as f64) {
-        let field = if sc.dt_s.is_some() { "dt" } else { "speed" };
+        // The culprit: the time step asked for, or the solver settings that set it, or the speed.
+        let field = match sc.dt_s {
+            Some(_) => "dt",
+            None if dt == model.solver.max_dt_s => "solver.max_dt_s",
+            None if model.solver.dt_safety_factor < 0.1 => "solver.dt_safety_factor",
+            None => "speed",
+        };
         return Err(ParamError::new(
             field,
             format!(
