@@ -8,12 +8,10 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_slabsettle"))
 }
 
-/// A fresh, empty folder under the target directory.
+/// A fresh, empty folder of its own under the target directory (unique per call: tests run
+/// in parallel and must not share one).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("cli-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn run(args: &[&str]) -> Output {
@@ -106,6 +104,66 @@ fn rigid_track_has_no_track_outputs() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["fastener_compression_max_kn"].is_null());
     assert!(!out.join("static_fasteners.csv").exists());
+}
+
+/// `simulate` writes its files as one set: the stale files of an earlier run's set (here the
+/// static profiles of a flexible-track run, absent from a rigid-track run) and the temporary
+/// files of a killed run are gone, the summary is the new one.
+#[test]
+fn simulate_replaces_its_result_set_whole() {
+    let out = tmp("set");
+    for f in ["static_fasteners.csv", "static_supports.csv", ".summary.json.4242.tmp", ".timeseries.csv.4242.tmp"] {
+        std::fs::write(out.join(f), "stale").unwrap();
+    }
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let r = run(&["simulate", "--rigid-track", "--amplitude", "20", "--record-every", "50", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let mut names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    names.sort();
+    assert_eq!(names, ["notes.txt", "summary.json", "timeseries.csv"], "one set, nothing stale, nothing temporary");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["rigid_track"], true);
+}
+
+/// An unusable --out is a usage error (exit 2) found before the computation, which leaves
+/// nothing behind; before, simulate computed the whole run and then failed with exit 3.
+#[test]
+fn unusable_out_is_refused_first() {
+    let d = tmp("out");
+    let file = d.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    for out in [file.clone(), file.join("below")] {
+        let t0 = std::time::Instant::now();
+        let r = run(&["simulate", "--amplitude", "20", "--out", out.to_str().unwrap()]);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains("--out") && stderr(&r).contains("is a file"), "{}", stderr(&r));
+        assert!(t0.elapsed().as_secs_f64() < 0.5 * 60.0);
+        assert!(!stdout_of(&r).contains("wheel load reduction"), "no run was made");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "no probe or other file left");
+}
+
+fn stdout_of(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Work-scaling flags are refused with their range before any work (a tiny speed used to run
+/// for ever; 1e9 km/h was blamed on the settlement; -300 was read as the flag -3; a zero
+/// --record-every was accepted).
+#[test]
+fn work_scaling_flags_are_bounded() {
+    assert_bad_input(&["simulate", "--speed", "1e-300"], "must be a speed in 1..600 km/h, got 1e-300 km/h");
+    assert_bad_input(&["simulate", "--speed", "1e9"], "invalid parameter `--speed`");
+    assert_bad_input(&["simulate", "--speed", "-300"], "invalid parameter `--speed`");
+    assert_bad_input(&["simulate", "--record-every", "0"], "--record-every");
+    assert_bad_input(&["simulate", "--dt", "1e-12"], "time steps, more than the limit of 20000000");
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cosine_trough.csv");
+    assert_bad_input(&["check", profile, "--offset", "1000"], "invalid parameter `--offset`");
+    assert_bad_input(&["check", profile, "--offset=-100"], "invalid parameter `--offset`");
+    assert_bad_input(&["check", profile, "--settlement-col", "chainage_m"], "both `chainage_m`");
 }
 
 #[test]

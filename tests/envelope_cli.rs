@@ -9,11 +9,9 @@ use std::time::{Duration, Instant};
 const GRID: &[&str] =
     &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1,8", "--amp-max", "40", "--tol", "1"];
 
+/// A fresh, empty folder of its own (unique per call: tests run in parallel).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("env-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("env-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn envelope(out: &Path, threads: &str, extra: &[&str]) -> Output {
@@ -130,8 +128,17 @@ fn envelope_is_golden_deterministic_and_resumable() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert!(!d.join("envelope.csv").exists(), "the run was killed before its end");
-    ok(&envelope(&d, "2", &["--resume"]));
+    // The points the journal holds whole (a line cut by the kill does not count).
+    let j = String::from_utf8(read(&d.join("journal.jsonl"))).unwrap();
+    let recorded = j.matches('\n').count() - 1;
+    assert!((1..4).contains(&recorded), "killed after 1..3 of 4 points, journal: {j}");
+    let r = envelope(&d, "2", &["--resume"]);
+    ok(&r);
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains(&format!("resuming: {recorded} of 4 points")), "{e}");
     assert!(read(&d.join("envelope.csv")) == full, "result after kill -9 and resume differs");
+    // The completed journal holds each point once.
+    assert_eq!(std::fs::read_to_string(d.join("journal.jsonl")).unwrap().lines().count(), 5);
 }
 
 /// A journal killed before its header was complete is started afresh by --resume.
@@ -240,4 +247,103 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
     let o = run(&a, "2", &["--resume", "--seed", "5"]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
+}
+
+/// A small grid with converged points (2 points, a few seconds).
+const SMALL: &[&str] =
+    &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1", "--amp-max", "40", "--tol", "2"];
+
+fn small(out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(SMALL).args(["--out", out.to_str().unwrap()]).args(extra).output().unwrap()
+}
+
+fn refused(o: &Output, needles: &[&str]) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "expected `{n}` in: {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+/// Past results are never replaced without being asked, and a resumed journal is checked
+/// record by record: duplicates of one record count once; a record off the grid, two
+/// different records of one point, or an A* outside its bracket are refused, naming the line.
+#[test]
+fn journal_is_guarded_and_checked() {
+    let a = tmp("guard");
+    ok(&small(&a, &[]));
+    let full = read(&a.join("envelope.csv"));
+    let journal = String::from_utf8(read(&a.join("journal.jsonl"))).unwrap();
+    let lines: Vec<&str> = journal.lines().collect();
+    assert_eq!(lines.len(), 3);
+
+    // The same command again into the same folder: refused, nothing touched.
+    refused(&small(&a, &[]), &["already holds", "--resume", "--force"]);
+    assert!(read(&a.join("journal.jsonl")) == journal.as_bytes() && read(&a.join("envelope.csv")) == full);
+    // --force starts afresh (same result), --resume of a complete journal computes nothing.
+    ok(&small(&a, &["--force"]));
+    assert!(read(&a.join("envelope.csv")) == full);
+    let r = small(&a, &["--resume"]);
+    ok(&r);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 2 of 2 points"));
+    assert!(read(&a.join("envelope.csv")) == full);
+
+    let resume_with = |name: &str, body: &[String]| {
+        let d = tmp(name);
+        std::fs::write(d.join("journal.jsonl"), body.join("\n") + "\n").unwrap();
+        (small(&d, &["--resume"]), d)
+    };
+    let edit = |line: &str, f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+        f(&mut v);
+        serde_json::to_string(&v).unwrap()
+    };
+    let own = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+
+    // A duplicated line: counted once, one row per point.
+    let (r, d) = resume_with("dup", &own(&[lines[0], lines[1], lines[1]]));
+    ok(&r);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 1 of 2 points"), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(read(&d.join("envelope.csv")) == full);
+
+    // Off the grid (250 km/h in a 300 km/h grid).
+    let off = edit(lines[1], &|v| v["speed_km_h"] = 250.0.into());
+    let (r, d) = resume_with("off", &[lines[0].into(), off]);
+    refused(&r, &["line 2", "not a point of this grid"]);
+    assert!(!d.join("envelope.csv").exists());
+
+    // Two different records of one point (A* moved down one bracket, still consistent in itself).
+    let other = edit(lines[1], &|v| {
+        let lo = v["bracket_lo_mm"].as_f64().unwrap();
+        v["allowable_amplitude_mm"] = (lo - 2.0).into();
+        v["bracket_lo_mm"] = (lo - 2.0).into();
+        v["bracket_hi_mm"] = lo.into();
+    });
+    let (r, _) = resume_with("conflict", &[lines[0].into(), lines[1].into(), lines[2].into(), other]);
+    refused(&r, &["line 4", "recorded twice with different results (lines 2 and 4)"]);
+
+    // A* edited outside its bracket, and a tampered A* = -1e308.
+    for (name, a_star) in [("astar", 39.0), ("huge", -1e308)] {
+        let bad = edit(lines[2], &|v| v["allowable_amplitude_mm"] = a_star.into());
+        let (r, _) = resume_with(name, &[lines[0].into(), lines[1].into(), bad]);
+        refused(&r, &["line 3", "inconsistent"]);
+    }
+}
+
+/// A refused envelope creates nothing: no journal, no folder.
+#[test]
+fn refused_envelope_leaves_no_journal() {
+    let d = tmp("refused");
+    for flags in [&["--speeds", "1e9"][..], &["--tol", "1e-300"], &["--check-monotone", "1000000"], &["--wavelengths", "1000"]] {
+        let out = d.join("o");
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .arg("envelope")
+            .args(flags)
+            .args(["--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        refused(&o, &[flags[0]]);
+        assert!(!out.exists(), "{flags:?} left {}", out.display());
+    }
 }
