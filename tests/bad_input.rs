@@ -129,3 +129,105 @@ fn every_corpus_file_is_used() {
         }
     }
 }
+
+mod loaders {
+    //! proptest on the TOML loaders: arbitrary text and arbitrary numbers in any field of the
+    //! vehicle, track, solver and standard files never panic, and a model that is accepted
+    //! has finite derived values (wheel load, rail length, stability limit).
+
+    use proptest::prelude::*;
+    use slabsettle::criteria::Standard;
+    use slabsettle::model::{TrackParams, VehicleParams};
+    use slabsettle::solver::{Model, SolverParams};
+
+    /// Dotted paths of every numeric field of a parameter set, with whether it is an integer.
+    fn numeric_fields(v: &toml::Value, prefix: &str, out: &mut Vec<(String, bool)>) {
+        if let toml::Value::Table(t) = v {
+            for (k, x) in t {
+                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                match x {
+                    toml::Value::Float(_) => out.push((p, false)),
+                    toml::Value::Integer(_) => out.push((p, true)),
+                    toml::Value::Table(_) => numeric_fields(x, &p, out),
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    fn set(v: &mut toml::Value, path: &str, x: toml::Value) {
+        let mut cur = v;
+        let parts: Vec<&str> = path.split('.').collect();
+        for p in &parts[..parts.len() - 1] {
+            cur = cur.get_mut(*p).unwrap();
+        }
+        cur.as_table_mut().unwrap().insert(parts[parts.len() - 1].to_string(), x);
+    }
+
+    /// Any f64 as TOML writes it (nan, ±inf included).
+    fn number() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<f64>(),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::MIN_POSITIVE),
+            Just(1e300),
+            -10.0f64..10.0,
+        ]
+    }
+
+    fn try_model(which: usize, text: &str) -> Option<Model> {
+        let (mut v, mut t, mut s) = (VehicleParams::default(), TrackParams::default(), SolverParams::default());
+        match which {
+            0 => v = toml::from_str(text).ok()?,
+            1 => t = toml::from_str(text).ok()?,
+            _ => s = toml::from_str(text).ok()?,
+        }
+        Model::new(v, t, s).ok()
+    }
+
+    fn defaults(which: usize) -> toml::Value {
+        match which {
+            0 => toml::Value::try_from(VehicleParams::default()).unwrap(),
+            1 => toml::Value::try_from(TrackParams::default()).unwrap(),
+            _ => toml::Value::try_from(SolverParams::default()).unwrap(),
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+        /// One field of one file set to an arbitrary number: never a panic; an accepted model
+        /// has finite derived values.
+        #[test]
+        fn arbitrary_numbers_in_parameter_files(which in 0usize..3, pick in any::<prop::sample::Index>(), x in number(), n in any::<i64>()) {
+            let mut v = defaults(which);
+            let mut fields = Vec::new();
+            numeric_fields(&v, "", &mut fields);
+            let (path, int) = pick.get(&fields).clone();
+            set(&mut v, &path, if int { toml::Value::Integer(n % 100_000) } else { toml::Value::Float(x) });
+            let text = toml::to_string(&v).unwrap();
+            if let Some(m) = try_model(which, &text) {
+                prop_assert!(m.static_wheel_load_n().is_finite() && m.static_wheel_load_n() > 0.0, "{path} = {x}/{n}");
+                prop_assert!(m.layout.rail_length_m.is_finite() && m.layout.rail_length_m > 0.0, "{path} = {x}/{n}");
+                let (omega, limit) = m.stability(true);
+                prop_assert!(omega.is_finite() && limit.is_finite() && limit > 0.0, "{path} = {x}/{n}: ω {omega}, Δt {limit}");
+            }
+        }
+
+        /// Arbitrary text in a parameter file or a standard pack: never a panic.
+        #[test]
+        fn arbitrary_text_in_parameter_files(text in "[a-z_\\[\\]=\". 0-9\\-\\n]{0,200}", which in 0usize..4) {
+            if which == 3 {
+                if let Ok(s) = Standard::from_toml(&text, "p.toml") {
+                    prop_assert!(s.criteria.iter().all(|c| c.limit.is_finite()));
+                }
+            } else {
+                let _ = try_model(which, &text);
+            }
+        }
+    }
+}

@@ -16,19 +16,33 @@ use crate::error::ParamError;
 
 /// Check that `value` is finite and strictly positive.
 pub(crate) fn positive(field: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 {
+    let (lo, hi) = PHYSICAL_RANGE;
+    if value.is_finite() && value > 0.0 && (lo..=hi).contains(&value) {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be a finite number > 0, got {value}")))
+        Err(ParamError::new(
+            field,
+            format!("must be a finite number > 0, within {lo:e}..{hi:e} (SI units), got {}", crate::error::show(value)),
+        ))
     }
 }
 
+/// The magnitudes a physical parameter may take (SI units): every default lies well inside
+/// (from a rail's second moment 3.2e-5 m⁴ to its Young's modulus 2.1e11 Pa); beyond, the
+/// model's frequencies and time step leave the range of f64 arithmetic (a subnormal width gave
+/// a zero frequency and an infinite time step).
+pub const PHYSICAL_RANGE: (f64, f64) = (1e-9, 1e13);
+
 /// Check that `value` is finite and not negative.
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
+    let hi = PHYSICAL_RANGE.1;
+    if value.is_finite() && value >= 0.0 && value <= hi {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be a finite number >= 0, got {value}")))
+        Err(ParamError::new(
+            field,
+            format!("must be a finite number >= 0, at most {hi:e} (SI units), got {}", crate::error::show(value)),
+        ))
     }
 }
 
