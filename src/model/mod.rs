@@ -28,10 +28,10 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ParamError> {
 }
 
 /// The magnitudes a physical parameter may take (SI units): every default lies well inside
-/// (from a rail's second moment 3.2e-5 m⁴ to its Young's modulus 2.1e11 Pa); beyond, the
-/// model's frequencies and time step leave the range of f64 arithmetic (a subnormal width gave
-/// a zero frequency and an infinite time step).
-pub const PHYSICAL_RANGE: (f64, f64) = (1e-9, 1e13);
+/// (from a rail's second moment 3.2e-5 m⁴ to its Young's modulus 2.1e11 Pa; tests stiffen the
+/// track ×1e3); beyond, the model's frequencies and time step leave the range of f64
+/// arithmetic (a subnormal width gave a zero frequency and an infinite time step).
+pub const PHYSICAL_RANGE: (f64, f64) = (1e-9, 1e16);
 
 /// Check that `value` is finite and not negative.
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ParamError> {
