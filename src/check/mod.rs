@@ -3,10 +3,14 @@
 //! base section, or a given offset), simulation at each speed, and the verdict per speed and
 //! criterion with its margin.
 //!
-//! Pure computation: the binary reads the CSV and writes the results.
+//! Pure computation and the profile's CSV reader ([`read_profile_csv`]); the binary reads the
+//! file and writes the results.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+mod read;
+pub use read::{read_profile_csv, MAX_PROFILE_ROWS};
 
 use crate::criteria::{evaluate, evaluate_chords, CriterionResult, Standard};
 use crate::error::{ParamError, SimError};
@@ -206,7 +210,12 @@ pub fn model_for_profile(
         Alignment::Offset(o) => vec![(0, base0 + o)],
     };
     let scenarios: Vec<Scenario> = starts.iter().map(|&(_, x)| Scenario::new(1.0, profile.placed(x))).collect();
-    let (m, _) = extend_model_to_fit(model, &scenarios)?;
+    // The culprit of a placement that does not fit: the user's offset, or the profile's length.
+    let (m, _) = extend_model_to_fit(model, &scenarios).map_err(|e| match (alignment, e.field.as_str()) {
+        (Alignment::Offset(o), "settlement") => ParamError::new("--offset", format!("{o} m: {}", e.message)),
+        (Alignment::AllPositions, "settlement") => ParamError::new("profile", e.message),
+        _ => e,
+    })?;
     Ok((m, starts))
 }
 
@@ -221,6 +230,9 @@ pub fn run_check(
 ) -> Result<CheckResult, SimError> {
     if speeds_km_h.is_empty() || speeds_km_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(ParamError::new("--speeds", format!("need finite speeds > 0 km/h, got {speeds_km_h:?}")).into());
+    }
+    for &v in speeds_km_h {
+        crate::solver::config::check_speed_km_h("--speeds", v)?;
     }
     let (model, starts) = model_for_profile(model, profile, alignment)?;
     let dynamic_needed = standards.iter().any(|s| !s.criteria.is_empty());
