@@ -1,6 +1,8 @@
 //! Records the git commit the binary is built from (`SLABSETTLE_GIT_COMMIT`): the full hash,
-//! with "-dirty" when the working tree had uncommitted changes at build time, or "unknown"
-//! outside a git checkout (or without git). Every result file carries it.
+//! with "-dirty.<hash of the uncommitted diff>" when tracked files had uncommitted changes at
+//! build time (so two different dirty builds of one commit are told apart, and a dirty build
+//! is reproducible from the commit plus that diff), or "unknown" outside a git checkout (or
+//! without git). Every result file carries it.
 
 use std::process::Command;
 
@@ -9,15 +11,23 @@ fn git(args: &[&str]) -> Option<String> {
     o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
+/// 64-bit FNV-1a as hex (the same hash as `provenance::fnv1a`).
+fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
 fn main() {
     let commit = match git(&["rev-parse", "HEAD"]) {
         Some(h) if !h.is_empty() => {
             // Tracked files only: untracked scratch files do not make a build dirty.
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-            if dirty {
-                format!("{h}-dirty")
-            } else {
-                h
+            match git(&["diff", "HEAD"]) {
+                Some(d) if !d.is_empty() => format!("{h}-dirty.{}", fnv1a(d.as_bytes())),
+                _ => h,
             }
         }
         _ => "unknown".to_string(),
@@ -34,5 +44,8 @@ fn main() {
             println!("cargo:rerun-if-changed={path}");
         }
     }
-    println!("cargo:rerun-if-changed=build.rs");
+    // Edits to what is compiled change the dirty diff: rerun then too (cargo scans folders).
+    for p in ["build.rs", "Cargo.toml", "src", "standards"] {
+        println!("cargo:rerun-if-changed={p}");
+    }
 }

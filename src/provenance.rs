@@ -7,7 +7,7 @@ use serde::Serialize;
 
 /// Program version (Cargo.toml).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
-/// Git commit of the build ("-dirty" with uncommitted changes; "unknown" outside a checkout).
+/// Git commit of the build ("-dirty.<diff hash>" with uncommitted changes; "unknown" outside a checkout).
 pub const GIT_COMMIT: &str = env!("SLABSETTLE_GIT_COMMIT");
 
 /// Version and commit in one string: identifies the build.
