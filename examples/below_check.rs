@@ -18,7 +18,8 @@ use slabsettle::solver::Model;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let path = args.get(1).expect("usage: below_check ENVELOPE.json N,.. L,..");
-    let ns: Vec<usize> = args.get(2).map_or("23".into(), |s| s.clone()).split(',').map(|s| s.parse().unwrap()).collect();
+    let ns: Vec<usize> =
+        args.get(2).map_or("23".into(), |s| s.clone()).split(',').map(|s| s.parse().unwrap()).collect();
     let ls: Vec<f64> =
         args.get(3).map_or("5,6,7,8,10".into(), |s| s.clone()).split(',').map(|s| s.parse().unwrap()).collect();
     let j: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
@@ -47,12 +48,8 @@ fn main() {
         points.iter().filter(|p| ls.contains(&p["wavelength_m"].as_f64().unwrap())).collect();
     for p in &checked {
         let a_star = p["allowable_amplitude_mm"].as_f64().unwrap();
-        let probes: Vec<(f64, bool)> = p["probes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|q| (q[0].as_f64().unwrap(), q[1].as_bool().unwrap()))
-            .collect();
+        let probes: Vec<(f64, bool)> =
+            p["probes"].as_array().unwrap().iter().map(|q| (q[0].as_f64().unwrap(), q[1].as_bool().unwrap())).collect();
         for &n in &ns {
             for k in 1..n {
                 let a = cfg.amp_min_mm + k as f64 * (cfg.amp_max_mm - cfg.amp_min_mm) / n as f64;
@@ -81,7 +78,9 @@ fn main() {
         .filter_map(|&(v, l, pos, a, a_star)| {
             let s = trough_at_position(&model, l, pos, a).unwrap();
             let t = trial(&model, &standard, v, s, a, &[]).unwrap();
-            (!t.pass).then(|| format!("{v} km/h λ {l} m pos {pos}: {a:.3} mm fails ({:?}) below A* = {a_star:.3} mm", t.failed))
+            (!t.pass).then(|| {
+                format!("{v} km/h λ {l} m pos {pos}: {a:.3} mm fails ({:?}) below A* = {a_star:.3} mm", t.failed)
+            })
         })
         .collect();
     for f in &fails {

@@ -108,7 +108,10 @@ fn every_bad_input_is_refused_with_its_culprit_named() {
             .map(|chunk| {
                 let bad = &bad;
                 s.spawn(move || {
-                    chunk.iter().filter_map(|c| run_case(bad, c).map(|w| format!("{}: {w}", c.name))).collect::<Vec<_>>()
+                    chunk
+                        .iter()
+                        .filter_map(|c| run_case(bad, c).map(|w| format!("{}: {w}", c.name)))
+                        .collect::<Vec<_>>()
                 })
             })
             .collect();

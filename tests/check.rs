@@ -101,7 +101,10 @@ fn exit_codes_pass_and_fail() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
     assert!(
-        stdout.contains("PASS") && stdout.contains("Highest speed up to which every criterion passes (every checked speed up to it passes): 200 km/h"),
+        stdout.contains("PASS")
+            && stdout.contains(
+                "Highest speed up to which every criterion passes (every checked speed up to it passes): 200 km/h"
+            ),
         "{stdout}"
     );
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();

@@ -116,7 +116,16 @@ fn simulate_replaces_its_result_set_whole() {
         std::fs::write(out.join(f), "stale").unwrap();
     }
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
-    let r = run(&["simulate", "--rigid-track", "--amplitude", "20", "--record-every", "50", "--out", out.to_str().unwrap()]);
+    let r = run(&[
+        "simulate",
+        "--rigid-track",
+        "--amplitude",
+        "20",
+        "--record-every",
+        "50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
     let mut names: Vec<String> =
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();

@@ -254,7 +254,12 @@ const SMALL: &[&str] =
     &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1", "--amp-max", "40", "--tol", "2"];
 
 fn small(out: &Path, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(SMALL).args(["--out", out.to_str().unwrap()]).args(extra).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(SMALL)
+        .args(["--out", out.to_str().unwrap()])
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 fn refused(o: &Output, needles: &[&str]) {
@@ -304,7 +309,11 @@ fn journal_is_guarded_and_checked() {
     // A duplicated line: counted once, one row per point.
     let (r, d) = resume_with("dup", &own(&[lines[0], lines[1], lines[1]]));
     ok(&r);
-    assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 1 of 2 points"), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("resuming: 1 of 2 points"),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     assert!(read(&d.join("envelope.csv")) == full);
 
     // Off the grid (250 km/h in a 300 km/h grid).
@@ -335,7 +344,9 @@ fn journal_is_guarded_and_checked() {
 #[test]
 fn refused_envelope_leaves_no_journal() {
     let d = tmp("refused");
-    for flags in [&["--speeds", "1e9"][..], &["--tol", "1e-300"], &["--check-monotone", "1000000"], &["--wavelengths", "1000"]] {
+    for flags in
+        [&["--speeds", "1e9"][..], &["--tol", "1e-300"], &["--check-monotone", "1000000"], &["--wavelengths", "1000"]]
+    {
         let out = d.join("o");
         let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
             .arg("envelope")

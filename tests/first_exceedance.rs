@@ -61,7 +61,15 @@ fn non_monotone_point_reports_the_first_exceedance() {
 fn no_sample_below_the_allowable_amplitude_fails() {
     let model = Model::default_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
-    for (v, l, pos) in [(350.0, 5.0, 7), (300.0, 10.0, 4), (300.0, 8.0, 4), (200.0, 5.0, 6), (300.0, 8.0, 8), (350.0, 10.0, 4), (350.0, 10.0, 1)] {
+    for (v, l, pos) in [
+        (350.0, 5.0, 7),
+        (300.0, 10.0, 4),
+        (300.0, 8.0, 4),
+        (200.0, 5.0, 6),
+        (300.0, 8.0, 8),
+        (350.0, 10.0, 4),
+        (350.0, 10.0, 1),
+    ] {
         let cfg =
             EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
         let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);

@@ -37,8 +37,20 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     let d = tmp("grid");
     let out = d.join("env");
     let o = run(&[
-        "envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1,5", "--amp-max", "40", "--tol", "0.5",
-        "--verify", "--out", out.to_str().unwrap(),
+        "envelope",
+        "--speeds",
+        "300",
+        "--wavelengths",
+        "20",
+        "--positions",
+        "1,5",
+        "--amp-max",
+        "40",
+        "--tol",
+        "0.5",
+        "--verify",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("verify: "), "{stdout}");
@@ -62,8 +74,19 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     let judge = |a: f64, name: &str| -> (bool, f64) {
         let dir = d.join(name);
         run(&[
-            "simulate", "--speed", "300", "--wavelength", "20", "--position", &pos, "--amplitude", &format!("{a}"),
-            "--solver", solver.to_str().unwrap(), "--out", dir.to_str().unwrap(),
+            "simulate",
+            "--speed",
+            "300",
+            "--wavelength",
+            "20",
+            "--position",
+            &pos,
+            "--amplitude",
+            &format!("{a}"),
+            "--solver",
+            solver.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
         ]);
         let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
         let worst = margins(&s).into_iter().fold(f64::INFINITY, f64::min);
@@ -84,15 +107,29 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     let verdict = if pass_lo && !pass_hi { "agrees" } else { "DISAGREES" };
     assert_eq!(csv.lines().filter(|l| l.contains(&format!(",{verdict},"))).count(), 1, "{csv}");
     let md = std::fs::read_to_string(out.join("envelope.md")).unwrap();
-    assert!(md.contains("## Certificate") && md.contains("design values agree with the refined discretisation"), "{md}");
+    assert!(
+        md.contains("## Certificate") && md.contains("design values agree with the refined discretisation"),
+        "{md}"
+    );
 }
 
 #[test]
 fn without_verify_there_is_no_certificate() {
     let d = tmp("plain");
     run(&[
-        "envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1", "--amp-max", "10", "--tol", "2",
-        "--out", d.to_str().unwrap(),
+        "envelope",
+        "--speeds",
+        "300",
+        "--wavelengths",
+        "20",
+        "--positions",
+        "1",
+        "--amp-max",
+        "10",
+        "--tol",
+        "2",
+        "--out",
+        d.to_str().unwrap(),
     ]);
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("envelope.json")).unwrap()).unwrap();
     assert!(json.get("verification").is_none());

@@ -23,10 +23,9 @@ pub fn read_profile_csv(bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usi
         let mut at = headers.iter().enumerate().filter(|(_, h)| *h == name).map(|(i, _)| i);
         match (at.next(), at.next()) {
             (Some(i), None) => Ok(i),
-            (Some(i), Some(j)) => Err(bad(
-                1,
-                format!("column `{name}` appears twice in the header (columns {} and {})", i + 1, j + 1),
-            )),
+            (Some(i), Some(j)) => {
+                Err(bad(1, format!("column `{name}` appears twice in the header (columns {} and {})", i + 1, j + 1)))
+            }
             (None, _) => Err(bad(
                 1,
                 format!(
@@ -45,7 +44,10 @@ pub fn read_profile_csv(bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usi
         })?;
         let line = rec.position().map_or(0, |p| p.line()) as usize;
         if out.len() == MAX_PROFILE_ROWS {
-            return Err(bad(line, format!("more than {MAX_PROFILE_ROWS} points: not a settlement profile of one site")));
+            return Err(bad(
+                line,
+                format!("more than {MAX_PROFILE_ROWS} points: not a settlement profile of one site"),
+            ));
         }
         let field = |i: usize, name: &str| -> Result<f64, ProfileError> {
             let s = rec.get(i).unwrap_or("");
@@ -85,7 +87,8 @@ mod tests {
 
     #[test]
     fn rows_are_read_with_their_lines() {
-        let p = read_profile_csv(b"settlement_mm, chainage_m\n1.5,0\n 2 , 0.5\n", "chainage_m", "settlement_mm").unwrap();
+        let p =
+            read_profile_csv(b"settlement_mm, chainage_m\n1.5,0\n 2 , 0.5\n", "chainage_m", "settlement_mm").unwrap();
         assert_eq!(p, vec![(2, 0.0, 1.5e-3), (3, 0.5, 2e-3)]);
         let e = read_profile_csv(b"chainage_m,settlement_mm\n0,1\n1,nan\n", "chainage_m", "settlement_mm").unwrap_err();
         assert_eq!(e.line, 3);

@@ -38,7 +38,13 @@ pub struct CheckArgs {
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub offset: Option<f64>,
     /// Speeds (km/h), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "200,250,300,350",
+        value_name = "KMH,..",
+        allow_hyphen_values = true
+    )]
     pub speeds: Vec<f64>,
     /// Standard packs (built-in names or TOML files); repeat or comma-separate for several.
     #[arg(long, value_delimiter = ',', default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
@@ -86,7 +92,8 @@ struct CheckScenario<'a> {
 
 /// Parse the profile CSV (`bytes`, read from `path`): (line, chainage m, settlement m) per data row.
 fn read_profile(path: &Path, bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
-    Ok(slabsettle::check::read_profile_csv(bytes, xcol, zcol).map_err(|e| InputError(format!("{}: {e}", path.display())))?)
+    Ok(slabsettle::check::read_profile_csv(bytes, xcol, zcol)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?)
 }
 
 /// Run `check`.

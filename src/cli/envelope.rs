@@ -31,10 +31,22 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
     /// Speeds (km/h), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "200,250,300,350", value_name = "KMH,..", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "200,250,300,350",
+        value_name = "KMH,..",
+        allow_hyphen_values = true
+    )]
     pub speeds: Vec<f64>,
     /// Settlement wavelengths (m), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "5,6,7,8,10,15,20,30", value_name = "M,..", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "5,6,7,8,10,15,20,30",
+        value_name = "M,..",
+        allow_hyphen_values = true
+    )]
     pub wavelengths: Vec<f64>,
     /// Trough positions 1..8, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8", value_name = "P,..")]
@@ -285,8 +297,11 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         md.push_str(&certificate_markdown(c));
     }
     // One set, envelope.json (what `report` reads) last as its commit.
-    let files =
-        [("envelope.csv", csv), ("envelope.md", md.into_bytes()), ("envelope.json", serde_json::to_string_pretty(&json)?.into_bytes())];
+    let files = [
+        ("envelope.csv", csv),
+        ("envelope.md", md.into_bytes()),
+        ("envelope.json", serde_json::to_string_pretty(&json)?.into_bytes()),
+    ];
     super::io::write_set(&out, &files, &["envelope.csv", "envelope.md", "envelope.json"])?;
     if a.report {
         let n = super::report::build(&out)?;
@@ -306,4 +321,3 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     );
     Ok(ExitCode::SUCCESS)
 }
-

@@ -165,7 +165,8 @@ mod tests {
         }
         fs::write(d.join(".a.csv.99999.tmp"), "half").unwrap();
         write_set(&d, &[("a.csv", b"new a".to_vec()), ("summary.json", b"new s".to_vec())], &set).unwrap();
-        let mut names: Vec<String> = fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        let mut names: Vec<String> =
+            fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
         names.sort();
         assert_eq!(names, ["a.csv", "mine.txt", "summary.json"]);
         assert_eq!(fs::read_to_string(d.join("a.csv")).unwrap(), "new a");

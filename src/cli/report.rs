@@ -112,11 +112,8 @@ pub fn build(dir: &Path) -> Result<usize> {
     if let Some(summary) = json("summary.json") {
         let timeseries = read_csv(&dir.join("timeseries.csv"))?;
         let fpath = dir.join("static_fasteners.csv");
-        let statics = if fpath.exists() {
-            Some((read_csv(&fpath)?, read_csv(&dir.join("static_supports.csv"))?))
-        } else {
-            None
-        };
+        let statics =
+            if fpath.exists() { Some((read_csv(&fpath)?, read_csv(&dir.join("static_supports.csv"))?)) } else { None };
         inputs.simulation = Some(SimulationFiles { summary, timeseries, statics });
     }
     if let Some(v) = json("check.json") {

@@ -11,8 +11,8 @@ use slabsettle::criteria::Standard;
 use slabsettle::model::{CosineTrough, Settlement, TrackParams, VehicleParams};
 use slabsettle::output::{kmh_to_m_s, FastenerRow, SeriesRow, Summary, SummaryJson, SupportRow};
 use slabsettle::provenance::Provenance;
-use slabsettle::solver::SolverParams;
 use slabsettle::solver::recorder::TimeSeriesRecorder;
+use slabsettle::solver::SolverParams;
 use slabsettle::solver::{simulate, Scenario};
 use slabsettle::ParamError;
 

@@ -50,9 +50,7 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         "verify" => verify::render(&model, &verify::run_study(&model)?)?,
         "amplitude" => amplitude::render(&model, &amplitude::run_study(&model)?)?,
         "wavelength" => wavelength::render(&model, &wavelength::run_study(&model)?)?,
-        "convergence" => {
-            convergence::render(&model, &convergence::run(&model, &convergence::default_cases())?)
-        }
+        "convergence" => convergence::render(&model, &convergence::run(&model, &convergence::default_cases())?),
         _ => position::render(&model, &position::run_study(&model)?)?,
     };
     for (i, svg) in charts.iter().enumerate() {

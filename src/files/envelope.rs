@@ -393,12 +393,20 @@ pub fn certificate_summary(c: &[Certificate]) -> String {
         .iter()
         .filter(|x| !x.agrees)
         .map(|x| {
-            format!("{} km/h λ {} m pos {} (A* {:.2} mm)", x.speed_km_h, x.wavelength_m, x.position, x.allowable_amplitude_mm)
+            format!(
+                "{} km/h λ {} m pos {} (A* {:.2} mm)",
+                x.speed_km_h, x.wavelength_m, x.position, x.allowable_amplitude_mm
+            )
         })
         .collect();
     if bad.is_empty() {
         format!("verify: all {} design values agree with the refined discretisation", c.len())
     } else {
-        format!("verify: {} of {} design values DISAGREE with the refined discretisation: {}", bad.len(), c.len(), bad.join("; "))
+        format!(
+            "verify: {} of {} design values DISAGREE with the refined discretisation: {}",
+            bad.len(),
+            c.len(),
+            bad.join("; ")
+        )
     }
 }

@@ -110,7 +110,10 @@ impl EnvelopeConfig {
                 return Err(ParamError::new(name, "needs at least one value"));
             }
             if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-                return Err(ParamError::new(name, format!("values must be finite and > 0, got {}", crate::error::show(*x))));
+                return Err(ParamError::new(
+                    name,
+                    format!("values must be finite and > 0, got {}", crate::error::show(*x)),
+                ));
             }
             Ok(())
         };
@@ -436,7 +439,14 @@ pub fn trial(
 ) -> Result<Trial, SimError> {
     // Geometric (chord) criteria need no simulation.
     if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
-        return Ok(Trial { amplitude_mm, pass: false, margin: None, margins: vec![], failed: Some(f.id), metrics: None });
+        return Ok(Trial {
+            amplitude_mm,
+            pass: false,
+            margin: None,
+            margins: vec![],
+            failed: Some(f.id),
+            metrics: None,
+        });
     }
     let chords = evaluate_chords(standard, &settlement);
     let chord_margin = chords.iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);

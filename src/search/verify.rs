@@ -54,9 +54,10 @@ pub struct Certificate {
 /// The design point of one speed and wavelength: the point with the smallest A* over the
 /// positions (the lower position on a tie); `None` when the grid has no such point.
 pub fn design_point(points: &[PointResult], speed_km_h: f64, wavelength_m: f64) -> Option<&PointResult> {
-    points.iter().filter(|p| p.speed_km_h == speed_km_h && p.wavelength_m == wavelength_m).min_by(|a, b| {
-        a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position))
-    })
+    points
+        .iter()
+        .filter(|p| p.speed_km_h == speed_km_h && p.wavelength_m == wavelength_m)
+        .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.position.cmp(&b.position)))
 }
 
 /// The design points of the grid, per speed and wavelength in the grid's order ([`design_point`]).

@@ -9,8 +9,8 @@ use std::fmt::Write as _;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{ParamError, SimError};
 use super::Rendered;
+use crate::error::{ParamError, SimError};
 use crate::search::{trough_at_position, Metrics};
 use crate::solver::{simulate, Model, Scenario, SolverParams};
 

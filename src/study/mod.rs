@@ -69,7 +69,11 @@ pub struct StudyJson<'a> {
 
 impl<'a> StudyJson<'a> {
     /// The record of a study from the text of its `study.csv`.
-    pub fn new(study: &'a str, csv_text: &str, provenance: &'a crate::provenance::Provenance) -> Result<Self, csv::Error> {
+    pub fn new(
+        study: &'a str,
+        csv_text: &str,
+        provenance: &'a crate::provenance::Provenance,
+    ) -> Result<Self, csv::Error> {
         let mut r = csv::ReaderBuilder::new().has_headers(true).from_reader(csv_text.as_bytes());
         let columns: Vec<String> = r.headers()?.iter().map(str::to_string).collect();
         let mut rows = Vec::new();

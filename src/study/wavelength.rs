@@ -54,10 +54,7 @@ impl Row {
 pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
     model.stability(true);
     let cases: Vec<(f64, f64)> = SPEEDS_KM_H.iter().flat_map(|&v| WAVELENGTHS_M.map(|l| (v, l))).collect();
-    cases
-        .par_iter()
-        .map(|&(v, l)| Ok(Row::new(v, l, &run(model, v, trough(model, 1, l, AMPLITUDE_MM)?)?)))
-        .collect()
+    cases.par_iter().map(|&(v, l)| Ok(Row::new(v, l, &run(model, v, trough(model, 1, l, AMPLITUDE_MM)?)?))).collect()
 }
 
 /// `study.csv`, the markdown and the charts (paper Fig. 8 and 9) of the rows.
@@ -94,7 +91,10 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         let lines: Vec<(String, Vec<(f64, f64)>)> = SPEEDS_KM_H
             .iter()
             .map(|&v| {
-                (format!("{v} km/h"), rows.iter().filter(|r| r.speed_km_h == v).map(|r| (r.wavelength_m, f(r))).collect())
+                (
+                    format!("{v} km/h"),
+                    rows.iter().filter(|r| r.speed_km_h == v).map(|r| (r.wavelength_m, f(r))).collect(),
+                )
             })
             .collect();
         let series: Vec<Series> = lines.iter().map(|(n, p)| Series { label: n.clone(), points: p }).collect();
@@ -113,10 +113,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         );
     }
     let peak = |v: f64, f: &dyn Fn(&Row) -> f64| {
-        rows.iter()
-            .filter(|r| r.speed_km_h == v)
-            .max_by(|a, b| f(a).total_cmp(&f(b)))
-            .map_or(0.0, |r| r.wavelength_m)
+        rows.iter().filter(|r| r.speed_km_h == v).max_by(|a, b| f(a).total_cmp(&f(b))).map_or(0.0, |r| r.wavelength_m)
     };
     let touch = rows
         .iter()
