@@ -12,6 +12,7 @@ use crate::criteria::Standard;
 use crate::error::ChartError;
 use crate::model::CosineTrough;
 use crate::output::{FastenerRow, SeriesRow, SupportRow};
+use crate::search::verify::design_point;
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
 
@@ -220,11 +221,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         for &l in &e.grid.wavelengths_m {
             let mut r = vec![format!("{l}")];
             for &v in &e.grid.speeds_km_h {
-                let p = e
-                    .points
-                    .iter()
-                    .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                    .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm));
+                let p = design_point(&e.points, v, l);
                 r.push(p.map_or("-".into(), |p| cell_text(std_pack, &e.grid, p)));
             }
             rows.push(r);
@@ -254,17 +251,13 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                     .wavelengths_m
                     .iter()
                     .filter_map(|&l| {
-                        e.points
-                            .iter()
-                            .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                            .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))
-                            .map(|p| {
-                                (
-                                    l,
-                                    p.allowable_amplitude_mm,
-                                    std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len()),
-                                )
-                            })
+                        design_point(&e.points, v, l).map(|p| {
+                            (
+                                l,
+                                p.allowable_amplitude_mm,
+                                std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len()),
+                            )
+                        })
                     })
                     .collect();
                 (format!("{v} km/h"), pts)
@@ -295,11 +288,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                         .wavelengths_m
                         .iter()
                         .filter_map(|&l| {
-                            let p = e
-                                .points
-                                .iter()
-                                .filter(|p| p.speed_km_h == v && p.wavelength_m == l)
-                                .min_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm))?;
+                            let p = design_point(&e.points, v, l)?;
                             let val = p.at_allowable.as_ref()?.si(c.metric)?;
                             Some((l, val / c.limit_si(v, p0)))
                         })

@@ -438,17 +438,17 @@ pub fn trial(
     profiles: &[std::sync::Arc<crate::model::RailProfile>],
 ) -> Result<Trial, SimError> {
     // Geometric (chord) criteria need no simulation.
-    if let Some(f) = evaluate_chords(standard, &settlement).into_iter().find(|c| !c.pass) {
+    let chords = evaluate_chords(standard, &settlement);
+    if let Some(f) = chords.iter().find(|c| !c.pass) {
         return Ok(Trial {
             amplitude_mm,
             pass: false,
             margin: None,
             margins: vec![],
-            failed: Some(f.id),
+            failed: Some(f.id.clone()),
             metrics: None,
         });
     }
-    let chords = evaluate_chords(standard, &settlement);
     let chord_margin = chords.iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);
     let mut margins: Vec<f64> = chords.iter().map(|c| c.margin.unwrap_or(f64::NAN)).collect();
     if standard.criteria.is_empty() {

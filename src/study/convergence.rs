@@ -10,9 +10,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::Rendered;
-use crate::error::{ParamError, SimError};
+use crate::error::SimError;
 use crate::search::{trough_at_position, Metrics};
-use crate::solver::{simulate, Model, Scenario, SolverParams};
+use crate::solver::{simulate, Model, Scenario};
 
 /// Acceptance: car body accelerations, PD and wheel forces within 1 %.
 pub const TOL_VEHICLE: f64 = 0.01;
@@ -48,12 +48,6 @@ pub fn default_cases() -> Vec<Case> {
         }
     }
     v
-}
-
-/// The refined solver: twice the resolution of every body and half the time step
-/// ([`SolverParams::refined`]).
-pub fn refined(s: &SolverParams) -> SolverParams {
-    s.refined()
 }
 
 /// Metric names, units and acceptance tolerances in the order of [`Row::relative`].
@@ -154,8 +148,7 @@ pub fn metrics(model: &Model, c: &Case) -> Result<Metrics, SimError> {
 /// order of `cases`, independent of the thread count).
 pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
     let model = &fit(model, cases)?;
-    let fine = Model::new(model.vehicle.clone(), model.track.clone(), refined(&model.solver))
-        .map_err(|e| ParamError::new(e.field, format!("refined discretisation: {}", e.message)))?;
+    let fine = crate::search::verify::refined_model(model)?;
     model.stability(true);
     fine.stability(true);
     cases.par_iter().map(|c| Ok(Row { case: *c, default: metrics(model, c)?, refined: metrics(&fine, c)? })).collect()
@@ -164,7 +157,7 @@ pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
 /// `study.csv` and the markdown of the rows (`model`: the default discretisation they were run
 /// with; no charts).
 pub fn render(model: &Model, rows: &[Row]) -> Rendered {
-    let fine = refined(&model.solver);
+    let fine = model.solver.refined();
     let mut csv = String::from("speed_km_h,wavelength_m,position,amplitude_mm");
     for (name, unit, _) in METRICS {
         let _ = write!(csv, ",{name}_default_{unit},{name}_refined_{unit}");
