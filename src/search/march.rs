@@ -15,12 +15,15 @@
 //!    body acceleration at 16 mm, the fast-rising wheel unloading at 17.5 mm), the worst margin
 //!    can fall slowly while another criterion races to its limit. Steps are never shorter than
 //!    `tol`.
-//! 2. At the first failing probe it bisects the interval between the last pass and that failure
-//!    to `tol` (a midpoint that fails becomes the new upper end, so the first failure stays the
-//!    one found).
+//! 2. At the first failing probe it steps again from the last pass, now by `tol`, until a probe
+//!    fails: A* is the last pass, and the first failure found lies within `tol` above it. (A
+//!    bisection of that interval would be a run or two cheaper, but where passes and failures
+//!    alternate inside it, as where a criterion sits on its limit, it can settle on a pass
+//!    above an unprobed failure window wider than `tol`.)
 //!
 //! **What it can miss.** A window of failure that lies wholly between two consecutive passing
-//! probes is not seen. Such a window is narrower than the step taken there, which is at most
+//! probes is not seen: below A* consecutive probes are at most one march step apart, and in the
+//! last interval at most `tol`. Such a window is narrower than the step taken there, which is at most
 //! `max_step` and, close to a limit, at most `margin_safety · m / r`: for the criterion to climb
 //! from margin m to failure inside the step h, its margin must fall faster than m / h, i.e. more
 //! than 1 / `margin_safety` (default 2) times the rate r observed for that criterion just before.
@@ -32,7 +35,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SearchStatus {
-    /// pass on every probe up to `lo`, fail at `hi`, hi − lo ≤ tol.
+    /// pass on every probe up to `lo`, fail at `hi` = `lo` + tol (or closer when the march
+    /// step itself was within tol).
     Converged,
     /// Even the smallest argument fails: no allowable value (lo = hi = min).
     FailsAtMin,
@@ -161,19 +165,24 @@ pub fn first_exceedance<T: Clone, E>(
         lo = a;
         at_lo = p.payload;
     };
-    // Bisect the first failing interval.
+    // Refine the first failing interval by steps of `tol` from its passing end. A bisection
+    // would be cheaper by a run or two but may land on a pass above an unprobed failure
+    // window inside the interval (350 km/h, λ 7 m, position 2, where the wheel unloading sits
+    // on its limit and passes and fails alternate); stepping keeps every gap below A* at most
+    // one march step or `tol`.
     while hi - lo > s.tol {
-        let mid = 0.5 * (lo + hi);
+        let a = lo + s.tol;
         evaluations += 1;
-        let p = eval(mid)?;
-        probes.push((mid, p.pass));
-        if p.pass {
-            lo = mid;
-            at_lo = p.payload;
-        } else {
-            hi = mid;
+        let p = eval(a)?;
+        probes.push((a, p.pass));
+        if !p.pass {
+            // hi − lo is now tol (up to rounding, which must not restart the loop).
+            hi = a;
             at_hi = p.payload;
+            break;
         }
+        lo = a;
+        at_lo = p.payload;
     }
     Ok(MarchResult {
         status: SearchStatus::Converged,
@@ -239,7 +248,7 @@ mod tests {
             .unwrap();
             prop_assert_eq!(r.status, SearchStatus::Converged);
             prop_assert!(r.lo < w0 && w0 <= r.hi, "lo {} w0 {} hi {}", r.lo, w0, r.hi);
-            prop_assert!(r.hi - r.lo <= tol);
+            prop_assert!(r.hi - r.lo <= tol * (1.0 + 1e-12));
             // Nothing above the first failure was probed.
             prop_assert!(r.probes.iter().all(|&(a, _)| a <= w0 + max_step + 1e-12));
         }
@@ -250,7 +259,7 @@ mod tests {
             let r = first_exceedance(&settings(tol, 2.5), None, |a| probe(0.5 + a / (2.0 * th.max(1e-9)))).unwrap();
             prop_assert_eq!(r.status, SearchStatus::Converged);
             prop_assert!(r.lo <= th && th < r.hi + 1e-12, "lo {} th {} hi {}", r.lo, th, r.hi);
-            prop_assert!(r.hi - r.lo <= tol);
+            prop_assert!(r.hi - r.lo <= tol * (1.0 + 1e-12));
         }
 
         /// The margin bound shortens the steps as the criterion approaches its limit: on a
@@ -290,7 +299,7 @@ mod tests {
         };
         let r = first_exceedance(&settings(0.25, 2.5), None, |a| probe(pd(a))).unwrap();
         assert_eq!(r.status, SearchStatus::Converged);
-        assert!(r.lo < 18.0 && r.hi >= 18.0 && r.hi - r.lo <= 0.25, "{r:?}");
+        assert!(r.lo < 18.0 && r.hi >= 18.0 && r.hi - r.lo <= 0.25 + 1e-12, "{r:?}");
         assert!(r.probes.iter().all(|&(a, _)| a <= 20.5), "{:?}", r.probes);
     }
 
@@ -320,7 +329,7 @@ mod tests {
         };
         let r = first_exceedance(&settings(0.1, 2.5), None, eval).unwrap();
         assert_eq!(r.status, SearchStatus::Converged);
-        assert!(r.lo < 18.33 && 18.33 <= r.hi && r.hi - r.lo <= 0.1, "{r:?}");
+        assert!(r.lo < 18.33 && 18.33 <= r.hi && r.hi - r.lo <= 0.1 + 1e-12, "{r:?}");
         // The worst margin alone marches over it: the same criteria reduced to their minimum.
         let worst_only = |a: f64| -> Result<Probe<()>, ()> {
             let v = vals(a);
@@ -329,6 +338,23 @@ mod tests {
         };
         let r = first_exceedance(&settings(0.1, 2.5), None, worst_only).unwrap();
         assert_eq!(r.status, SearchStatus::PassesAtMax, "the construction no longer shows the hazard");
+    }
+
+    /// A failure window wider than `tol` inside the last march step, with a pass above it: the
+    /// march passes at 18.75 mm and fails at 20 mm; inside, the criterion fails on
+    /// [18.85, 19.2] mm (0.35 mm > tol 0.25), passes on (19.2, 19.65) and fails above. A
+    /// bisection of [18.75, 20] probes 19.375 (pass) and reports ≈ 19.5, above the window;
+    /// stepping by tol from 18.75 probes 19.0 (fail) and reports 18.75.
+    #[test]
+    fn the_last_interval_is_stepped_not_bisected() {
+        let v = |a: f64| if (18.85..=19.2).contains(&a) || a >= 19.65 { 1.5 } else { 0.5 };
+        let r = first_exceedance(&settings(0.25, 1.25), None, |a| probe(v(a))).unwrap();
+        assert_eq!(r.status, SearchStatus::Converged);
+        assert_eq!((r.lo, r.hi), (18.75, 19.0), "{:?}", r.probes);
+        // Every gap between consecutive probes below A* is at most one march step.
+        let mut below: Vec<f64> = r.probes.iter().filter(|&&(a, _)| a <= r.lo).map(|&(a, _)| a).collect();
+        below.sort_by(f64::total_cmp);
+        assert!(below.windows(2).all(|w| w[1] - w[0] <= 1.25 + 1e-12));
     }
 
     #[test]
