@@ -122,3 +122,41 @@ fn exit_codes_pass_and_fail() {
     );
     assert!(stdout.contains("none of the speeds checked"), "{stdout}");
 }
+
+/// Every file of a folder, by name.
+fn files(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// The 8 alignments at one speed run in parallel; the result set is bit-identical on 1 and 2
+/// threads (determinism: the order of completion must not reach the outputs).
+#[test]
+fn check_is_bit_identical_across_thread_counts() {
+    // The same --out for both runs (the command line is part of the provenance).
+    let out = tmp("threads").join("o");
+    let run = |threads: &str| {
+        let _ = std::fs::remove_dir_all(&out);
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["check", &data("two_troughs.csv"), "--standard", "china-hsr", "--speeds", "300"])
+            .args(["--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(matches!(o.status.code(), Some(0 | 1)), "{}", String::from_utf8_lossy(&o.stderr));
+        (files(&out), o.stdout)
+    };
+    let (one, so1) = run("1");
+    let (two, so2) = run("2");
+    assert!(one.contains_key("check.json") && one.contains_key("check.md"), "{:?}", one.keys());
+    assert_eq!(one.keys().collect::<Vec<_>>(), two.keys().collect::<Vec<_>>());
+    for (name, bytes) in &one {
+        assert!(bytes == &two[name], "{name} differs between 1 and 2 threads");
+    }
+    assert_eq!(so1, so2, "the terminal report differs between 1 and 2 threads");
+}

@@ -321,3 +321,95 @@ fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     assert!(!so.contains("wrote "), "status lines belong on stderr: {so}");
     assert!(stderr(&r).contains("wrote "), "{}", stderr(&r));
 }
+
+/// Exit code 3 (the run failed, the input was valid) for a static equilibrium that does not
+/// converge: one Newton iteration cannot settle a 20 mm trough's active set of one-sided
+/// supports. Nothing is written.
+#[test]
+fn static_non_convergence_exits_3() {
+    let dir = tmp("static-3");
+    let solver = dir.join("solver.toml");
+    std::fs::write(&solver, "static_max_iterations = 1\n").unwrap();
+    let out = dir.join("o");
+    let r =
+        run(&["simulate", "--amplitude", "20", "--solver", solver.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let e = stderr(&r);
+    assert_eq!(r.status.code(), Some(3), "{e}");
+    assert!(e.contains("static equilibrium did not converge after 1 Newton iterations"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.exists(), "a failed run writes nothing");
+}
+
+/// Exit code 3 for a numerical blow-up. The stability limit is that of the system linearised
+/// with the Hertz springs at the static wheel load; with one rail mode per bay and a 20 kg
+/// wheelset the wheel on its Hertz spring is the highest mode, and a dipped joint at 350 km/h
+/// loads the contact well above the static load, where the Hertz spring (stiffness ∝ P^⅓)
+/// is stiffer than linearised: at 0.995 × the limit the explicit step diverges. The message
+/// says so and suggests a smaller step; nothing is written.
+#[test]
+fn numerical_blow_up_exits_3() {
+    use slabsettle::model::{TrackParams, VehicleParams};
+    use slabsettle::solver::{Model, SolverParams};
+    let dir = tmp("blowup-3");
+    let (vehicle, solver) = (dir.join("vehicle.toml"), dir.join("solver.toml"));
+    std::fs::write(&vehicle, "wheelset_mass_kg = 20.0\n").unwrap();
+    std::fs::write(&solver, "rail_modes_per_bay = 1\n").unwrap();
+    let v = VehicleParams { wheelset_mass_kg: 20.0, ..VehicleParams::default() };
+    let s = SolverParams { rail_modes_per_bay: 1, ..SolverParams::default() };
+    let (_, limit) = Model::new(v, TrackParams::default(), s).unwrap().stability(true);
+    let dt = format!("{:e}", 0.995 * limit);
+    let out = dir.join("o");
+    let r = run(&[
+        "simulate",
+        "--vehicle",
+        vehicle.to_str().unwrap(),
+        "--solver",
+        solver.to_str().unwrap(),
+        "--speed",
+        "350",
+        "--dipped-joint",
+        "50",
+        "--joint-angle",
+        "0.05",
+        "--dt",
+        &dt,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&r);
+    assert_eq!(r.status.code(), Some(3), "{e}");
+    assert!(e.contains("numerical instability at t =") && e.contains("more than 20 static wheel loads"), "{e}");
+    assert!(e.contains("reduce --dt"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.exists(), "a failed run writes nothing");
+}
+
+/// `study position` (eight runs in parallel) writes bit-identical files on 1 and 2 threads.
+#[test]
+fn study_is_bit_identical_across_thread_counts() {
+    // The same --out for both runs (the command line is part of the provenance).
+    let out = tmp("study-threads").join("o");
+    let run = |threads: &str| {
+        let _ = std::fs::remove_dir_all(&out);
+        let o = bin()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["study", "position", "--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let files: std::collections::BTreeMap<String, Vec<u8>> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| {
+                let e = e.unwrap();
+                (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        files
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert!(one.contains_key("study.json") && one.contains_key("study.csv"), "{:?}", one.keys());
+    assert_eq!(one.keys().collect::<Vec<_>>(), two.keys().collect::<Vec<_>>());
+    for (name, bytes) in &one {
+        assert!(bytes == &two[name], "{name} differs between 1 and 2 threads");
+    }
+}
