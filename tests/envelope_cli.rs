@@ -228,8 +228,6 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
         "3",
         "--irregularity",
         "china-ballastless",
-        "--seeds",
-        "2",
     ];
     let run = |d: &Path, threads: &str, extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_slabsettle"))
@@ -241,10 +239,35 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
             .unwrap()
     };
     let (a, b) = (tmp("irr-a"), tmp("irr-b"));
-    ok(&run(&a, "2", &[]));
-    ok(&run(&b, "1", &[]));
+    ok(&run(&a, "2", &["--seeds", "2"]));
+    ok(&run(&b, "1", &["--seeds", "2"]));
     assert!(read(&a.join("envelope.csv")) == read(&b.join("envelope.csv")), "1 vs 2 threads differ with irregularity");
-    let o = run(&a, "2", &["--resume", "--seed", "5"]);
+    // The worst sample governs: an amplitude passes only if it passes on every sample. With
+    // --tol 3 mm above the march step every search steps by 3 mm from 0 and probes the same
+    // amplitudes, so the first exceedance of the two samples together is exactly that of the
+    // worse sample alone.
+    let a_star = |d: &Path| -> Vec<f64> {
+        let csv = String::from_utf8(read(&d.join("envelope.csv"))).unwrap();
+        let mut lines = csv.lines();
+        let col = lines.next().unwrap().split(',').position(|h| h == "allowable_amplitude_mm").unwrap();
+        lines.map(|l| l.split(',').nth(col).unwrap().parse().unwrap()).collect()
+    };
+    let (s1, s2) = (tmp("irr-s1"), tmp("irr-s2"));
+    ok(&run(&s1, "2", &["--seed", "1"]));
+    ok(&run(&s2, "2", &["--seed", "2"]));
+    let (both, one, two) = (a_star(&a), a_star(&s1), a_star(&s2));
+    assert_eq!(both.len(), 2);
+    assert!(one.iter().zip(&two).any(|(x, y)| x != y), "the samples must differ for this test to mean anything");
+    for i in 0..both.len() {
+        assert_eq!(
+            both[i],
+            one[i].min(two[i]),
+            "point {i}: two samples together vs alone {} and {} mm",
+            one[i],
+            two[i]
+        );
+    }
+    let o = run(&a, "2", &["--seeds", "2", "--resume", "--seed", "5"]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
 }

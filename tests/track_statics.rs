@@ -27,12 +27,16 @@ fn interior(model: &Model) -> impl Iterator<Item = usize> + '_ {
 /// fastener"). The subgrade carries the weight of everything above it (global equilibrium,
 /// docs/sources.md §10 case 2); the rail's simply supported ends carry the rest.
 ///
-/// The interior fastener forces average to the rail weight per bay (±1 N); individually they
-/// scatter by up to ±1.05 % (370.25–376.94 N), because the supports are not level: each slab rests on 16 discrete,
-/// stiff CA springs (2.2 GN/m each) and bends locally under its own fastener loads, so the
-/// slab under a fastener sits up to ~0.1 µm higher or lower than under its neighbours
-/// (0.06 µm × 60 MN/m = 3.6 N). Stiffening the slab ×1000 halves the scatter; more modes do
-/// not remove it (it is the discrete-support model, not truncation).
+/// The interior fastener forces average to the rail weight per bay (±1 N). Individually they
+/// scatter (by about ±1 %, 370–377 N) because the supports are not level: each slab rests on 16
+/// discrete, stiff CA springs and bends under its own fastener loads, so the slab level u under
+/// the fasteners varies by a fraction of a micrometre. The size of that scatter follows from the
+/// rail's equilibrium: with K_r the rail's (symmetric, positive semi-definite) stiffness seen at
+/// the fasteners and kp the fastener stiffness, the fastener forces are
+/// f = kp (K_r + kp)⁻¹ q − kp (K_r + kp)⁻¹ K_r u, whose first part is the uniform bay weight away
+/// from the rail ends and whose second part has operator norm at most kp (the eigenvalues of
+/// (K_r + kp)⁻¹ K_r lie in [0, 1)). Hence ‖f − f̄‖₂ ≤ kp ‖u − ū‖₂ over the interior fasteners:
+/// a rigid rail would reach the bound, a flexible one stays below it.
 #[test]
 fn self_weight_fastener_forces_and_weight_balance() {
     let model = Model::default_model();
@@ -42,14 +46,12 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let inner: Vec<usize> = interior(&model).collect();
     let mean = inner.iter().map(|&i| sys.f_f[i]).sum::<f64>() / inner.len() as f64;
     assert!((mean - bay).abs() < 1.0, "mean interior fastener force {mean} N vs {bay} N");
-    for &i in &inner {
-        assert!(
-            (sys.f_f[i] - bay).abs() < 0.012 * bay,
-            "fastener {i} at {} m: {} N",
-            model.layout.fastener_x_m[i],
-            sys.f_f[i]
-        );
-    }
+    let kp = model.track.fastener.stiffness_n_per_m;
+    let um = inner.iter().map(|&i| sys.zs_f[i]).sum::<f64>() / inner.len() as f64;
+    let df = inner.iter().map(|&i| (sys.f_f[i] - mean).powi(2)).sum::<f64>().sqrt();
+    let du = inner.iter().map(|&i| (sys.zs_f[i] - um).powi(2)).sum::<f64>().sqrt();
+    assert!(df > 0.0 && du > 0.0, "the discrete supports are not level: the forces scatter");
+    assert!(df <= kp * du, "fastener scatter ‖f − f̄‖₂ = {df} N above kp ‖u − ū‖₂ = {} N", kp * du);
     let sg: f64 = sys.f_sg.iter().sum();
     let ca: f64 = sys.f_ca.iter().sum();
     let fast: f64 = sys.f_f.iter().sum();
@@ -73,10 +75,8 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let s = sys.zs_f[l.n_fasteners() / 2];
     let boef = 2.0 * k / (2.0 * beta) * s;
     assert!((end_share - boef).abs() < 0.3 * boef, "rail-end reactions {end_share} N vs BOEF estimate {boef} N");
-    assert!(
-        (sg + end_share - total).abs() / total < 1e-9,
-        "Σ subgrade {sg} N + rail ends {end_share} N vs track weight {total} N"
-    );
+    // (Σ subgrade + rail ends = track weight follows from the two body balances above and the
+    // definition of the end share; it is not asserted again.)
 
     // With the vehicle standing on the track: + its weight (four wheel loads on the rail).
     let (sysv, resv) = static_state(&model, true, true, Settlement::None);
@@ -177,9 +177,21 @@ fn self_weight_changes_fastener_forces_by_rail_weight_only() {
         worst = worst.max((d - bay).abs());
     }
     println!("fastener force differences deviate from {bay:.2} N by up to {worst:.3} N");
-    // Exact in the linear regime; the conventional model's linear supports and the one-sided
-    // ones of the self-weight model differ only where a spring would go slack.
-    assert!(worst < 10.0, "fastener force difference deviates from {bay} N by up to {worst} N");
+    // Superposition: with no spring going slack the track is linear, so the self-weight adds
+    // each fastener's own static self-weight force (which scatters about the bay weight, see
+    // above). Only the Hertz contact is not linear: the wheel forces differ by up to dmax, and
+    // a fastener carries at most βa/2 of a wheel-load change at the wheel (Winkler beam, the
+    // peak of the influence line P βa/2·e^{−βx}(cos βx + sin βx)), plus the neighbouring wheel
+    // of the bogie 2.5 m away (its influence there, |η(2.5 m)| = 0.04).
+    let (st, _) = static_state(&model, false, true, Settlement::None);
+    let dev = interior(&model).map(|i| (fa[i] - fb[i] - st.f_f[i]).abs()).fold(0.0, f64::max);
+    let k: f64 = model.track.fastener.stiffness_n_per_m / model.track.fastener.spacing_m;
+    let beta = (k / (4.0 * 2.059e11 * 3.217e-5)).powf(0.25);
+    let bx = beta * 2.0 * model.vehicle.half_wheelbase_m;
+    let eta = (-bx).exp() * (bx.cos() + bx.sin());
+    let bound = beta * model.track.fastener.spacing_m / 2.0 * (1.0 + eta.abs()) * dmax;
+    println!("fastener force differences vs superposition: up to {dev:.3} N (bound {bound:.3} N)");
+    assert!(dev <= bound, "fastener force difference deviates from superposition by {dev} N, above {bound} N");
 }
 
 /// The trough is where the settlement says: a cosine settlement produces a base–subgrade
