@@ -160,3 +160,22 @@ fn check_is_bit_identical_across_thread_counts() {
     }
     assert_eq!(so1, so2, "the terminal report differs between 1 and 2 threads");
 }
+
+/// check.md and check.json are written as one set (check.json, the commit, last): an old set
+/// is replaced whole and the temporary files of an interrupted earlier run are removed.
+#[test]
+fn check_replaces_its_result_set_whole() {
+    let out = tmp("set");
+    std::fs::write(out.join("check.md"), "old").unwrap();
+    std::fs::write(out.join("check.json"), "old").unwrap();
+    std::fs::write(out.join(".check.json.99999.tmp"), "half").unwrap();
+    let o = check(&[&data("cosine_trough.csv"), "--standard", "china-hsr", "--speeds", "200", "--offset", "0"], &out);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("check.md")).unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();
+    assert!(md.contains("PASS") && json["all_pass"] == true);
+    assert!(!out.join(".check.json.99999.tmp").exists(), "a leftover temporary file stays behind");
+    let names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}

@@ -14,7 +14,7 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{fnv1a, Provenance};
 use slabsettle::solver::SolverParams;
 
-use super::io::{write_atomic, InputError};
+use super::io::{write_set, InputError};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -138,8 +138,9 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
     print!("{md}");
     let json = CheckJson { result: &r, provenance: &provenance };
-    write_atomic(&a.out.join("check.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    write_atomic(&a.out.join("check.md"), md.as_bytes())?;
+    // One set, check.json last as its commit (super::io::write_set).
+    let files = [("check.md", md.into_bytes()), ("check.json", serde_json::to_string_pretty(&json)?.into_bytes())];
+    write_set(&a.out, &files, &["check.md", "check.json"])?;
     if a.report {
         let n = super::report::build(&a.out)?;
         eprintln!("report: {n} pages in {}", a.out.join("report.pdf").display());

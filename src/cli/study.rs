@@ -14,7 +14,6 @@ use slabsettle::provenance::Provenance;
 use slabsettle::solver::SolverParams;
 use slabsettle::study::{amplitude, convergence, position, verify, wavelength, Rendered, StudyJson};
 
-use super::io::write_atomic;
 use super::ModelArgs;
 
 /// Arguments of `study`.
@@ -40,6 +39,9 @@ struct StudyInputs<'a> {
     solver: &'a SolverParams,
 }
 
+/// Chart files a study folder may hold from an earlier run (removed when a study writes fewer).
+const MAX_STUDY_CHARTS: usize = 20;
+
 /// Run `study`.
 pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
@@ -53,9 +55,6 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         "convergence" => convergence::render(&model, &convergence::run(&model, &convergence::default_cases())?),
         _ => position::render(&model, &position::run_study(&model)?)?,
     };
-    for (i, svg) in charts.iter().enumerate() {
-        write_atomic(&out.join(format!("chart-{:02}.svg", i + 1)), svg.as_bytes())?;
-    }
     let mut cmd = format!("cargo run --release -- study {}", a.name);
     for (flag, f) in [("--vehicle", &a.files.vehicle), ("--track", &a.files.track), ("--solver", &a.files.solver)] {
         if let Some(f) = f {
@@ -72,9 +71,18 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let json = StudyJson::new(&a.name, &csv, &provenance)
         .map_err(|e| anyhow::anyhow!("study {}: study.csv does not parse back: {e}", a.name))?;
-    write_atomic(&out.join("study.csv"), csv.as_bytes())?;
-    write_atomic(&out.join("study.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    write_atomic(&out.join("study.md"), md.as_bytes())?;
+    // One set, study.json last as its commit (super::io::write_set); charts of an earlier,
+    // longer study are removed with it.
+    let chart_names: Vec<String> =
+        (1..=MAX_STUDY_CHARTS.max(charts.len())).map(|i| format!("chart-{i:02}.svg")).collect();
+    let mut files: Vec<(&str, Vec<u8>)> =
+        charts.iter().zip(&chart_names).map(|(svg, n)| (n.as_str(), svg.clone().into_bytes())).collect();
+    files.push(("study.csv", csv.into_bytes()));
+    files.push(("study.md", md.clone().into_bytes()));
+    files.push(("study.json", serde_json::to_string_pretty(&json)?.into_bytes()));
+    let mut set: Vec<&str> = chart_names.iter().map(String::as_str).collect();
+    set.extend(["study.csv", "study.md", "study.json"]);
+    super::io::write_set(&out, &files, &set)?;
     print!("{md}");
     Ok(ExitCode::SUCCESS)
 }
