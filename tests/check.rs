@@ -15,11 +15,9 @@ fn data(name: &str) -> String {
     format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A fresh, empty folder of its own (unique per call: tests run in parallel).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("check-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("check-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn check(args: &[&str], out: &Path) -> Output {

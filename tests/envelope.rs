@@ -91,3 +91,29 @@ fn chord_only_envelope_matches_the_closed_form() {
         assert_eq!(p.monotone_samples.len(), 5);
     }
 }
+
+/// The default grid's longest trough at the far end of the settlement section (λ 30 m,
+/// position 8) with its 12 m run-out does not fit the default 8-section model: the model is
+/// lengthened by whole base sections at its end, the settlement section and the trough stay
+/// where they were, and the run that the default model refuses (naming the settlement) runs.
+#[test]
+fn the_model_is_lengthened_for_a_trough_that_does_not_fit() {
+    let base = Model::default_model();
+    let cfg = EnvelopeConfig { wavelengths_m: vec![30.0], positions: vec![8], ..EnvelopeConfig::default() };
+    let (model, added) = model_for_grid(&base, &cfg).unwrap();
+    assert!(added >= 1, "λ 30 m at position 8 needs more rail than {} m", base.layout.rail_length_m);
+    let l = (&base.layout, &model.layout);
+    let pitch = l.0.base_start_m[1] - l.0.base_start_m[0]; // a base section and its joint
+    assert!((l.1.rail_length_m - l.0.rail_length_m - added as f64 * pitch).abs() < 1e-9);
+    assert_eq!(l.1.n_bases, l.0.n_bases + added);
+    let x0 = l.0.trough_start_for_position(8).unwrap();
+    assert_eq!(l.1.trough_start_for_position(8).unwrap(), x0, "the trough moved");
+    let sc = Scenario::new(
+        350.0 / 3.6,
+        Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 30.0, amplitude_m: 0.01 }),
+    );
+    let e = slabsettle::solver::run::car_path(&base, &sc).unwrap_err().to_string();
+    assert!(e.contains("settlement") && e.contains("beyond the modelled rail"), "{e}");
+    let r = simulate(&model, &sc, &mut ()).unwrap();
+    assert!(r.maxima.wheel_force_max_n > model.static_wheel_load_n());
+}

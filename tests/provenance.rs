@@ -10,11 +10,9 @@ use std::process::{Command, Output};
 use serde_json::Value;
 use slabsettle::provenance::fnv1a;
 
+/// A fresh, empty folder of its own (unique per call: tests run in parallel).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("prov-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("prov-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn slabsettle(args: &[&str]) -> Output {

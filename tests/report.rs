@@ -11,11 +11,9 @@ use lopdf::content::Content;
 use lopdf::{Dictionary, Document, Encoding, Object};
 use slabsettle::report::{parse_svg, text_nodes};
 
+/// A fresh, empty folder of its own (unique per call: tests run in parallel).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("report-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("report-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn run(args: &[&str]) {

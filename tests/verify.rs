@@ -7,11 +7,9 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+/// A fresh, empty folder of its own (unique per call: tests run in parallel).
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("verify-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tempfile::Builder::new().prefix(&format!("verify-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn run(args: &[&str]) -> std::process::Output {
