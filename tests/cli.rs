@@ -413,3 +413,110 @@ fn study_is_bit_identical_across_thread_counts() {
         assert!(bytes == &two[name], "{name} differs between 1 and 2 threads");
     }
 }
+
+/// Unix conventions: `-o` for `--out`, `-j` for threads, `--quiet` silences stderr but not the
+/// results, `--json` prints summary.json's content on stdout.
+#[test]
+fn short_flags_quiet_and_json() {
+    let out = tmp("json").join("o");
+    let o = run(&[
+        "-q",
+        "simulate",
+        "--amplitude",
+        "5",
+        "--record-every",
+        "50",
+        "--json",
+        "-j",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "", "--quiet leaves stderr empty");
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is JSON");
+    let file: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(printed, file, "--json prints summary.json");
+    assert!(printed["wheel_load_reduction_max"].as_f64().unwrap() > 0.0);
+    // Without --quiet the status line goes to stderr, the table to stdout.
+    let o = run(&["simulate", "--amplitude", "5", "--record-every", "50", "-o", out.to_str().unwrap()]);
+    assert!(stderr(&o).contains("wrote "), "{}", stderr(&o));
+    assert!(stdout_of(&o).contains("wheel load reduction rate PD"));
+    assert_bad_input(&["-j", "0", "simulate"], "--jobs");
+}
+
+/// `completions SHELL` and `man` print what clap_complete and clap_mangen make of the CLI.
+#[test]
+fn completions_and_man_page() {
+    let o = run(&["completions", "bash"]);
+    assert_eq!(o.status.code(), Some(0));
+    let s = stdout_of(&o);
+    assert!(s.contains("_slabsettle()") && s.contains("envelope") && s.contains("--wavelengths"), "{s}");
+    let o = run(&["man"]);
+    assert_eq!(o.status.code(), Some(0));
+    let s = stdout_of(&o);
+    assert!(s.contains(".TH slabsettle 1") && s.contains("simulate"), "{s}");
+    let o = run(&["completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("invalid value 'tcsh'"), "{}", stderr(&o));
+    // Value enums list their values in the help.
+    let h = stdout_of(&run(&["simulate", "--help"]));
+    assert!(h.contains("[possible values: german-low, german-high, china-ballastless]"), "{h}");
+    assert!(h.contains("Examples:"), "{h}");
+}
+
+/// `check -` reads the profile from standard input, and `--delimiter` its separator: the
+/// verdicts equal those of the comma-separated file.
+#[test]
+fn check_reads_stdin_with_a_delimiter() {
+    use std::io::Write;
+    let data = |n: &str| format!("{}/tests/data/{n}", env!("CARGO_MANIFEST_DIR"));
+    let csv = std::fs::read_to_string(data("cosine_trough.csv")).unwrap();
+    let semi = csv.replace(',', ";");
+    let args = |out: &str| {
+        vec![
+            "check".to_string(),
+            "--standard".into(),
+            "china-hsr".into(),
+            "--speeds".into(),
+            "300".into(),
+            "--offset".into(),
+            "0".into(),
+            "--json".into(),
+            "-o".into(),
+            out.into(),
+        ]
+    };
+    let (d1, d2) = (tmp("stdin-a").join("o"), tmp("stdin-b").join("o"));
+    let mut a = args(d1.to_str().unwrap());
+    a.insert(1, data("cosine_trough.csv"));
+    let from_file = bin().args(&a).output().unwrap();
+    let mut b = args(d2.to_str().unwrap());
+    b.splice(1..1, ["-".to_string(), "--delimiter".into(), ";".into()]);
+    let mut child =
+        bin().args(&b).stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).spawn().unwrap();
+    child.stdin.take().unwrap().write_all(semi.as_bytes()).unwrap();
+    let from_stdin = child.wait_with_output().unwrap();
+    assert_eq!(from_file.status.code(), from_stdin.status.code());
+    let (x, y): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_slice(&from_file.stdout).unwrap(), serde_json::from_slice(&from_stdin.stdout).unwrap());
+    let without_provenance = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().remove("provenance");
+        v
+    };
+    assert!(x["all_pass"].is_boolean() && x["dynamic"].is_array(), "{x}");
+    assert_eq!(without_provenance(&x), without_provenance(&y), "the verdicts differ between the file and stdin");
+    assert_eq!(y["provenance"]["inputs"]["scenario"]["profile_file"], "<stdin>");
+    assert_eq!(y["provenance"]["inputs"]["scenario"]["delimiter"], ";");
+    // The semicolon file read with the default comma delimiter is refused, naming the header.
+    let mut c = args(tmp("stdin-c").join("o").to_str().unwrap());
+    c.splice(1..1, ["-".to_string()]);
+    let mut child =
+        bin().args(&c).stdin(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    child.stdin.take().unwrap().write_all(semi.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("<stdin>"), "{}", stderr(&o));
+    assert_bad_input(&["check", &data("cosine_trough.csv"), "--delimiter", "ab"], "--delimiter");
+}

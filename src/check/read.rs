@@ -9,7 +9,13 @@ pub const MAX_PROFILE_ROWS: usize = 1_000_000;
 /// Read the points of a profile CSV as (line, chainage m, settlement m): the chainage column
 /// `xcol` in m, the settlement column `zcol` in mm (positive downward). The two columns must
 /// be distinct and each named exactly once in the header; every value must be a finite number.
-pub fn read_profile_csv(bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>, ProfileError> {
+/// Fields are separated by `delimiter` (`b','` for CSV).
+pub fn read_profile_csv(
+    bytes: &[u8],
+    xcol: &str,
+    zcol: &str,
+    delimiter: u8,
+) -> Result<Vec<(usize, f64, f64)>, ProfileError> {
     let bad = |line: usize, message: String| ProfileError { line, message };
     if xcol == zcol {
         return Err(bad(
@@ -17,7 +23,8 @@ pub fn read_profile_csv(bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usi
             format!("the chainage and the settlement column are both `{xcol}` (--chainage-col / --settlement-col)"),
         ));
     }
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(bytes);
+    let mut rdr =
+        csv::ReaderBuilder::new().has_headers(true).delimiter(delimiter).trim(csv::Trim::All).from_reader(bytes);
     let headers = rdr.headers().map_err(|e| bad(1, format!("bad header: {e}")))?.clone();
     let find = |name: &str| {
         let mut at = headers.iter().enumerate().filter(|(_, h)| *h == name).map(|(i, _)| i);
@@ -77,20 +84,22 @@ mod tests {
 
     #[test]
     fn a_column_named_twice_or_both_roles_in_one_column_is_refused() {
-        let e = read_profile_csv(b"chainage_m,settlement_mm,settlement_mm\n0,1,2\n", "chainage_m", "settlement_mm")
-            .unwrap_err();
+        let e =
+            read_profile_csv(b"chainage_m,settlement_mm,settlement_mm\n0,1,2\n", "chainage_m", "settlement_mm", b',')
+                .unwrap_err();
         assert_eq!(e.line, 1);
         assert!(e.message.contains("appears twice"), "{e}");
-        let e = read_profile_csv(b"chainage_m,settlement_mm\n0,1\n", "chainage_m", "chainage_m").unwrap_err();
+        let e = read_profile_csv(b"chainage_m,settlement_mm\n0,1\n", "chainage_m", "chainage_m", b',').unwrap_err();
         assert!(e.message.contains("both `chainage_m`"), "{e}");
     }
 
     #[test]
     fn rows_are_read_with_their_lines() {
-        let p =
-            read_profile_csv(b"settlement_mm, chainage_m\n1.5,0\n 2 , 0.5\n", "chainage_m", "settlement_mm").unwrap();
+        let p = read_profile_csv(b"settlement_mm, chainage_m\n1.5,0\n 2 , 0.5\n", "chainage_m", "settlement_mm", b',')
+            .unwrap();
         assert_eq!(p, vec![(2, 0.0, 1.5e-3), (3, 0.5, 2e-3)]);
-        let e = read_profile_csv(b"chainage_m,settlement_mm\n0,1\n1,nan\n", "chainage_m", "settlement_mm").unwrap_err();
+        let e = read_profile_csv(b"chainage_m,settlement_mm\n0,1\n1,nan\n", "chainage_m", "settlement_mm", b',')
+            .unwrap_err();
         assert_eq!(e.line, 3);
     }
 
@@ -100,7 +109,7 @@ mod tests {
         /// Arbitrary bytes never panic, and whatever is accepted is finite.
         #[test]
         fn arbitrary_bytes_never_panic_nor_yield_nan(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
-            if let Ok(points) = read_profile_csv(&bytes, "chainage_m", "settlement_mm") {
+            if let Ok(points) = read_profile_csv(&bytes, "chainage_m", "settlement_mm", b',') {
                 prop_assert!(points.iter().all(|p| p.1.is_finite() && p.2.is_finite()));
                 if let Ok(p) = super::super::Profile::new(&points, &super::super::ProfileRules::default()) {
                     prop_assert!(p.chainage_m.iter().chain(&p.settlement_m).all(|v| v.is_finite()));
@@ -116,7 +125,7 @@ mod tests {
             for (x, z) in &rows {
                 text.push_str(&format!("{x},{z}\n"));
             }
-            match read_profile_csv(text.as_bytes(), "chainage_m", "settlement_mm") {
+            match read_profile_csv(text.as_bytes(), "chainage_m", "settlement_mm", b',') {
                 Ok(points) => {
                     prop_assert_eq!(points.len(), rows.len());
                     prop_assert!(points.iter().all(|p| p.1.is_finite() && p.2.is_finite()));
@@ -135,7 +144,7 @@ mod tests {
             for (i, v) in z.iter().enumerate() {
                 text.push_str(&format!("{},{v}\n", i as f64 * 0.5));
             }
-            let points = read_profile_csv(text.as_bytes(), "chainage_m", "settlement_mm").unwrap();
+            let points = read_profile_csv(text.as_bytes(), "chainage_m", "settlement_mm", b',').unwrap();
             prop_assert!(points.iter().zip(&z).all(|(p, v)| p.2 == v / 1e3));
         }
     }

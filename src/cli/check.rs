@@ -22,8 +22,14 @@ use super::ModelArgs;
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
     /// Settlement profile: CSV with a header row; chainage (m) and settlement (mm, positive
-    /// downward) columns.
+    /// downward) columns. `-` reads it from standard input.
     pub profile: PathBuf,
+    /// Field delimiter of the profile (one ASCII character, e.g. `;` or `tab`).
+    #[arg(long, default_value = ",", value_name = "CHAR")]
+    pub delimiter: String,
+    /// Print the verdicts as JSON (the content of check.json) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
     /// Name of the chainage column (m).
     #[arg(long, default_value = "chainage_m", value_name = "NAME")]
     pub chainage_col: String,
@@ -50,7 +56,7 @@ pub struct CheckArgs {
     #[arg(long, value_delimiter = ',', default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
     pub standard: Vec<String>,
     /// Output folder.
-    #[arg(long, default_value = "reports/check", value_name = "DIR")]
+    #[arg(short, long, default_value = "reports/check", value_name = "DIR")]
     pub out: PathBuf,
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
@@ -84,6 +90,8 @@ struct CheckScenario<'a> {
     profile_hash_fnv1a: String,
     chainage_col: &'a str,
     settlement_col: &'a str,
+    /// Field delimiter of the profile.
+    delimiter: &'a str,
     max_spacing_m: f64,
     /// Profile start after the start of the settlement base section (m); `None`: the 8
     /// positions across it, the worst governing.
@@ -91,9 +99,29 @@ struct CheckScenario<'a> {
 }
 
 /// Parse the profile CSV (`bytes`, read from `path`): (line, chainage m, settlement m) per data row.
-fn read_profile(path: &Path, bytes: &[u8], xcol: &str, zcol: &str) -> Result<Vec<(usize, f64, f64)>> {
-    Ok(slabsettle::check::read_profile_csv(bytes, xcol, zcol)
+fn read_profile(path: &Path, bytes: &[u8], cols: (&str, &str), delimiter: u8) -> Result<Vec<(usize, f64, f64)>> {
+    Ok(slabsettle::check::read_profile_csv(bytes, cols.0, cols.1, delimiter)
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?)
+}
+
+/// The `--delimiter` byte: one ASCII character other than a quote or a line end, or `tab`.
+fn delimiter(d: &str) -> Result<u8> {
+    match d {
+        "tab" | "\\t" | "\t" => Ok(b'\t'),
+        _ if d.len() == 1 && d.is_ascii() && !matches!(d, "\"" | "\n" | "\r") => Ok(d.as_bytes()[0]),
+        _ => Err(InputError(format!("--delimiter must be one ASCII character (or `tab`), got {d:?}")).into()),
+    }
+}
+
+/// The profile's bytes: from the file, or from standard input for `-`.
+fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    if path.as_os_str() == "-" {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b)
+            .map_err(|e| InputError(format!("standard input: cannot read: {e}")))?;
+        return Ok(b);
+    }
+    std::fs::read(path).map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())).into())
 }
 
 /// Run `check`.
@@ -106,10 +134,11 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     let longest_chord = standards.iter().flat_map(|s| s.chords.iter().map(|c| c.chord_m)).fold(20.0, f64::max);
     let rules = ProfileRules { max_spacing_m: a.max_spacing, min_length_m: longest_chord, ..ProfileRules::default() };
     // Read once: the bytes checked are the bytes hashed in the provenance.
-    let bytes =
-        std::fs::read(&a.profile).map_err(|e| InputError(format!("{}: cannot read: {e}", a.profile.display())))?;
-    let points = read_profile(&a.profile, &bytes, &a.chainage_col, &a.settlement_col)?;
-    let profile = Profile::new(&points, &rules).map_err(|e| InputError(format!("{}: {e}", a.profile.display())))?;
+    let delim = delimiter(&a.delimiter)?;
+    let bytes = read_bytes(&a.profile)?;
+    let shown = if a.profile.as_os_str() == "-" { PathBuf::from("<stdin>") } else { a.profile.clone() };
+    let points = read_profile(&shown, &bytes, (&a.chainage_col, &a.settlement_col), delim)?;
+    let profile = Profile::new(&points, &rules).map_err(|e| InputError(format!("{}: {e}", shown.display())))?;
     let alignment = match a.offset {
         Some(o) if o.is_finite() => Alignment::Offset(o),
         Some(o) => return Err(InputError(format!("--offset must be finite, got {o}")).into()),
@@ -125,10 +154,11 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         rail: a.rail.settings(),
         scenario: CheckScenario {
             speeds_km_h: &a.speeds,
-            profile_file: a.profile.display().to_string(),
+            profile_file: shown.display().to_string(),
             profile_hash_fnv1a: fnv1a(&bytes),
             chainage_col: &a.chainage_col,
             settlement_col: &a.settlement_col,
+            delimiter: &a.delimiter,
             max_spacing_m: a.max_spacing,
             offset_m: a.offset,
         },
@@ -136,15 +166,19 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let r = run_check(&model, &standards, &profile, &a.speeds, &alignment, &profiles)?;
     let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
-    print!("{md}");
-    let json = CheckJson { result: &r, provenance: &provenance };
+    let json = serde_json::to_string_pretty(&CheckJson { result: &r, provenance: &provenance })?;
+    if a.json {
+        println!("{json}");
+    } else {
+        print!("{md}");
+    }
     // One set, check.json last as its commit (super::io::write_set).
-    let files = [("check.md", md.into_bytes()), ("check.json", serde_json::to_string_pretty(&json)?.into_bytes())];
+    let files = [("check.md", md.into_bytes()), ("check.json", json.into_bytes())];
     write_set(&a.out, &files, &["check.md", "check.json"])?;
     if a.report {
         let n = super::report::build(&a.out)?;
-        eprintln!("report: {n} pages in {}", a.out.join("report.pdf").display());
+        status!("report: {n} pages in {}", a.out.join("report.pdf").display());
     }
-    eprintln!("wrote {}", a.out.display());
+    status!("wrote {}", a.out.display());
     Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))
 }

@@ -70,7 +70,7 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub check_monotone: usize,
     /// Output folder (default `reports/<standard name>`).
-    #[arg(long, value_name = "DIR")]
+    #[arg(short, long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue an interrupted run from the journal in the output folder.
     #[arg(long, conflicts_with = "force")]
@@ -241,7 +241,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let journal = Mutex::new(journal);
     let total = cfg.points().len();
     let pending = total - done.len().min(total);
-    let bar = if std::io::stderr().is_terminal() {
+    let bar = if std::io::stderr().is_terminal() && !super::quiet() {
         ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
@@ -251,13 +251,13 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
             .expect("valid template"),
     );
     if added > 0 {
-        eprintln!(
+        status!(
             "note: the model was extended by {added} base section(s) to {} so that every trough of the grid, with the run-out behind it, fits on the rail",
             model.layout.n_bases
         );
     }
     if !done.is_empty() {
-        eprintln!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
+        status!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
     }
     let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let clock = Instant::now();
@@ -276,7 +276,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     let certificates = match &fine {
         Some(fine) => {
-            eprintln!(
+            status!(
                 "verify: re-simulating {} design values with the refined discretisation (rail/slab/base modes {}/{}/{}, time step ≤ {:e} s)",
                 design_points(&cfg, &points).len(),
                 fine.nm,
@@ -305,7 +305,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     super::io::write_set(&out, &files, &["envelope.csv", "envelope.md", "envelope.json"])?;
     if a.report {
         let n = super::report::build(&out)?;
-        eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
+        status!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     println!("{}", design_table(&standard, &cfg, &points));

@@ -35,6 +35,26 @@ macro_rules! println {
     }};
 }
 
+/// A status line on stderr ("wrote …", notes, resume messages), silenced by `--quiet`. Errors
+/// are printed whatever `--quiet` says.
+macro_rules! status {
+    ($($arg:tt)*) => {{
+        if !$crate::cli::quiet() {
+            eprintln!($($arg)*);
+        }
+    }};
+}
+
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// `--quiet` was given: no status lines and no progress bar.
+pub(crate) fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Most worker threads `--jobs` accepts.
+const MAX_JOBS: usize = 1024;
+
 /// A write to stdout failed: a closed pipe ends the program quietly (exit 0), anything else
 /// with a message (exit 2: the output target is unusable).
 pub(crate) fn stdout_failed(e: std::io::Error) -> ! {
@@ -59,19 +79,43 @@ pub use io::InputError;
 /// Allowable subgrade differential settlement for CRTS I slab track (Zhai vehicle–track
 /// coupled dynamics with track self-weight).
 #[derive(Debug, Parser)]
-#[command(name = "slabsettle", version, about, long_about = None)]
+#[command(name = "slabsettle", version, about, long_about = None, after_help = EXAMPLES)]
 struct Cli {
+    /// No status lines or progress bar on stderr (results on stdout and errors still print).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    /// Worker threads (default: one per core, or RAYON_NUM_THREADS). Results are bit-identical
+    /// whatever the number.
+    #[arg(short = 'j', long, global = true, value_name = "N")]
+    jobs: Option<usize>,
     #[command(subcommand)]
     command: Command,
 }
 
+const EXAMPLES: &str = "Examples:
+  slabsettle simulate --speed 350 --wavelength 8 --amplitude 10 --position 6
+  slabsettle envelope -o results/default --report
+  slabsettle check survey.csv --speeds 250,300 --json > verdicts.json
+  slabsettle study position
+  slabsettle completions bash > /etc/bash_completion.d/slabsettle
+  slabsettle man > slabsettle.1";
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Simulate one train passage over a settlement trough.
+    #[command(
+        after_help = "Examples:\n  slabsettle simulate --amplitude 20                 # the paper's reference case\n  slabsettle simulate --speed 350 --wavelength 8 --amplitude 10 --position 6 -o run1 --report\n  slabsettle simulate --amplitude 20 --json | jq .wheel_load_reduction_max"
+    )]
     Simulate(simulate::SimulateArgs),
     /// Allowable settlement envelope over speeds × wavelengths × trough positions.
+    #[command(
+        after_help = "Examples:\n  slabsettle envelope                                # the default grid, china-hsr\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --report\n  slabsettle envelope -o short --resume              # continue an interrupted run\n  slabsettle envelope --verify                       # certify the design values"
+    )]
     Envelope(envelope::EnvelopeArgs),
     /// Check a measured settlement profile against design standards (exit 0 pass, 1 fail, 2 bad input).
+    #[command(
+        after_help = "Examples:\n  slabsettle check survey.csv --speeds 250,300\n  slabsettle check survey.csv --standard china-hsr --json > verdicts.json\n  cat survey.txt | slabsettle check - --delimiter ';' --settlement-col depth_mm"
+    )]
     Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
     Standards(standards::StandardsArgs),
@@ -81,6 +125,13 @@ enum Command {
     Report(report::ReportArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
     Params(params::ParamsArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff) on stdout: `slabsettle man > slabsettle.1`.
+    Man,
 }
 
 /// Parameter files shared by the commands.
@@ -125,9 +176,8 @@ impl ModelArgs {
 /// Rail surface irregularity and local defects (flags shared by the commands that simulate).
 #[derive(Debug, Clone, clap::Args)]
 pub struct IrregularityArgs {
-    /// Random vertical rail irregularity from a spectrum: german-low, german-high,
-    /// china-ballastless.
-    #[arg(long, value_name = "SPECTRUM")]
+    /// Random vertical rail irregularity from a spectrum.
+    #[arg(long, value_name = "SPECTRUM", value_parser = ["german-low", "german-high", "china-ballastless"])]
     pub irregularity: Option<String>,
     /// Seed of the random irregularity (ChaCha8): same seed, same profile.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -248,7 +298,29 @@ pub fn run() -> Result<ExitCode> {
             return Ok(ExitCode::from(code));
         }
     };
+    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
+    if let Some(n) = cli.jobs {
+        if !(1..=MAX_JOBS).contains(&n) {
+            return Err(ParamError::new("--jobs", format!("must be 1..{MAX_JOBS} worker threads, got {n}")).into());
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("--jobs {n}: {e}"))?;
+    }
     match cli.command {
+        Command::Completions { shell } => {
+            let mut buf = Vec::new();
+            clap_complete::generate(shell, &mut <Cli as clap::CommandFactory>::command(), "slabsettle", &mut buf);
+            print!("{}", String::from_utf8_lossy(&buf));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Man => {
+            let mut buf = Vec::new();
+            clap_mangen::Man::new(<Cli as clap::CommandFactory>::command()).render(&mut buf)?;
+            print!("{}", String::from_utf8_lossy(&buf));
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Simulate(a) => simulate::run(a),
         Command::Params(a) => params::run(a),
         Command::Envelope(a) => envelope::run(a),

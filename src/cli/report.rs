@@ -58,7 +58,7 @@ pub fn run(a: ReportArgs) -> Result<ExitCode> {
         .into());
     }
     let n = build(&a.dir)?;
-    eprintln!("wrote report.svg ({n} pages) and report.pdf in {}", a.dir.display());
+    status!("wrote report.svg ({n} pages) and report.pdf in {}", a.dir.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -39,7 +39,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub x0: Option<f64>,
     /// Output folder.
-    #[arg(long, default_value = "reports/simulate", value_name = "DIR")]
+    #[arg(short, long, default_value = "reports/simulate", value_name = "DIR")]
     pub out: PathBuf,
     /// Leave out the self-weight of the track layers (the conventional model, paper Fig. 1a).
     #[arg(long)]
@@ -53,6 +53,9 @@ pub struct SimulateArgs {
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
+    /// Print the summary as JSON (the content of summary.json) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
     /// Standard whose limits the report's charts show (recorded in summary.json's provenance).
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
@@ -201,16 +204,20 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         files.push(("static_fasteners.csv", csv_bytes(FastenerRow::rows(st))?));
         files.push(("static_supports.csv", csv_bytes(SupportRow::rows(st))?));
     }
-    let json = SummaryJson { summary: &summary, provenance: &provenance };
-    files.push(("summary.json", serde_json::to_string_pretty(&json)?.into_bytes()));
+    let json = serde_json::to_string_pretty(&SummaryJson { summary: &summary, provenance: &provenance })?;
+    files.push(("summary.json", json.clone().into_bytes()));
     let set = ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json"];
     super::io::write_set(out, &files, &set)?;
     if a.report {
         let n = super::report::build(out)?;
-        eprintln!("report: {n} pages in {}", out.join("report.pdf").display());
+        status!("report: {n} pages in {}", out.join("report.pdf").display());
     }
-    print_summary(&summary);
-    eprintln!("wrote {}", out.display());
+    if a.json {
+        println!("{json}");
+    } else {
+        print_summary(&summary);
+    }
+    status!("wrote {}", out.display());
     std::io::Write::flush(&mut std::io::stdout()).context("stdout")?;
     Ok(ExitCode::SUCCESS)
 }

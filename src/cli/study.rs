@@ -23,7 +23,7 @@ pub struct StudyArgs {
     #[arg(value_parser = ["verify", "amplitude", "wavelength", "position", "convergence"])]
     pub name: String,
     /// Output folder (default `reports/studies/NAME`).
-    #[arg(long, value_name = "DIR")]
+    #[arg(short, long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub files: ModelArgs,
