@@ -381,3 +381,64 @@ fn refused_envelope_leaves_no_journal() {
         assert!(!out.exists(), "{flags:?} left {}", out.display());
     }
 }
+
+/// `envelope --expect FILE` for a user's CI: an unchanged point agrees (exit 0), an edited A*
+/// or governing criterion is named with how far it moved and why (exit 1), a bad file is
+/// refused naming its line (exit 2), and nothing is written.
+#[test]
+fn expect_known_points() {
+    let flags = ["--amp-max", "30", "--tol", "1"];
+    let d = tmp("expect");
+    let first = d.join("first");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["envelope", "--speeds", "300", "--wavelengths", "8", "--positions", "1", "-o", first.to_str().unwrap()])
+        .args(flags)
+        .output()
+        .unwrap();
+    ok(&o);
+    let csv = String::from_utf8(read(&first.join("envelope.csv"))).unwrap();
+    let expect = |file: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .current_dir(&d)
+            .args(["envelope", "--expect", file.to_str().unwrap()])
+            .args(flags)
+            .output()
+            .unwrap()
+    };
+    let before: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let o = expect(&first.join("envelope.csv"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("| 300 km/h λ 8 m position 1 |") && out.contains("1 of 1 points agree"), "{out}");
+    // The same point with A* raised by 3 mm and another governing criterion.
+    let header = csv.lines().next().unwrap();
+    let cols: Vec<&str> = header.split(',').collect();
+    let (ia, ig) = (
+        cols.iter().position(|c| *c == "allowable_amplitude_mm").unwrap(),
+        cols.iter().position(|c| *c == "governing").unwrap(),
+    );
+    let mut row: Vec<String> = csv.lines().nth(1).unwrap().split(',').map(str::to_string).collect();
+    let a_star: f64 = row[ia].parse().unwrap();
+    row[ia] = format!("{}", a_star + 3.0);
+    row[ig] = "car-body-accel".into();
+    let edited = d.join("edited.csv");
+    std::fs::write(&edited, format!("{header}\n{}\n", row.join(","))).unwrap();
+    let o = expect(&edited);
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(1), "{out}{err}");
+    assert!(out.contains("MOVED") && out.contains("0 of 1 points agree"), "{out}");
+    assert!(err.contains("moved: 300 km/h λ 8 m position 1 (line 2)"), "{err}");
+    assert!(err.contains(&format!("({:+.3} mm, beyond ±1 mm)", -3.0)), "{err}");
+    assert!(err.contains("governing criterion") && err.contains("(was car-body-accel)"), "{err}");
+    // Bad input: the line named; flags that make no sense with --expect refused.
+    let bad = d.join("bad.csv");
+    std::fs::write(&bad, "speed_km_h,wavelength_m,position,allowable_amplitude_mm\n300,8,9,1\n").unwrap();
+    refused(&expect(&bad), &["bad.csv", "line 2", "`position` must be an integer 1..8"]);
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["envelope", "--expect", edited.to_str().unwrap(), "--speeds", "300"])
+        .output()
+        .unwrap();
+    refused(&o, &["--speeds"]);
+    let after: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(before.len() + 2, after.len(), "--expect writes nothing (only the test's two files were added)");
+}

@@ -12,13 +12,15 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
+use rayon::prelude::*;
 use slabsettle::criteria::Standard;
 use slabsettle::files::envelope::{
     certificate_markdown, certificate_summary, design_table, markdown, EnvelopeJson, EnvelopeRow,
 };
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
+use slabsettle::search::expect::{compare, read_expected, Comparison};
 use slabsettle::search::verify::{design_points, refined_model, verify_design_values};
-use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
+use slabsettle::search::{model_for_grid, run_envelope, search_point, EnvelopeConfig, PointResult};
 
 use super::io::{csv_bytes, InputError};
 use super::standards::load_standard;
@@ -87,6 +89,16 @@ pub struct EnvelopeArgs {
     /// the time step) at A* and at A* + tol, and report whether the refined model agrees.
     #[arg(long)]
     pub verify: bool,
+    /// Known points for CI: compute only the points listed in FILE (an envelope.csv of an
+    /// earlier run, or a CSV with speed_km_h, wavelength_m, position, allowable_amplitude_mm and
+    /// optionally governing, status) and compare. Exit 0 when every A* is within --expect-tol
+    /// and the governing criterion (and status) agree, 1 naming each point that moved. Writes
+    /// no files.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["speeds", "wavelengths", "positions", "resume", "force", "report", "verify", "out", "check_monotone"])]
+    pub expect: Option<PathBuf>,
+    /// Largest accepted change of A* with --expect (mm). Default: --tol.
+    #[arg(long, value_name = "MM", requires = "expect", allow_hyphen_values = true)]
+    pub expect_tol: Option<f64>,
     #[command(flatten)]
     pub files: ModelArgs,
     #[command(flatten)]
@@ -168,10 +180,60 @@ fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<
     Ok(Some(points))
 }
 
-/// Run `envelope`.
-pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
-    let standard = load_standard(&a.standard)?;
-    let cfg = EnvelopeConfig {
+/// `envelope --expect FILE`: recompute the listed points and compare them with the file.
+fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<ExitCode> {
+    let bytes =
+        std::fs::read(path).map_err(|e| InputError(format!("--expect {}: cannot read: {e}", path.display())))?;
+    let expected = read_expected(&bytes).map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
+    let tol = a.expect_tol.unwrap_or(a.tol);
+    if !(tol.is_finite() && tol >= 0.0) {
+        return Err(InputError(format!("--expect-tol must be a finite tolerance >= 0 mm, got {tol}")).into());
+    }
+    let uniq = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let mut positions: Vec<u32> = expected.iter().map(|e| e.position).collect();
+    positions.sort_unstable();
+    positions.dedup();
+    let mut cfg = grid_config(a);
+    cfg.speeds_km_h = uniq(expected.iter().map(|e| e.speed_km_h).collect());
+    cfg.wavelengths_m = uniq(expected.iter().map(|e| e.wavelength_m).collect());
+    cfg.positions = positions;
+    cfg.validate().map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
+    let (model, _) = model_for_grid(&a.files.model()?, &cfg)?;
+    cfg.rail_profiles = a.rail.profiles(&model)?;
+    let results: Vec<PointResult> = expected
+        .par_iter()
+        .enumerate()
+        .map(|(i, e)| search_point(&model, standard, &cfg, i, (e.speed_km_h, e.wavelength_m, e.position), None))
+        .collect::<std::result::Result<_, _>>()?;
+    let cmp: Vec<Comparison> = expected.iter().zip(&results).map(|(e, r)| compare(e, r, tol)).collect();
+    println!("| point | expected A* (mm) | A* now (mm) | change (mm) | governing now | verdict |");
+    println!("|---|---:|---:|---:|---|---|");
+    for c in &cmp {
+        println!(
+            "| {} | {:.3} | {:.3} | {:+.3} | {} | {} |",
+            c.expected.name(),
+            c.expected.allowable_amplitude_mm,
+            c.allowable_amplitude_mm,
+            c.moved_mm,
+            c.governing,
+            if c.agrees { "agrees".to_string() } else { format!("MOVED: {}", c.reason) }
+        );
+    }
+    let moved: Vec<&Comparison> = cmp.iter().filter(|c| !c.agrees).collect();
+    for c in &moved {
+        status!("moved: {} (line {}): {}", c.expected.name(), c.expected.line, c.reason);
+    }
+    println!("\n{} of {} points agree with {} within ±{tol} mm", cmp.len() - moved.len(), cmp.len(), path.display());
+    Ok(ExitCode::from(if moved.is_empty() { 0 } else { 1 }))
+}
+
+/// The grid and search settings of the flags.
+fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
+    EnvelopeConfig {
         speeds_km_h: a.speeds.clone(),
         wavelengths_m: a.wavelengths.clone(),
         positions: a.positions.clone(),
@@ -182,7 +244,16 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         check_monotone: a.check_monotone,
         rail_profiles: Vec::new(),
         ..EnvelopeConfig::default()
-    };
+    }
+}
+
+/// Run `envelope`.
+pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
+    let standard = load_standard(&a.standard)?;
+    if let Some(path) = &a.expect {
+        return run_expect(&a, path, &standard);
+    }
+    let cfg = grid_config(&a);
     cfg.validate()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     super::io::check_out(&out, "--out")?;

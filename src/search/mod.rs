@@ -2,11 +2,12 @@
 //! allowable amplitude A* of a cosine trough: the **first exceedance**, the largest amplitude
 //! such that every amplitude in [amp-min, A*] keeps every criterion of a standard within its
 //! limit. The response is not monotone in the amplitude, so A* is found by a margin-guided
-//! march upward from the bracket minimum followed by a bisection of the first failing interval
-//! ([`march`]), never by a bisection of the whole bracket.
+//! march upward from the bracket minimum, refined by steps of the tolerance through the first
+//! failing interval ([`march`]), never by a bisection of the bracket.
 //!
 //! Pure computation: progress and the journal are the caller's (through `on_point`).
 
+pub mod expect;
 pub mod march;
 pub mod verify;
 
