@@ -47,7 +47,8 @@ fn main() {
     let checked: Vec<&serde_json::Value> =
         points.iter().filter(|p| ls.contains(&p["wavelength_m"].as_f64().unwrap())).collect();
     for p in &checked {
-        let a_star = p["allowable_amplitude_mm"].as_f64().unwrap();
+        // A* (null in the file where every amplitude passes: then the bracket maximum).
+        let a_star = p["allowable_amplitude_mm"].as_f64().unwrap_or_else(|| p["bracket_lo_mm"].as_f64().unwrap());
         let probes: Vec<(f64, bool)> =
             p["probes"].as_array().unwrap().iter().map(|q| (q[0].as_f64().unwrap(), q[1].as_bool().unwrap())).collect();
         for &n in &ns {

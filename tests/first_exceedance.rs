@@ -6,7 +6,7 @@
 use slabsettle::criteria::{evaluate, Standard};
 use slabsettle::model::{CosineTrough, Settlement};
 use slabsettle::search::march::SearchStatus;
-use slabsettle::search::{run_envelope, EnvelopeConfig, PointResult};
+use slabsettle::search::{model_for_grid, run_envelope, EnvelopeConfig, PointResult};
 use slabsettle::solver::{simulate, Model, Scenario};
 
 fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> bool {
@@ -28,7 +28,9 @@ fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> boo
 /// is confirmed by simulating 30 mm (fails) and 60 mm (passes) directly.
 #[test]
 fn non_monotone_point_reports_the_first_exceedance() {
-    let model = Model::default_model();
+    // The model of the default envelope (extended by one base section for λ 30 m at
+    // position 8): A* here moves by ~0.3 mm with the model length, PD being on its limit.
+    let (model, _) = model_for_grid(&Model::default_model(), &EnvelopeConfig::default()).unwrap();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
     let cfg =
         EnvelopeConfig { speeds_km_h: vec![350.0], wavelengths_m: vec![7.0], positions: vec![2], ..Default::default() };
@@ -39,11 +41,12 @@ fn non_monotone_point_reports_the_first_exceedance() {
     );
     assert_eq!(p.status, SearchStatus::Converged);
     // PD reaches its limit at 20.0 mm (0.600 in the table; the runs show pass and fail
-    // alternating within 0.1 mm there), so A* is the onset of the 20–40 mm failure window to
-    // within the bisection tolerance — not the "≥ 60 mm" a bisection of [0, 60] reported.
-    assert!(p.allowable_amplitude_mm < 20.0 + cfg.tol_mm, "{p:?}");
-    assert!(p.bracket_hi_mm < 20.0 + 2.0 * cfg.tol_mm, "{p:?}");
-    assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm);
+    // alternating within 0.1 mm there, and 20.000 mm itself fails), so A* lies below 20 mm —
+    // not the "≥ 60 mm" a bisection of [0, 60] reported — and the first failure found is
+    // within one tolerance above it.
+    assert!(p.allowable_amplitude_mm < 20.0, "{p:?}");
+    assert!(!passes(&model, &standard, &p, 20.0), "20.000 mm fails (the onset of the window)");
+    assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm * (1.0 + 1e-12));
     // Nothing above the first failure found (plus one step) was simulated.
     assert!(p.probes.iter().all(|&(a, _)| a <= p.bracket_hi_mm + cfg.max_step_mm), "{:?}", p.probes);
     assert!(!passes(&model, &standard, &p, 30.0), "30 mm must fail (inside the failure window)");

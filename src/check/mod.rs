@@ -51,8 +51,41 @@ impl Default for ProfileRules {
 pub struct Profile {
     /// Chainage of the points (m).
     pub chainage_m: Vec<f64>,
-    /// Settlement at the points (m), positive downward.
+    /// Settlement at the points (m), positive downward. In JSON `settlement_mm`, in mm like
+    /// the input profile.
+    #[serde(rename = "settlement_mm", with = "as_mm")]
     pub settlement_m: Vec<f64>,
+}
+
+/// A list of lengths kept in m and written (and read) in mm.
+mod as_mm {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|x| crate::output::mm(*x)))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<f64>::deserialize(d)?.into_iter().map(|x| x / 1e3).collect())
+    }
+}
+
+/// A geometric (chord) criterion of one standard.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GeometricVerdict {
+    /// Standard name.
+    pub standard: String,
+    /// The criterion on the profile.
+    pub result: CriterionResult,
+}
+
+/// One placement of the profile on the model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AlignmentStart {
+    /// Position 1..8 across the settlement base section (0 for a user `--offset`).
+    pub position: u32,
+    /// Profile start on the model (m).
+    pub profile_start_m: f64,
 }
 
 impl Profile {
@@ -175,7 +208,7 @@ pub struct CheckResult {
     /// Dynamic criteria, per speed and criterion.
     pub dynamic: Vec<SpeedVerdict>,
     /// Geometric criteria (speed-independent).
-    pub geometric: Vec<(String, CriterionResult)>,
+    pub geometric: Vec<GeometricVerdict>,
     /// Speeds checked (km/h).
     pub speeds_km_h: Vec<f64>,
     /// Highest speed up to which every criterion passes, the first exceedance in speed: the
@@ -187,8 +220,8 @@ pub struct CheckResult {
     pub highest_dynamic_passing_speed_km_h: Option<f64>,
     /// All criteria pass at every speed.
     pub all_pass: bool,
-    /// Profile starts tried (m on the model) with their position numbers.
-    pub alignments: Vec<(u32, f64)>,
+    /// Profile starts tried, with their position numbers.
+    pub alignments: Vec<AlignmentStart>,
     /// Base sections of the model used (extended when the profile is long).
     pub base_sections: usize,
     /// Solver runs.
@@ -296,11 +329,15 @@ pub fn run_check(
     }
     // The chord offset does not depend on where the profile lies.
     let placed = profile.placed(starts[0].1);
-    let geometric: Vec<(String, CriterionResult)> = standards
+    let geometric: Vec<GeometricVerdict> = standards
         .iter()
-        .flat_map(|st| evaluate_chords(st, &placed).into_iter().map(move |r| (st.name.clone(), r)))
+        .flat_map(|st| {
+            evaluate_chords(st, &placed)
+                .into_iter()
+                .map(move |result| GeometricVerdict { standard: st.name.clone(), result })
+        })
         .collect();
-    let geo_ok = geometric.iter().all(|(_, r)| r.pass);
+    let geo_ok = geometric.iter().all(|g| g.result.pass);
     let dyn_ok = |v: f64| dynamic.iter().filter(|d| d.speed_km_h == v).all(|d| d.result.pass);
     let speed_ok = |v: f64| geo_ok && dyn_ok(v);
     let highest = highest_safe_speed(speeds_km_h, &speed_ok);
@@ -314,7 +351,10 @@ pub fn run_check(
         highest_passing_speed_km_h: highest,
         highest_dynamic_passing_speed_km_h: highest_dynamic,
         all_pass,
-        alignments: starts,
+        alignments: starts
+            .iter()
+            .map(|&(position, profile_start_m)| AlignmentStart { position, profile_start_m })
+            .collect(),
         base_sections: model.layout.n_bases,
         runs: runs.len(),
     })

@@ -15,7 +15,7 @@ use serde::Serialize;
 use rayon::prelude::*;
 use slabsettle::criteria::Standard;
 use slabsettle::files::envelope::{
-    certificate_markdown, certificate_summary, design_table, markdown, EnvelopeJson, EnvelopeRow,
+    certificate_markdown, certificate_summary, design_table, design_table_csv, markdown, EnvelopeJson, EnvelopeRow,
 };
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::expect::{compare, read_expected, Comparison};
@@ -260,7 +260,9 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let journal_path = out.join("journal.jsonl");
     // Past results are never replaced without being asked.
     if !a.resume && !a.force {
-        if let Some(f) = ["journal.jsonl", "envelope.json", "envelope.csv"].iter().find(|f| out.join(f).exists()) {
+        if let Some(f) =
+            ["journal.jsonl", "envelope.json", "envelope.csv", "design_table.csv"].iter().find(|f| out.join(f).exists())
+        {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): continue its journal with --resume, \
                  replace them with --force, or choose another --out folder",
@@ -291,7 +293,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in ["envelope.json", "envelope.csv", "envelope.md"] {
+    for f in ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md"] {
         match std::fs::remove_file(out.join(f)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
@@ -370,10 +372,11 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     // One set, envelope.json (what `report` reads) last as its commit.
     let files = [
         ("envelope.csv", csv),
+        ("design_table.csv", design_table_csv(&cfg, &points)),
         ("envelope.md", md.into_bytes()),
         ("envelope.json", serde_json::to_string_pretty(&json)?.into_bytes()),
     ];
-    super::io::write_set(&out, &files, &["envelope.csv", "envelope.md", "envelope.json"])?;
+    super::io::write_set(&out, &files, &["envelope.csv", "design_table.csv", "envelope.md", "envelope.json"])?;
     if a.report {
         let n = super::report::build(&out)?;
         status!("report: {n} pages in {}", out.join("report.pdf").display());

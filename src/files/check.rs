@@ -44,7 +44,11 @@ pub fn markdown(name: &str, standards: &[Standard], profile: &Profile, r: &Check
         profile.length_m(),
         zmax * 1e3,
         standards.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
-        r.alignments.iter().map(|(p, x)| if *p > 0 { format!("{p}: {x:.3}") } else { format!("{x:.3}") }).collect::<Vec<_>>().join(", "),
+        r.alignments
+            .iter()
+            .map(|a| if a.position > 0 { format!("{}: {:.3}", a.position, a.profile_start_m) } else { format!("{:.3}", a.profile_start_m) })
+            .collect::<Vec<_>>()
+            .join(", "),
         r.base_sections,
         r.runs
     );
@@ -52,7 +56,8 @@ pub fn markdown(name: &str, standards: &[Standard], profile: &Profile, r: &Check
         let _ = writeln!(s, "## Geometric criteria (any speed)\n");
         let _ =
             writeln!(s, "| standard | criterion | value | limit | margin | verdict |\n|---|---|---:|---:|---:|---|");
-        for (st, c) in &r.geometric {
+        for g in &r.geometric {
+            let (st, c) = (&g.standard, &g.result);
             let _ = writeln!(
                 s,
                 "| {st} | {} ({}) | {:.3} {} | {} {} | {:.1} % | {} |",
@@ -107,7 +112,7 @@ pub fn markdown(name: &str, standards: &[Standard], profile: &Profile, r: &Check
         r.highest_passing_speed_km_h.map_or("none of the speeds checked".to_string(), |v| format!("{v} km/h")),
         if r.all_pass { "PASS at every speed" } else { "FAIL" }
     );
-    if !r.geometric.iter().all(|(_, c)| c.pass) && r.dynamic.iter().any(|_| true) {
+    if !r.geometric.iter().all(|g| g.result.pass) && r.dynamic.iter().any(|_| true) {
         let _ = writeln!(
             s,
             "The geometric criteria fail whatever the speed; the dynamic criteria alone pass up to {}.",

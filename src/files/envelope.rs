@@ -21,8 +21,13 @@ pub struct EnvelopeRow<'a> {
     pub wavelength_m: f64,
     /// Trough position 1..8.
     pub position: u32,
-    /// Allowable amplitude A*, the first exceedance (mm).
-    pub allowable_amplitude_mm: f64,
+    /// Allowable amplitude A*, the first exceedance (mm). Empty when the search did not
+    /// converge: see `allowable_at_least_mm` and `fails_at_min_mm`.
+    pub allowable_amplitude_mm: Option<f64>,
+    /// `passes_at_max`: every amplitude of the bracket passes, A* ≥ this (the bracket maximum, mm).
+    pub allowable_at_least_mm: Option<f64>,
+    /// `fails_at_min`: the bracket minimum already fails (mm); no allowable amplitude in the bracket.
+    pub fails_at_min_mm: Option<f64>,
     /// Id of the criterion that fails just above A* (empty if none).
     pub governing: &'a str,
     /// Solver runs of the search.
@@ -39,8 +44,9 @@ pub struct EnvelopeRow<'a> {
     pub min_step_mm: f64,
     /// Trough start x0 (m).
     pub trough_start_m: f64,
-    /// Monotonicity check above A*: yes, NO, or empty when not checked.
-    pub monotone: &'a str,
+    /// `--check-monotone`: true when the samples pass up to a failure and fail from there on,
+    /// false when a sample passes again above a failing one; empty when not checked.
+    pub monotone: Option<bool>,
     /// `--verify` on a design row: "agrees" / "DISAGREES" (the refined discretisation at A*
     /// and A* + tol); empty on the other rows and without `--verify`.
     pub verified: &'a str,
@@ -99,8 +105,10 @@ pub const DEFINITION: &str =
     "allowable_amplitude_mm is the first exceedance: the largest amplitude A* such that every \
 amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
 amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
-at most grid.max_step_mm (shorter where a criterion's margin is small and falling) and a bisection of the first failing interval to \
-grid.tol_mm; a failure window narrower than the step taken can be missed (docs/envelope.md).";
+at most grid.max_step_mm (shorter where a criterion's margin is small and falling), then steps of grid.tol_mm from the last \
+pass through the first failing interval; a failure window narrower than the step taken can be missed (docs/envelope.md). \
+In points[], allowable_amplitude_mm is null unless status is converged: passes_at_max gives allowable_at_least_mm (every \
+amplitude of the bracket passes), fails_at_min gives fails_at_min_mm (the bracket minimum fails).";
 
 /// `envelope.json`.
 #[derive(Debug, Clone, Serialize)]
@@ -117,8 +125,8 @@ pub struct EnvelopeJson<'a> {
     pub model: ModelInfo,
     /// Solver runs in all.
     pub solver_runs: u64,
-    /// One result per grid point.
-    pub points: &'a [PointResult],
+    /// One result per grid point ([`point_json`]).
+    pub points: Vec<serde_json::Value>,
     /// The `--verify` certificate of the design values, when requested.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub verification: Option<Verification<'a>>,
@@ -153,7 +161,9 @@ impl<'a> EnvelopeRow<'a> {
             speed_km_h: p.speed_km_h,
             wavelength_m: p.wavelength_m,
             position: p.position,
-            allowable_amplitude_mm: p.allowable_amplitude_mm,
+            allowable_amplitude_mm: (p.status == SearchStatus::Converged).then_some(p.allowable_amplitude_mm),
+            allowable_at_least_mm: (p.status == SearchStatus::PassesAtMax).then_some(p.bracket_lo_mm),
+            fails_at_min_mm: (p.status == SearchStatus::FailsAtMin).then_some(p.bracket_hi_mm),
             governing: &p.governing,
             runs: p.runs,
             status: status_name(p.status),
@@ -162,11 +172,7 @@ impl<'a> EnvelopeRow<'a> {
             max_step_mm: p.max_step_mm,
             min_step_mm: p.min_step_mm,
             trough_start_m: p.trough_start_m,
-            monotone: match p.monotone {
-                None => "",
-                Some(true) => "yes",
-                Some(false) => "NO",
-            },
+            monotone: p.monotone,
             verified,
             car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
             car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
@@ -209,10 +215,25 @@ impl<'a> EnvelopeJson<'a> {
             grid: cfg,
             model: info,
             solver_runs: runs,
-            points,
+            points: points.iter().map(point_json).collect(),
             verification: certificates.map(|c| Verification { definition: VERIFY_DEFINITION, design_values: c }),
         }
     }
+}
+
+/// A point as recorded in `envelope.json`: the journal record, with `allowable_amplitude_mm`
+/// null unless the search converged and the bound in its own field otherwise
+/// (`allowable_at_least_mm` for passes_at_max, `fails_at_min_mm` for fails_at_min), as in
+/// envelope.csv.
+pub fn point_json(p: &PointResult) -> serde_json::Value {
+    let mut v = serde_json::to_value(p).expect("a point serialises");
+    let row = EnvelopeRow::new(p, None);
+    if let Some(m) = v.as_object_mut() {
+        m.insert("allowable_amplitude_mm".into(), serde_json::json!(row.allowable_amplitude_mm));
+        m.insert("allowable_at_least_mm".into(), serde_json::json!(row.allowable_at_least_mm));
+        m.insert("fails_at_min_mm".into(), serde_json::json!(row.fails_at_min_mm));
+    }
+    v
 }
 
 /// The criteria of a pack with their letters: `[a] id (metric ≤ limit unit); …`.
@@ -229,6 +250,42 @@ pub fn legend(standard: &Standard) -> String {
         .map(|(i, s)| format!("[{}] {s}", (b'a' + i as u8) as char))
         .collect::<Vec<_>>()
         .join("; ")
+}
+
+/// `design_table.csv`: one row per wavelength, per speed three columns — the design value (the
+/// minimum of A* over the positions, mm; empty when that point passes up to the bracket
+/// maximum or fails at its minimum), the position it occurs at, and its governing criterion
+/// (or the bound: `passes_at_max: A* >= 60 mm`). For spreadsheets.
+pub fn design_table_csv(cfg: &EnvelopeConfig, points: &[PointResult]) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["wavelength_m".to_string()];
+    for v in &cfg.speeds_km_h {
+        header.extend([format!("a_star_mm_{v}_km_h"), format!("position_{v}_km_h"), format!("governing_{v}_km_h")]);
+    }
+    w.write_record(&header).expect("in-memory CSV");
+    for &l in &cfg.wavelengths_m {
+        let mut row = vec![format!("{l}")];
+        for &v in &cfg.speeds_km_h {
+            match design_point(points, v, l) {
+                Some(p) => {
+                    let r = EnvelopeRow::new(p, None);
+                    let governing = match (r.allowable_at_least_mm, r.fails_at_min_mm) {
+                        (Some(b), _) => format!("passes_at_max: A* >= {b} mm"),
+                        (_, Some(b)) => format!("fails_at_min: fails at {b} mm ({})", p.governing),
+                        _ => p.governing.clone(),
+                    };
+                    row.extend([
+                        r.allowable_amplitude_mm.map_or(String::new(), |a| format!("{a}")),
+                        p.position.to_string(),
+                        governing,
+                    ]);
+                }
+                None => row.extend([String::new(), String::new(), String::new()]),
+            }
+        }
+        w.write_record(&row).expect("in-memory CSV");
+    }
+    w.into_inner().expect("in-memory CSV")
 }
 
 /// Per speed and wavelength, the minimum of A* over the positions (the design value).

@@ -25,8 +25,27 @@ pub struct EnvelopeFile {
     pub grid: EnvelopeConfig,
     /// Solver runs of the search.
     pub solver_runs: u64,
-    /// One result per grid point.
+    /// One result per grid point (A*, null in the file where the search did not converge, is
+    /// the bracket end as in the journal: `files::envelope::point_json`).
+    #[serde(deserialize_with = "points_from_json")]
     pub points: Vec<PointResult>,
+}
+
+fn points_from_json<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<PointResult>, D::Error> {
+    let raw: Vec<serde_json::Value> = Vec::deserialize(d)?;
+    raw.into_iter()
+        .map(|mut v| {
+            if let Some(m) = v.as_object_mut() {
+                if m.get("allowable_amplitude_mm").is_some_and(serde_json::Value::is_null) {
+                    let lo = m.get("bracket_lo_mm").cloned().unwrap_or(serde_json::Value::Null);
+                    m.insert("allowable_amplitude_mm".into(), lo);
+                }
+                m.remove("allowable_at_least_mm");
+                m.remove("fails_at_min_mm");
+            }
+            serde_json::from_value(v).map_err(serde::de::Error::custom)
+        })
+        .collect()
 }
 
 /// The results of `simulate`.
@@ -523,7 +542,8 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         page = flush_if_needed(page, &mut pages, title, 500.0);
         page.text(22.0, true, "Check of a measured settlement profile");
         let mut rows = Vec::new();
-        for (st, r) in &c.geometric {
+        for g in &c.geometric {
+            let (st, r) = (&g.standard, &g.result);
             rows.push(vec![
                 st.clone(),
                 "any".into(),
@@ -572,7 +592,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                     c.speeds_km_h
                         .iter()
                         .map(|&v| {
-                            let ok = c.geometric.iter().all(|g| g.1.pass)
+                            let ok = c.geometric.iter().all(|g| g.result.pass)
                                 && c.dynamic.iter().filter(|d| d.speed_km_h == v).all(|d| d.result.pass);
                             format!("{v} km/h {}", verdict(ok))
                         })

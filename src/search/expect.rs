@@ -50,6 +50,9 @@ pub fn read_expected(bytes: &[u8]) -> Result<Vec<Expected>, ExpectError> {
     let (cv, cl, cp, ca) =
         (need("speed_km_h")?, need("wavelength_m")?, need("position")?, need("allowable_amplitude_mm")?);
     let (cg, cs) = (col("governing"), col("status"));
+    // envelope.csv leaves A* empty where the search did not converge and gives the bracket end
+    // in its own column.
+    let bounds = [col("allowable_at_least_mm"), col("fails_at_min_mm")];
     let mut out: Vec<Expected> = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
         let line = i + 2;
@@ -78,7 +81,13 @@ pub fn read_expected(bytes: &[u8]) -> Result<Vec<Expected>, ExpectError> {
             speed_km_h: num(cv, "speed_km_h")?,
             wavelength_m: num(cl, "wavelength_m")?,
             position,
-            allowable_amplitude_mm: num(ca, "allowable_amplitude_mm")?,
+            allowable_amplitude_mm: match field(ca, "allowable_amplitude_mm")? {
+                "" => match bounds.iter().flatten().find(|&&c| rec.get(c).is_some_and(|v| !v.is_empty())) {
+                    Some(&c) => num(c, headers.get(c).unwrap_or("bound"))?,
+                    None => return Err(bad(line, "`allowable_amplitude_mm` is empty and no bound is given".into())),
+                },
+                _ => num(ca, "allowable_amplitude_mm")?,
+            },
             governing: cg.map(|c| field(c, "governing")).transpose()?.filter(|g| !g.is_empty()).map(str::to_string),
             status,
         };
@@ -157,6 +166,18 @@ pub fn compare(expected: &Expected, now: &PointResult, tol_mm: f64) -> Compariso
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_empty_a_star_takes_its_bound() {
+        let e = read_expected(
+            b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,allowable_at_least_mm,fails_at_min_mm,status\n\
+              200,30,1,,60,,passes_at_max\n200,5,1,,,0,fails_at_min\n",
+        )
+        .unwrap();
+        assert_eq!((e[0].allowable_amplitude_mm, e[1].allowable_amplitude_mm), (60.0, 0.0));
+        let e = read_expected(b"speed_km_h,wavelength_m,position,allowable_amplitude_mm\n200,30,1,\n").unwrap_err();
+        assert!(e.to_string().contains("line 2: `allowable_amplitude_mm` is empty"), "{e}");
+    }
 
     const CSV: &[u8] = b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,governing,status\n\
         300.0,8.0,1,17.5,wheel-load-reduction,converged\n350,10,4,6.25,,\n";

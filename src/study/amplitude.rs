@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 
-use super::{header, run, trough, Rendered, G};
+use super::{header, run, trough, CsvText, Rendered, G};
 use crate::error::{ChartError, SimError};
 use crate::report::charts::{self, Series};
 use crate::solver::{Model, RunResult};
@@ -59,7 +59,14 @@ pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
 /// `study.csv`, the markdown and the chart (paper Fig. 5) of the rows.
 pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
     let mut md = header("amplitude of the settlement (paper §3.1, Fig. 4–7)", model);
-    let mut csv = String::from("speed_km_h,amplitude_mm,car_body_accel_bogie_m_s2,car_body_accel_centre_m_s2,wheel_load_reduction,wheel_force_max_kn\n");
+    let mut csv = CsvText::new(&[
+        "speed_km_h",
+        "amplitude_mm",
+        "car_body_accel_bogie_m_s2",
+        "car_body_accel_centre_m_s2",
+        "wheel_load_reduction",
+        "wheel_force_max_kn",
+    ]);
     let _ = writeln!(
         md,
         "λ = 20 m, trough at position 1, smooth rail.\n\n| km/h | A (mm) | accel above bogies (m/s²) | accel centre (m/s²) | > 0.13 g? | PD | max wheel force (kN) |\n|---:|---:|---:|---:|---|---:|---:|"
@@ -74,10 +81,9 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
             if r.car_body_accel_bogie_m_s2 > 0.13 * G { "yes" } else { "no" },
             r.wheel_force_max_kn
         );
-        let _ = writeln!(
-            csv,
-            "{v},{a},{},{},{pd},{}",
-            r.car_body_accel_bogie_m_s2, r.car_body_accel_centre_m_s2, r.wheel_force_max_kn
+        csv.row(
+            [v, a, r.car_body_accel_bogie_m_s2, r.car_body_accel_centre_m_s2, pd, r.wheel_force_max_kn]
+                .map(|x| x.to_string()),
         );
     }
     let list = |f: &dyn Fn(&Row) -> bool| {
@@ -126,7 +132,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
          behaves like a point between the two. PD above 0.6: {pd_over} — unlike the paper, our 40 mm troughs unload a wheel beyond the limit. \
          Wheel force above 250 kN: {p_over}.\n"
     );
-    Ok(Rendered { csv, md, charts: vec![chart] })
+    Ok(Rendered { csv: csv.finish(), md, charts: vec![chart] })
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::Rendered;
+use super::{CsvText, Rendered};
 use crate::error::SimError;
 use crate::search::{trough_at_position, Metrics};
 use crate::solver::{simulate, Model, Scenario};
@@ -158,11 +158,12 @@ pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
 /// with; no charts).
 pub fn render(model: &Model, rows: &[Row]) -> Rendered {
     let fine = model.solver.refined();
-    let mut csv = String::from("speed_km_h,wavelength_m,position,amplitude_mm");
+    let mut header: Vec<String> = ["speed_km_h", "wavelength_m", "position", "amplitude_mm"].map(String::from).to_vec();
     for (name, unit, _) in METRICS {
-        let _ = write!(csv, ",{name}_default_{unit},{name}_refined_{unit}");
+        header.extend([format!("{name}_default_{unit}"), format!("{name}_refined_{unit}")]);
     }
-    csv.push_str(",worst_metric,worst_fraction_of_tolerance,pass\n");
+    header.extend(["worst_metric", "worst_fraction_of_tolerance", "pass"].map(String::from));
+    let mut csv = CsvText::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
     let _ = writeln!(
         md,
@@ -203,10 +204,15 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
         worst_rows.push((ratio, ri));
         let pass = ratio <= 1.0;
         fails += usize::from(!pass);
-        let _ = write!(csv, "{},{},{},{}", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        let mut fields = vec![
+            c.speed_km_h.to_string(),
+            c.wavelength_m.to_string(),
+            c.position.to_string(),
+            c.amplitude_mm.to_string(),
+        ];
         let _ = write!(md, "| {} | {} | {} | {} |", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
         for i in 0..METRICS.len() {
-            let _ = write!(csv, ",{},{}", v[i].0, v[i].1);
+            fields.extend([v[i].0.to_string(), v[i].1.to_string()]);
             let diff = match METRICS[i].2 {
                 Tolerance::Relative(_) => format!("{:+.2} %", 100.0 * (v[i].0 - v[i].1) / v[i].1.abs().max(1e-12)),
                 Tolerance::Absolute(_) => format!("{:+.3}", v[i].0 - v[i].1),
@@ -214,7 +220,8 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
             let _ = d;
         }
-        let _ = writeln!(csv, ",{},{ratio},{pass}", METRICS[wi].0);
+        fields.extend([METRICS[wi].0.to_string(), ratio.to_string(), pass.to_string()]);
+        csv.row(fields);
         let _ = writeln!(md, " {} {:.2}{} |", METRICS[wi].0, ratio, if pass { "" } else { " **FAIL**" });
     }
     worst_rows.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -238,5 +245,5 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             .collect::<Vec<_>>()
             .join("; ")
     );
-    Rendered { csv, md, charts: Vec::new() }
+    Rendered { csv: csv.finish(), md, charts: Vec::new() }
 }

@@ -31,6 +31,28 @@ pub struct Rendered {
     pub charts: Vec<String>,
 }
 
+/// `study.csv` as it is written: with the csv crate (a field is quoted where it needs it).
+pub(crate) struct CsvText(csv::Writer<Vec<u8>>);
+
+impl CsvText {
+    /// A table with these columns.
+    pub(crate) fn new(header: &[&str]) -> Self {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(header).expect("in-memory CSV");
+        Self(w)
+    }
+
+    /// One row, field by field.
+    pub(crate) fn row<S: AsRef<[u8]>>(&mut self, fields: impl IntoIterator<Item = S>) {
+        self.0.write_record(fields).expect("in-memory CSV");
+    }
+
+    /// The text.
+    pub(crate) fn finish(self) -> String {
+        String::from_utf8(self.0.into_inner().expect("in-memory CSV")).expect("UTF-8 fields")
+    }
+}
+
 /// A cosine trough of `amplitude_mm` (mm) and `wavelength_m` (m) at trough position 1..8.
 fn trough(model: &Model, position: u32, wavelength_m: f64, amplitude_mm: f64) -> Result<Settlement, SimError> {
     trough_at_position(model, wavelength_m, position, amplitude_mm)

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 
-use super::{header, run, trough, Rendered};
+use super::{header, run, trough, CsvText, Rendered};
 use crate::error::{ChartError, SimError};
 use crate::report::charts::{self, Series};
 use crate::solver::{Model, RunResult};
@@ -78,7 +78,18 @@ pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
 /// `study.csv`, the markdown and the chart (paper Table 2) of the rows.
 pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
     let mut md = header("position of the settlement relative to the joints (paper §3.3, Fig. 12–14, Table 2)", model);
-    let mut csv = String::from("position,compression_static_kn,tension_static_kn,compression_kn,tension_kn,wheel_load_reduction,paper_compression_static_kn,paper_tension_static_kn,paper_compression_kn,paper_tension_kn\n");
+    let mut csv = CsvText::new(&[
+        "position",
+        "compression_static_kn",
+        "tension_static_kn",
+        "compression_kn",
+        "tension_kn",
+        "wheel_load_reduction",
+        "paper_compression_static_kn",
+        "paper_tension_static_kn",
+        "paper_compression_kn",
+        "paper_tension_kn",
+    ]);
     let _ = writeln!(
         md,
         "300 km/h, λ = 20 m, A = 20 mm, smooth rail. Fastener forces in kN: ours / paper.\n\n\
@@ -93,7 +104,9 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
             "| {} | {c0:.2} / {} | {t0:.2} / {} | {c1:.2} / {} | {t1:.2} / {} | {pd:.3} |",
             r.position, s.0, s.1, s.2, s.3
         );
-        let _ = writeln!(csv, "{},{c0},{t0},{c1},{t1},{pd},{},{},{},{}", r.position, s.0, s.1, s.2, s.3);
+        let mut fields = vec![r.position.to_string()];
+        fields.extend([c0, t0, c1, t1, pd, s.0, s.1, s.2, s.3].map(|x| x.to_string()));
+        csv.row(fields);
     }
     let pts = |f: fn(&Row) -> f64| -> Vec<(f64, f64)> { rows.iter().map(|r| (f64::from(r.position), f(r))).collect() };
     let ours_c = pts(|r| r.compression_kn);
@@ -133,5 +146,5 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         arg(&|r| r.tension_static_kn),
         arg(&|r| r.tension_kn),
     );
-    Ok(Rendered { csv, md, charts: vec![chart] })
+    Ok(Rendered { csv: csv.finish(), md, charts: vec![chart] })
 }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{header, run, trough, Rendered};
+use super::{header, run, trough, CsvText, Rendered};
 use crate::error::{ChartError, SimError};
 use crate::model::{RailProfile, Settlement, Spectrum};
 use crate::output::kmh_to_m_s;
@@ -210,7 +210,7 @@ pub fn run_study(model: &Model) -> Result<Verify, SimError> {
 /// `study.csv`, the markdown and the charts (paper Fig. 3a, 3b) of the three cases.
 pub fn render(model: &Model, v: &Verify) -> Result<Rendered, ChartError> {
     let mut md = header("verification cases (paper §2.2)", model);
-    let mut csv = String::from("case,quantity,ours,paper,unit\n");
+    let mut csv = CsvText::new(&["case", "quantity", "ours", "paper", "unit"]);
     let dj = &v.dipped_joint;
     let (pw, pn) = (dj.peak_wheel_force_self_weight_n, dj.peak_wheel_force_no_self_weight_n);
     let (mean, dmin, dmax, bay) = (
@@ -236,9 +236,9 @@ pub fn render(model: &Model, v: &Verify) -> Result<Rendered, ChartError> {
          Jenkins' P2 estimate for 2α = 0.005 rad at 100 km/h is about 108 kN (docs/sources.md §7, unconfirmed constants) — same order as our peak.\n",
         100.0 * (pw - pn).abs() / pn
     );
-    let _ = writeln!(csv, "dipped joint,peak wheel force with self-weight,{:.3},,kN", pw / 1e3);
-    let _ = writeln!(csv, "dipped joint,peak wheel force without self-weight,{:.3},,kN", pn / 1e3);
-    let _ = writeln!(csv, "dipped joint,mean fastener force difference,{mean:.2},370,N");
+    csv.row(["dipped joint", "peak wheel force with self-weight", &format!("{:.3}", pw / 1e3), "", "kN"]);
+    csv.row(["dipped joint", "peak wheel force without self-weight", &format!("{:.3}", pn / 1e3), "", "kN"]);
+    csv.row(["dipped joint", "mean fastener force difference", &format!("{mean:.2}"), "370", "N"]);
     let s = &v.static_settlement;
     let _ = writeln!(
         md,
@@ -290,9 +290,15 @@ pub fn render(model: &Model, v: &Verify) -> Result<Rendered, ChartError> {
         )
         .map_err(ChartError)?,
     ];
-    let _ = writeln!(csv, "static 30m/45mm,max rail displacement,{:.3},,mm", s.rail_disp_max_mm);
-    let _ = writeln!(csv, "static 30m/45mm,max fastener compression,{:.3},,kN", s.fastener_compression_max_kn);
-    let _ = writeln!(csv, "static 30m/45mm,max fastener tension,{:.3},,kN", s.fastener_tension_max_kn);
+    csv.row(["static 30m/45mm", "max rail displacement", &format!("{:.3}", s.rail_disp_max_mm), "", "mm"]);
+    csv.row([
+        "static 30m/45mm",
+        "max fastener compression",
+        &format!("{:.3}", s.fastener_compression_max_kn),
+        "",
+        "kN",
+    ]);
+    csv.row(["static 30m/45mm", "max fastener tension", &format!("{:.3}", s.fastener_tension_max_kn), "", "kN"]);
     let _ = writeln!(
         md,
         "## (3) 350 km/h, λ = 20 m, A = 20 mm (position 1), German low-interference irregularity (paper Table 1)\n\n\
@@ -305,7 +311,13 @@ pub fn render(model: &Model, v: &Verify) -> Result<Rendered, ChartError> {
         let (name, paper, fem) = (r.quantity, r.paper, r.paper_fem);
         let (med, worst, med2) = (r.median, r.worst, r.median_2_120);
         let _ = writeln!(md, "| {name} | {med:.3} | {worst:.3} | {med2:.3} | {paper} | {fem} |");
-        let _ = writeln!(csv, "table 1,{name},{med:.4},{paper},median of 5 seeds (1-120 m)");
+        csv.row([
+            "table 1",
+            &name.to_string(),
+            &format!("{med:.4}"),
+            &paper.to_string(),
+            "median of 5 seeds (1-120 m)",
+        ]);
         if i >= 2 {
             excess.push(100.0 * (med / paper - 1.0));
             band_change.push(100.0 * (med2 / med - 1.0));
@@ -323,5 +335,5 @@ pub fn render(model: &Model, v: &Verify) -> Result<Rendered, ChartError> {
          {b0:+.0} % to {b1:+.0} % (third column), so the short-wave content does not explain the gap alone. The paper attributes up to 15 % \
          to the random sample; the remaining difference is not explained here.\n"
     );
-    Ok(Rendered { csv, md, charts: charts_out })
+    Ok(Rendered { csv: csv.finish(), md, charts: charts_out })
 }

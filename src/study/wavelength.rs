@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 
-use super::{header, run, trough, Rendered};
+use super::{header, run, trough, CsvText, Rendered};
 use crate::error::{ChartError, SimError};
 use crate::report::charts::{self, Series};
 use crate::solver::{Model, RunResult};
@@ -60,9 +60,14 @@ pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
 /// `study.csv`, the markdown and the charts (paper Fig. 8 and 9) of the rows.
 pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
     let mut md = header("wavelength of the settlement (paper §3.2, Fig. 8–10)", model);
-    let mut csv = String::from(
-        "speed_km_h,wavelength_m,car_body_accel_bogie_m_s2,wheel_load_reduction,wheel_force_max_kn,static_gap_max_mm\n",
-    );
+    let mut csv = CsvText::new(&[
+        "speed_km_h",
+        "wavelength_m",
+        "car_body_accel_bogie_m_s2",
+        "wheel_load_reduction",
+        "wheel_force_max_kn",
+        "static_gap_max_mm",
+    ]);
     let _ = writeln!(
         md,
         "A = 20 mm, trough at position 1, smooth rail.\n\n| km/h | λ (m) | accel above bogies (m/s²) | PD | max wheel force (kN) | static base–subgrade gap (mm) |\n|---:|---:|---:|---:|---:|---:|"
@@ -75,7 +80,9 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
             "| {v} | {l} | {:.3} | {pd:.3} | {:.1} | {gap:.2} |",
             r.car_body_accel_bogie_m_s2, r.wheel_force_max_kn
         );
-        let _ = writeln!(csv, "{v},{l},{},{pd},{},{gap}", r.car_body_accel_bogie_m_s2, r.wheel_force_max_kn);
+        let mut fields = [v, l, r.car_body_accel_bogie_m_s2, pd, r.wheel_force_max_kn].map(|x| x.to_string()).to_vec();
+        fields.push(r.static_gap_max_mm.map_or(String::new(), |g| g.to_string()));
+        csv.row(fields);
     }
     let mut charts_out = Vec::new();
     type Getter = fn(&Row) -> f64;
@@ -143,5 +150,5 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         peak(200.0, &|r| r.wheel_force_max_kn),
         peak(300.0, &|r| r.wheel_force_max_kn),
     );
-    Ok(Rendered { csv, md, charts: charts_out })
+    Ok(Rendered { csv: csv.finish(), md, charts: charts_out })
 }
