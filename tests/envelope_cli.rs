@@ -34,24 +34,27 @@ fn read(p: &Path) -> Vec<u8> {
 
 /// Golden envelope: produced by `slabsettle envelope --speeds 300 --wavelengths 8,20
 /// --positions 1,8 --amp-max 40 --tol 1` (tests/golden/README.md). Checked within the
-/// bisection tolerance, and the governing criterion must agree.
+/// search tolerance, and the governing criterion must agree.
 fn check_golden(csv: &[u8]) {
-    let parse = |b: &[u8]| -> Vec<Vec<String>> {
-        String::from_utf8(b.to_vec())
-            .unwrap()
-            .lines()
-            .skip(1)
-            .map(|l| l.split(',').map(String::from).collect())
-            .collect()
+    // Rows as maps column → cell (by the header: the column order may change).
+    let parse = |b: &[u8]| -> Vec<std::collections::HashMap<String, String>> {
+        let text = String::from_utf8(b.to_vec()).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        lines.map(|l| header.iter().cloned().zip(l.split(',').map(String::from)).collect()).collect()
     };
     let golden = parse(&read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/envelope_small.csv"))));
     let now = parse(csv);
     assert_eq!(golden.len(), now.len());
     for (g, n) in golden.iter().zip(&now) {
-        assert_eq!(g[..3], n[..3], "grid point order");
-        let (ag, an): (f64, f64) = (g[3].parse().unwrap(), n[3].parse().unwrap());
-        assert!((ag - an).abs() <= 1.0, "A* at {:?}: golden {ag} mm, now {an} mm", &g[..3]);
-        assert_eq!(g[4], n[4], "governing criterion at {:?}", &g[..3]);
+        let key = |r: &std::collections::HashMap<String, String>| {
+            ["speed_km_h", "wavelength_m", "position"].map(|c| r[c].clone())
+        };
+        assert_eq!(key(g), key(n), "grid point order");
+        let a = |r: &std::collections::HashMap<String, String>| -> f64 { r["allowable_amplitude_mm"].parse().unwrap() };
+        let (ag, an) = (a(g), a(n));
+        assert!((ag - an).abs() <= 1.0, "A* at {:?}: golden {ag} mm, now {an} mm", key(g));
+        assert_eq!(g["governing"], n["governing"], "governing criterion at {:?}", key(g));
     }
 }
 
@@ -61,7 +64,11 @@ fn envelope_is_golden_deterministic_and_resumable() {
     let a = tmp("full");
     ok(&envelope(&a, "2", &[]));
     let full = read(&a.join("envelope.csv"));
-    assert!(full.starts_with(b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,governing,runs"));
+    assert!(full.starts_with(
+        b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,allowable_at_least_mm,fails_at_min_mm,governing,runs"
+    ));
+    let design = String::from_utf8(read(&a.join("design_table.csv"))).unwrap();
+    assert!(design.starts_with("wavelength_m,a_star_mm_300_km_h,position_300_km_h,governing_300_km_h\n8,"), "{design}");
     check_golden(&full);
     let md = String::from_utf8(read(&a.join("envelope.md"))).unwrap();
     assert!(md.contains("## 300 km/h") && md.contains("design value"), "{md}");

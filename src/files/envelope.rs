@@ -38,7 +38,7 @@ pub struct EnvelopeRow<'a> {
     pub bracket_lo_mm: f64,
     /// Smallest amplitude known to fail (mm).
     pub bracket_hi_mm: f64,
-    /// Largest march step taken (mm).
+    /// Longest march step allowed (mm).
     pub max_step_mm: f64,
     /// Smallest march step taken (mm).
     pub min_step_mm: f64,
@@ -350,7 +350,7 @@ pub fn markdown(
         "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
          keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
          it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the margin of \
-         any criterion shrinks, then bisection of the first failing interval to {} mm. A failure window narrower than the step can \
+         any criterion shrinks, then steps of {} mm from the last pass through the first failing interval. A failure window narrower than the step can \
          be missed. The letter marks the criterion that fails just above A*. \
          Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
          (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",

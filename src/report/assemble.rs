@@ -12,6 +12,7 @@ use crate::criteria::Standard;
 use crate::error::ChartError;
 use crate::model::CosineTrough;
 use crate::output::{FastenerRow, SeriesRow, SupportRow};
+use crate::search::march::SearchStatus;
 use crate::search::verify::design_point;
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
@@ -250,7 +251,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         page.para(
             14.0,
             &format!(
-                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then bisection of the first failing interval to {} mm, bracket up to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
+                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then steps of {} mm from the last pass through the first failing interval, bracket up to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
                 e.grid.amp_min_mm,
                 e.grid.max_step_mm,
                 e.grid.tol_mm,
@@ -271,11 +272,12 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                     .iter()
                     .filter_map(|&l| {
                         design_point(&e.points, v, l).map(|p| {
-                            (
-                                l,
-                                p.allowable_amplitude_mm,
-                                std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len()),
-                            )
+                            let g = if p.status == SearchStatus::PassesAtMax {
+                                charts::CUT_OFF
+                            } else {
+                                std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len())
+                            };
+                            (l, p.allowable_amplitude_mm, g)
                         })
                     })
                     .collect();
@@ -604,10 +606,9 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             .map_err(ChartError)?,
         );
     }
-    // Charts, two per page.
+    // Charts, three per page (no half-empty sheets: nine charts fill three pages).
     for ch in charts_queue.iter() {
-        let h = (super::PAGE_W - 140.0) * charts::H as f64 / charts::W as f64 + 30.0;
-        page = flush_if_needed(page, &mut pages, title, h);
+        page = flush_if_needed(page, &mut pages, title, Page::CHART_SLOT);
         page.chart(ch);
     }
     pages.push(page);

@@ -1,6 +1,8 @@
 //! Charts as SVG strings (plotters' SVG backend, no system fonts). Every chart has a title,
-//! axis labels with units, a legend and a caption; series differ by line style and marker,
-//! not only by colour, so they read in greyscale print.
+//! axis labels with units, a legend and a caption. Series take the Okabe–Ito colours (safe for
+//! the common colour-vision deficiencies) and, in addition, distinct dash patterns and markers,
+//! so they read in greyscale print too. The legend sits in its own column right of the plot
+//! and shows each series with its own colour and dash pattern: it never covers data.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -18,8 +20,116 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("chart drawing failed: {e:?}")
 }
 
-/// Greyscale-safe styles: (colour, stroke width, dashed, marker).
-const INK: [RGBColor; 4] = [RGBColor(0, 0, 0), RGBColor(90, 90, 90), RGBColor(150, 150, 150), RGBColor(40, 40, 40)];
+/// Okabe–Ito colours (Okabe & Ito, *Color Universal Design*, 2008) without the yellow, too
+/// faint on white: black, orange, sky blue, bluish green, blue, vermilion, reddish purple.
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 0, 0),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 158, 115),
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(204, 121, 167),
+];
+
+/// Dash patterns (dash, gap) in px; (0, 0) is a solid line. Series i takes pattern i mod 4.
+pub const DASHES: [(u32, u32); 4] = [(0, 0), (12, 6), (3, 4), (20, 5)];
+
+/// Width of the legend column at the right of a chart (px).
+const LEGEND_W: u32 = 240;
+
+/// Colour and dash pattern of series i.
+pub fn series_style(i: usize) -> (RGBColor, (u32, u32)) {
+    (PALETTE[i % PALETTE.len()], DASHES[i % DASHES.len()])
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy)]
+enum Mark {
+    /// A line sample with the series' colour, dash pattern and width.
+    Line(RGBColor, (u32, u32), u32),
+    /// A marker: 0 filled circle, 1 filled triangle, 2 cross, 3 open circle with an up arrow.
+    Marker(u8, RGBColor),
+}
+
+/// Draw a line series (no legend entry: see [`draw_legend`]).
+fn draw_line<'a, 'b>(
+    ch: &mut ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    pts: Vec<(f64, f64)>,
+    (colour, dash, width): (RGBColor, (u32, u32), u32),
+) -> Res<()> {
+    let style = ShapeStyle::from(&colour).stroke_width(width);
+    if dash.0 == 0 {
+        ch.draw_series(LineSeries::new(pts, style)).map_err(err)?;
+    } else {
+        ch.draw_series(DashedLineSeries::new(pts, dash.0, dash.1, style)).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A marker of `shape` at a backend point.
+fn marker<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    shape: u8,
+    colour: RGBColor,
+    (x, y): (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    match shape {
+        0 => area.draw(&Circle::new((x, y), 5, colour.filled())),
+        1 => area.draw(&TriangleMarker::new((x, y), 7, colour.filled())),
+        2 => area.draw(&Cross::new((x, y), 6, colour.stroke_width(2))),
+        _ => {
+            area.draw(&Circle::new((x, y), 6, colour.stroke_width(2)))?;
+            area.draw(&PathElement::new(vec![(x, y - 8), (x, y - 24)], colour.stroke_width(2)))?;
+            area.draw(&PathElement::new(vec![(x - 5, y - 18), (x, y - 25), (x + 5, y - 18)], colour.stroke_width(2)))
+        }
+    }
+}
+
+/// The legend column: one entry per line, long labels wrapped.
+fn draw_legend(area: &DrawingArea<SVGBackend, Shift>, entries: &[(String, Mark)]) -> Res<()> {
+    let font = ("sans-serif", 13).into_font().color(&BLACK);
+    let mut y = 50;
+    for (label, mark) in entries {
+        match *mark {
+            Mark::Line(c, dash, w) => {
+                let style = ShapeStyle::from(&c).stroke_width(w);
+                if dash.0 == 0 {
+                    area.draw(&PathElement::new(vec![(6, y), (40, y)], style)).map_err(err)?;
+                } else {
+                    let mut x = 6;
+                    while x < 40 {
+                        area.draw(&PathElement::new(vec![(x, y), ((x + dash.0 as i32).min(40), y)], style))
+                            .map_err(err)?;
+                        x += (dash.0 + dash.1) as i32;
+                    }
+                }
+            }
+            Mark::Marker(shape, c) => marker(area, shape, c, (23, y + if shape == 3 { 6 } else { 0 })).map_err(err)?,
+        }
+        let mut line = String::new();
+        let mut lines = Vec::new();
+        for word in label.split(' ') {
+            if !line.is_empty() && line.chars().count() + word.chars().count() > 27 {
+                lines.push(std::mem::take(&mut line));
+            }
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(word);
+        }
+        lines.push(line);
+        for (k, l) in lines.iter().enumerate() {
+            area.draw(&Text::new(l.clone(), (48, y - 7 + 15 * k as i32), font.clone())).map_err(err)?;
+        }
+        y += 15 * lines.len() as i32 + 12 + if matches!(mark, Mark::Marker(3, _)) { 10 } else { 0 };
+    }
+    Ok(())
+}
 
 /// A line series.
 pub struct Series<'a> {
@@ -46,50 +156,6 @@ fn joints(layout: &TrackLayout, x0: f64, x1: f64) -> (Vec<f64>, Vec<f64>) {
         }
     }
     (slab, base)
-}
-
-/// Draw a line series with its legend entry: solid for even `i`, dashed for odd `i`.
-fn draw_line<'a, 'b>(
-    ch: &mut ChartContext<
-        'a,
-        SVGBackend<'b>,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    i: usize,
-    label: &str,
-    pts: Vec<(f64, f64)>,
-    style: ShapeStyle,
-) -> Res<()> {
-    if i % 2 == 1 {
-        ch.draw_series(DashedLineSeries::new(pts, 8, 5, style))
-            .map_err(err)?
-            .label(label.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style));
-    } else {
-        ch.draw_series(LineSeries::new(pts, style))
-            .map_err(err)?
-            .label(label.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-    }
-    Ok(())
-}
-
-/// The legend box, with a white background.
-fn legend<'a, 'b: 'a>(
-    ch: &mut ChartContext<
-        'a,
-        SVGBackend<'b>,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    pos: SeriesLabelPosition,
-) -> Res<()> {
-    ch.configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(pos)
-        .draw()
-        .map_err(err)
 }
 
 fn caption(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Res<()> {
@@ -134,6 +200,8 @@ pub fn track_chart(
         root.fill(&WHITE).map_err(err)?;
         let (top, bottom) = root.split_vertically(H - 170);
         let (track_area, cap) = bottom.split_vertically(120);
+        let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
+        let (track_area, _) = track_area.split_horizontally(W - LEGEND_W);
         let pts: Vec<&[(f64, f64)]> = series.iter().map(|s| s.points).collect();
         let (x0, x1, mut y0, mut y1) = range(&pts, 0.08);
         for (_, l) in limits {
@@ -154,19 +222,17 @@ pub fn track_chart(
             .light_line_style(WHITE)
             .draw()
             .map_err(err)?;
+        let mut entries = Vec::new();
         for (i, sr) in series.iter().enumerate() {
-            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(if i == 0 { 2 } else { 1 });
-            let pts: Vec<(f64, f64)> = sr.points.to_vec();
-            draw_line(&mut ch, i, &sr.label, pts, style)?;
+            let (c, dash) = series_style(i);
+            draw_line(&mut ch, sr.points.to_vec(), (c, dash, 2))?;
+            entries.push((sr.label.clone(), Mark::Line(c, dash, 2)));
         }
         for (name, l) in limits {
-            let st = ShapeStyle::from(&BLACK).stroke_width(1);
-            ch.draw_series(DashedLineSeries::new(vec![(x0, *l), (x1, *l)], 3, 3, st))
-                .map_err(err)?
-                .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 4, y), (x + 8, y), (x + 12, y)], st));
+            draw_line(&mut ch, vec![(x0, *l), (x1, *l)], (BLACK, LIMIT_DASH, 1))?;
+            entries.push((name.clone(), Mark::Line(BLACK, LIMIT_DASH, 1)));
         }
-        legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+        draw_legend(&legend_area, &entries)?;
         // Track strip.
         let zmax = settlement_mm.iter().map(|p| p.1).fold(0.0f64, f64::max).max(1.0);
         let mut tc = ChartBuilder::on(&track_area)
@@ -188,7 +254,7 @@ pub fn track_chart(
         for x in sj {
             tc.draw_series(LineSeries::new(
                 vec![(x, zmax * 1.1), (x, -0.1 * zmax)],
-                ShapeStyle::from(&INK[2]).stroke_width(1),
+                ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(1),
             ))
             .map_err(err)?;
         }
@@ -228,6 +294,7 @@ pub fn line_chart(
         let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let (top, cap) = root.split_vertically(H - 50);
+        let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
         let pts: Vec<&[(f64, f64)]> = series.iter().map(|s| s.points).collect();
         let (mut x0, mut x1, mut y0, mut y1) = range(&pts, 0.08);
         if let Some((a, b)) = x_range {
@@ -253,30 +320,38 @@ pub fn line_chart(
             .light_line_style(WHITE)
             .draw()
             .map_err(err)?;
+        let mut entries = Vec::new();
         for (i, sr) in series.iter().enumerate() {
-            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(if i == 0 { 2 } else { 1 });
+            let (c, dash) = series_style(i);
             let pts: Vec<(f64, f64)> = sr.points.iter().cloned().filter(|p| p.0 >= x0 && p.0 <= x1).collect();
             if stems {
+                let style = ShapeStyle::from(&c).stroke_width(1);
                 for &(x, y) in &pts {
                     ch.draw_series(LineSeries::new(vec![(x, 0.0), (x, y)], style)).map_err(err)?;
                 }
-                ch.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 2, style.filled())))
-                    .map_err(err)?
-                    .label(sr.label.clone())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, style.filled()));
+                ch.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 2, style.filled()))).map_err(err)?;
+                entries.push((sr.label.clone(), Mark::Marker(0, c)));
             } else {
-                draw_line(&mut ch, i, &sr.label, pts, style)?;
+                draw_line(&mut ch, pts, (c, dash, 2))?;
+                entries.push((sr.label.clone(), Mark::Line(c, dash, 2)));
             }
         }
-        legend(&mut ch, SeriesLabelPosition::LowerRight)?;
+        draw_legend(&legend_area, &entries)?;
         caption(&cap, caption_text)?;
         root.present().map_err(err)?;
     }
     Ok(s)
 }
 
+/// The governing index of a point that passes up to the bracket maximum (A* ≥ it): drawn as
+/// an open marker with an up arrow, not as a result.
+pub const CUT_OFF: usize = usize::MAX;
+
+/// Line style of the limits drawn across a chart.
+const LIMIT_DASH: (u32, u32) = (2, 6);
+
 /// Allowable amplitude against wavelength, one line per speed, marker by governing criterion.
-/// `curves`: (speed label, points (λ, A*, governing index)).
+/// `curves`: (speed label, points (λ, A*, governing index or [`CUT_OFF`])).
 pub fn envelope_chart(
     title: &str,
     curves: &[(String, Vec<(f64, f64, usize)>)],
@@ -288,6 +363,7 @@ pub fn envelope_chart(
         let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let (top, cap) = root.split_vertically(H - 50);
+        let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
         let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().map(|p| (p.0, p.1))).collect();
         let (x0, x1, _, y1) = range(&[&all], 0.1);
         let mut ch = ChartBuilder::on(&top)
@@ -304,41 +380,29 @@ pub fn envelope_chart(
             .light_line_style(WHITE)
             .draw()
             .map_err(err)?;
+        let mut entries = Vec::new();
         for (i, (label, pts)) in curves.iter().enumerate() {
-            let style = ShapeStyle::from(&INK[i % 4]).stroke_width(2);
-            let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
-            draw_line(&mut ch, i, label, line, style)?;
+            let (c, dash) = series_style(i);
+            draw_line(&mut ch, pts.iter().map(|p| (p.0, p.1)).collect(), (c, dash, 2))?;
+            entries.push((label.clone(), Mark::Line(c, dash, 2)));
+            let plot = ch.plotting_area().strip_coord_spec();
             for &(x, y, g) in pts {
-                let c = INK[i % 4];
-                match g % 3 {
-                    0 => ch.draw_series(std::iter::once(Circle::new((x, y), 5, c.filled()))).map_err(err)?,
-                    1 => ch.draw_series(std::iter::once(TriangleMarker::new((x, y), 7, c.filled()))).map_err(err)?,
-                    _ => ch.draw_series(std::iter::once(Cross::new((x, y), 6, c.stroke_width(2)))).map_err(err)?,
-                };
+                let at = ch.backend_coord(&(x, y));
+                let (x0p, y0p) = plot.get_base_pixel();
+                let shape = if g == CUT_OFF { 3 } else { (g % 3) as u8 };
+                marker(&plot, shape, c, (at.0 - x0p, at.1 - y0p)).map_err(err)?;
             }
         }
         for (g, name) in criteria.iter().enumerate() {
-            let st = BLACK;
-            let label = format!("marker: governed by {name}");
-            match g % 3 {
-                0 => ch
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err)?
-                    .label(label)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, st.filled())),
-                1 => ch
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err)?
-                    .label(label)
-                    .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, st.filled())),
-                _ => ch
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err)?
-                    .label(label)
-                    .legend(move |(x, y)| Cross::new((x + 10, y), 6, st.stroke_width(2))),
-            };
+            entries.push((format!("marker: governed by {name}"), Mark::Marker((g % 3) as u8, BLACK)));
         }
-        legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+        if curves.iter().any(|c| c.1.iter().any(|p| p.2 == CUT_OFF)) {
+            entries.push((
+                "open marker with arrow: every amplitude up to the bracket maximum passes (A* ≥ it)".into(),
+                Mark::Marker(3, BLACK),
+            ));
+        }
+        draw_legend(&legend_area, &entries)?;
         caption(&cap, caption_text)?;
         root.present().map_err(err)?;
     }

@@ -111,14 +111,19 @@ impl Page {
         self.y += size;
     }
 
-    /// Embed a chart (an SVG document from [`charts`]) at full text width.
+    /// Height a chart takes on a page with its spacing: three fit below a page's heading.
+    pub const CHART_SLOT: f64 = (PAGE_H - 60.0 - 110.0) / 3.0;
+
+    /// Embed a chart (an SVG document from [`charts`]), centred, sized so that three fit on a
+    /// page ([`Page::CHART_SLOT`]).
     pub fn chart(&mut self, svg: &str) {
         let (w, h) = (charts::W as f64, charts::H as f64);
-        let width = PAGE_W - 140.0;
-        let height = width * h / w;
+        let height = (Self::CHART_SLOT - 20.0).min((PAGE_W - 140.0) * h / w);
+        let width = height * w / h;
+        let x = 0.5 * (PAGE_W - width);
         let inner = strip_svg(svg);
         self.raw(&format!(
-            "<svg x=\"70\" y=\"{:.1}\" width=\"{width:.1}\" height=\"{height:.1}\" viewBox=\"0 0 {w} {h}\">{inner}</svg>",
+            "<svg x=\"{x:.1}\" y=\"{:.1}\" width=\"{width:.1}\" height=\"{height:.1}\" viewBox=\"0 0 {w} {h}\">{inner}</svg>",
             self.y + 10.0
         ));
         self.y += height + 20.0;
