@@ -1,6 +1,8 @@
 //! How close to the trough can the train start, and how long must it run on after it, with
 //! every maximum unchanged? Compares the maxima of runs with the leading wheel starting `d` m
 //! before the trough (and a longer run-out) with the default start (car centre at 25 m).
+//! Printed per variant: steps, run time and the largest change of any maximum against the
+//! default, in % (the base gap in mm).
 //!
 //! ```sh
 //! cargo run --release --example approach
