@@ -108,6 +108,13 @@ fn exit_codes_pass_and_fail() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();
     assert_eq!(json["all_pass"], true);
     assert!(out.join("check.md").exists());
+    // Objects, not arrays of arrays; the profile in mm like the input (15 mm deepest).
+    let a = &json["alignments"][0];
+    assert!(a["position"].as_u64().is_some() && a["profile_start_m"].as_f64().is_some(), "{a}");
+    let z = json["profile"]["settlement_mm"].as_array().unwrap();
+    let deepest = z.iter().map(|v| v.as_f64().unwrap()).fold(0.0, f64::max);
+    assert!((deepest - 15.0).abs() < 1e-6, "deepest settlement {deepest} mm");
+    assert!(json["dynamic"][0]["result"]["id"].is_string());
     // ... but its 20 m mid-chord offset, 15 mm, breaks the Japanese 12.5 mm / 20 m rule.
     let out = tmp("fail");
     let o = check(&[&data("cosine_trough.csv"), "--standard", "japan-slab"], &out);

@@ -467,3 +467,59 @@ pub fn certificate_summary(c: &[Certificate]) -> String {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(position: u32, status: SearchStatus, lo: f64, hi: f64) -> PointResult {
+        PointResult {
+            index: 0,
+            speed_km_h: 300.0,
+            wavelength_m: 6.0,
+            position,
+            trough_start_m: 45.288,
+            status,
+            allowable_amplitude_mm: lo,
+            bracket_lo_mm: lo,
+            bracket_hi_mm: hi,
+            max_step_mm: 1.25,
+            min_step_mm: 1.25,
+            probes: vec![(0.0, true)],
+            governing: if status == SearchStatus::PassesAtMax { "none".into() } else { "wheel-load-reduction".into() },
+            runs: 3,
+            at_allowable: None,
+            monotone_samples: vec![],
+            monotone: Some(false),
+        }
+    }
+
+    /// A cut-off is not a result: passes_at_max and fails_at_min rows leave A* empty and give
+    /// the bound in its own column, in the CSV, the JSON and the design table; `monotone` is a
+    /// boolean.
+    #[test]
+    fn bounds_are_not_reported_as_results() {
+        let pts = [point(1, SearchStatus::PassesAtMax, 60.0, 60.0), point(2, SearchStatus::FailsAtMin, 0.0, 0.0)];
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for p in &pts {
+            w.serialize(EnvelopeRow::new(p, None)).unwrap();
+        }
+        let csv = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let mut lines = csv.lines();
+        assert!(lines.next().unwrap().starts_with(
+            "speed_km_h,wavelength_m,position,allowable_amplitude_mm,allowable_at_least_mm,fails_at_min_mm,governing"
+        ));
+        assert!(lines.next().unwrap().starts_with("300.0,6.0,1,,60.0,,none,3,passes_at_max,"), "{csv}");
+        let row2 = lines.next().unwrap();
+        assert!(row2.starts_with("300.0,6.0,2,,,0.0,wheel-load-reduction,3,fails_at_min,"), "{csv}");
+        assert!(row2.contains(",false,"), "monotone as a boolean: {row2}");
+        let j = point_json(&pts[0]);
+        assert!(j["allowable_amplitude_mm"].is_null() && j["allowable_at_least_mm"] == 60.0, "{j}");
+        let cfg = EnvelopeConfig { speeds_km_h: vec![300.0], wavelengths_m: vec![6.0], ..EnvelopeConfig::default() };
+        let table = String::from_utf8(design_table_csv(&cfg, &pts)).unwrap();
+        assert_eq!(
+            table,
+            "wavelength_m,a_star_mm_300_km_h,position_300_km_h,governing_300_km_h\n6,,2,fails_at_min: fails at 0 mm (wheel-load-reduction)\n"
+        );
+    }
+}

@@ -492,3 +492,35 @@ pub fn heat_map(
     }
     Ok(s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The envelope chart uses the Okabe–Ito colours, draws its legend in the column right of
+    /// the plot (x beyond the plot's width), and marks a cut-off design value with the open
+    /// marker and arrow, explained in the legend.
+    #[test]
+    fn envelope_chart_colours_legend_and_cut_off() {
+        let curves = vec![
+            ("200 km/h".to_string(), vec![(5.0, 60.0, CUT_OFF), (8.0, 18.0, 0)]),
+            ("350 km/h".to_string(), vec![(5.0, 2.5, 1), (8.0, 5.4, 1)]),
+        ];
+        let svg = envelope_chart("t", &curves, &["a".into(), "b".into()], "c").unwrap();
+        assert!(svg.contains("#E69F00"), "the second series is Okabe–Ito orange");
+        assert!(svg.contains("open marker with arrow"), "the cut-off is explained in the legend");
+        // Legend text sits right of the plot area.
+        let legend_x: Vec<f64> = svg
+            .match_indices(">200 km/h<")
+            .map(|(i, _)| {
+                let tag = &svg[svg[..i].rfind("<text").unwrap()..i];
+                let x = tag.split("x=\"").nth(1).unwrap();
+                x[..x.find('"').unwrap()].parse().unwrap()
+            })
+            .collect();
+        assert!(legend_x.iter().all(|&x| x > f64::from(W - LEGEND_W)), "{legend_x:?}");
+        // Without a cut-off point the legend has no such entry.
+        let svg = envelope_chart("t", &curves[1..], &["a".into(), "b".into()], "c").unwrap();
+        assert!(!svg.contains("open marker with arrow"));
+    }
+}
