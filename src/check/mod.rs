@@ -228,6 +228,18 @@ pub struct CheckResult {
     pub runs: usize,
 }
 
+/// The median of ascending values: the middle one, or the mean of the two middle ones for an
+/// even count (with two samples, their mean, not the larger of them).
+pub fn median_of_sorted(v: &[f64]) -> f64 {
+    let n = v.len();
+    assert!(n > 0, "the median of nothing");
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
 /// Smallest model (by whole base sections added at its end) on which every alignment of the
 /// profile fits with the run-out behind it.
 pub fn model_for_profile(
@@ -316,7 +328,7 @@ pub fn run_check(
                 }
                 let mut vals: Vec<f64> = per_sample.iter().flatten().filter_map(|w| w.result.value).collect();
                 vals.sort_by(f64::total_cmp);
-                let median = (vals.len() > 1).then(|| vals[vals.len() / 2]);
+                let median = (vals.len() > 1).then(|| median_of_sorted(&vals));
                 let worst = per_sample.into_iter().flatten().min_by(|a, b| {
                     a.result
                         .margin
@@ -374,6 +386,16 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<(usize, f64, f64)> {
         v.iter().enumerate().map(|(i, &(x, z))| (i + 2, x, z)).collect()
+    }
+
+    /// The median of K samples is an order statistic, not the worst one: with two samples it is
+    /// their mean (it was the larger, i.e. the worst of an upper-limit criterion).
+    #[test]
+    fn median_of_samples() {
+        assert_eq!(median_of_sorted(&[0.4, 0.6]), 0.5);
+        assert_eq!(median_of_sorted(&[0.1, 0.4, 0.6]), 0.4);
+        assert!((median_of_sorted(&[0.1, 0.2, 0.4, 0.6]) - 0.3).abs() < 1e-15);
+        assert_eq!(median_of_sorted(&[7.0]), 7.0);
     }
 
     /// A failing speed between passing ones caps the highest passing speed below it, whatever
