@@ -463,6 +463,10 @@ fn completions_and_man_page() {
     let h = stdout_of(&run(&["simulate", "--help"]));
     assert!(h.contains("[possible values: german-low, german-high, china-ballastless]"), "{h}");
     assert!(h.contains("Examples:"), "{h}");
+    for cmd in ["envelope", "check", "study", "report", "params", "standards"] {
+        let h = stdout_of(&run(&[cmd, "--help"]));
+        assert!(h.contains("Examples:\n  slabsettle "), "{cmd} --help has no examples: {h}");
+    }
 }
 
 /// `check -` reads the profile from standard input, and `--delimiter` its separator: the

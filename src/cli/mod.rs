@@ -118,12 +118,24 @@ enum Command {
     )]
     Check(check::CheckArgs),
     /// List the built-in design standard packs, or show one.
+    #[command(
+        after_help = "Examples:\n  slabsettle standards                # list the built-in packs\n  slabsettle standards en14363        # show one, with its sources"
+    )]
     Standards(standards::StandardsArgs),
     /// the paper's studies (verify, amplitude, wavelength, position) side by side with its numbers.
+    #[command(
+        after_help = "Examples:\n  slabsettle study position           # writes reports/studies/position\n  slabsettle study convergence --solver fe.toml -o conv-fe"
+    )]
     Study(study::StudyArgs),
     /// Charts and an A4 report (report.svg, report.pdf) from the results in a folder.
+    #[command(
+        after_help = "Examples:\n  slabsettle report reports/example   # charts, report.svg and report.pdf from the results there"
+    )]
     Report(report::ReportArgs),
     /// Print the parameters (built-in defaults, or the effective ones with files) as TOML.
+    #[command(
+        after_help = "Examples:\n  slabsettle params track > mytrack.toml   # edit, then: slabsettle envelope --track mytrack.toml\n  slabsettle params --solver fe.toml       # the effective parameters with a file"
+    )]
     Params(params::ParamsArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
     Completions {
