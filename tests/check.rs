@@ -1,7 +1,7 @@
 //! `slabsettle check` (issue "Check a measured settlement profile against a standard"):
 //! agreement with the envelope, validation of malformed profiles, exit codes.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use slabsettle::check::{run_check, Alignment, Profile, ProfileRules};
@@ -11,13 +11,11 @@ use slabsettle::search::march::SearchStatus;
 use slabsettle::search::{run_envelope, EnvelopeConfig};
 use slabsettle::solver::Model;
 
+mod common;
+use common::{files, tmp};
+
 fn data(name: &str) -> String {
     format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh, empty folder of its own (unique per call: tests run in parallel).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("check-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn check(args: &[&str], out: &Path) -> Output {
@@ -126,17 +124,6 @@ fn exit_codes_pass_and_fail() {
         "{stdout}"
     );
     assert!(stdout.contains("none of the speeds checked"), "{stdout}");
-}
-
-/// Every file of a folder, by name.
-fn files(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
-        })
-        .collect()
 }
 
 /// The 8 alignments at one speed run in parallel; the result set is bit-identical on 1 and 2

@@ -4,14 +4,11 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod common;
+use common::tmp;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_slabsettle"))
-}
-
-/// A fresh, empty folder of its own under the target directory (unique per call: tests run
-/// in parallel and must not share one).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("cli-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
 }
 
 fn run(args: &[&str]) -> Output {
@@ -397,14 +394,7 @@ fn study_is_bit_identical_across_thread_counts() {
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        let files: std::collections::BTreeMap<String, Vec<u8>> = std::fs::read_dir(&out)
-            .unwrap()
-            .map(|e| {
-                let e = e.unwrap();
-                (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
-            })
-            .collect();
-        files
+        common::files(&out)
     };
     let (one, two) = (run("1"), run("2"));
     assert!(one.contains_key("study.json") && one.contains_key("study.csv"), "{:?}", one.keys());

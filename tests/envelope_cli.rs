@@ -1,18 +1,16 @@
 //! End-to-end tests of `slabsettle envelope` and `slabsettle standards`: the golden envelope,
 //! determinism across thread counts, journal resume (also after kill -9), bad standards.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+mod common;
+use common::tmp;
 
 /// The golden grid (also in tests/golden/README.md).
 const GRID: &[&str] =
     &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1,8", "--amp-max", "40", "--tol", "1"];
-
-/// A fresh, empty folder of its own (unique per call: tests run in parallel).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("env-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
-}
 
 fn envelope(out: &Path, threads: &str, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slabsettle"))

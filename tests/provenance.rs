@@ -10,10 +10,8 @@ use std::process::{Command, Output};
 use serde_json::Value;
 use slabsettle::provenance::fnv1a;
 
-/// A fresh, empty folder of its own (unique per call: tests run in parallel).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("prov-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
-}
+mod common;
+use common::tmp;
 
 fn slabsettle(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap()

@@ -4,17 +4,15 @@
 //! DejaVu Sans font and holds the title, the inputs, the standard and each page's own content.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use lopdf::content::Content;
 use lopdf::{Dictionary, Document, Encoding, Object};
 use slabsettle::report::{parse_svg, text_nodes};
 
-/// A fresh, empty folder of its own (unique per call: tests run in parallel).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("report-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
-}
+mod common;
+use common::tmp;
 
 fn run(args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();

@@ -4,13 +4,10 @@
 //! the slab and base modes, half the time-step bound), judged against the china-hsr limits read
 //! from the standard pack, not through the search's own trial code.
 
-use std::path::PathBuf;
 use std::process::Command;
 
-/// A fresh, empty folder of its own (unique per call: tests run in parallel).
-fn tmp(name: &str) -> PathBuf {
-    tempfile::Builder::new().prefix(&format!("verify-{name}-")).tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap().keep()
-}
+mod common;
+use common::tmp;
 
 fn run(args: &[&str]) -> std::process::Output {
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();

@@ -19,22 +19,6 @@ pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 
-/// Write `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
-/// an interrupted run never leaves a half-written file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    {
-        let mut f = fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().ok();
-    }
-    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
-    Ok(())
-}
-
 /// Check an output folder before any work: it must be a folder (or not exist yet, below a
 /// folder) that can be written. A probe file is created and removed; nothing else is created.
 /// A problem is a usage error (exit code 2), naming `flag`.
@@ -85,7 +69,7 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
         f.write_all(bytes).with_context(|| format!("cannot write {}", t.display()))?;
         f.sync_all().ok();
     }
-    let Some(((commit, _), rest)) = files.split_last() else { return Ok(()) };
+    let Some((commit, _)) = files.last() else { return Ok(()) };
     let remove = |p: &Path| match fs::remove_file(p) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
             Err(anyhow::Error::new(e).context(format!("cannot remove {}", p.display())))
@@ -96,7 +80,8 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
     for stale in set.iter().filter(|n| !files.iter().any(|(f, _)| f == *n)) {
         remove(&dir.join(stale))?;
     }
-    for (name, _) in rest.iter().chain(std::iter::once(&files[files.len() - 1])) {
+    // The commit file is the last of `files`: renamed last.
+    for (name, _) in files {
         let (t, p) = (tmp(name), dir.join(name));
         fs::rename(&t, &p).with_context(|| format!("cannot rename {} to {}", t.display(), p.display()))?;
     }
@@ -104,6 +89,22 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
         d.sync_all().ok();
     }
     Ok(())
+}
+
+/// Chart files a result folder may hold from an earlier, longer run (removed with a new set).
+const MAX_CHARTS: usize = 20;
+
+/// [`write_set`] for a result set with charts: `charts` become `chart-01.svg`, … ahead of
+/// `files` (whose last is the commit file), and the charts of an earlier run with more of them
+/// are removed with the rest of the set (`set`).
+pub fn write_set_with_charts(dir: &Path, charts: &[String], files: Vec<(&str, Vec<u8>)>, set: &[&str]) -> Result<()> {
+    let names: Vec<String> = (1..=MAX_CHARTS.max(charts.len())).map(|i| format!("chart-{i:02}.svg")).collect();
+    let mut all: Vec<(&str, Vec<u8>)> =
+        names.iter().zip(charts).map(|(n, c)| (n.as_str(), c.clone().into_bytes())).collect();
+    all.extend(files);
+    let mut whole: Vec<&str> = names.iter().map(String::as_str).collect();
+    whole.extend_from_slice(set);
+    write_set(dir, &all, &whole)
 }
 
 /// Remove the temporary files `.NAME.PID.tmp` of `set` left in `dir` by an interrupted run.

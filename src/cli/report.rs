@@ -13,7 +13,7 @@ use slabsettle::report::{
 };
 use slabsettle::solver::Model;
 
-use super::io::{read_csv, read_json, write_atomic, InputError};
+use super::io::{read_csv, read_json, write_set_with_charts, InputError};
 
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]
@@ -122,11 +122,9 @@ pub fn build(dir: &Path) -> Result<usize> {
     let model = Model::new(folder.vehicle, folder.track, folder.solver)
         .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
     let report = assemble(&inputs, &model, &folder.standard, &today())?;
-    for (i, ch) in report.charts.iter().enumerate() {
-        write_atomic(&dir.join(format!("chart-{:02}.svg", i + 1)), ch.as_bytes())?;
-    }
-    write_atomic(&dir.join("report.svg"), document_svg(&report.pages).as_bytes())?;
     let bytes = pdf(&report.pages).map_err(anyhow::Error::msg).context("building report.pdf")?;
-    write_atomic(&dir.join("report.pdf"), &bytes)?;
+    // One set, report.pdf last; the charts of an earlier, longer report go with it.
+    let files = vec![("report.svg", document_svg(&report.pages).into_bytes()), ("report.pdf", bytes)];
+    write_set_with_charts(dir, &report.charts, files, &["report.svg", "report.pdf"])?;
     Ok(report.pages.len())
 }

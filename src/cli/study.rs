@@ -39,9 +39,6 @@ struct StudyInputs<'a> {
     solver: &'a SolverParams,
 }
 
-/// Chart files a study folder may hold from an earlier run (removed when a study writes fewer).
-const MAX_STUDY_CHARTS: usize = 20;
-
 /// Run `study`.
 pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
@@ -71,18 +68,13 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let json = StudyJson::new(&a.name, &csv, &provenance)
         .map_err(|e| anyhow::anyhow!("study {}: study.csv does not parse back: {e}", a.name))?;
-    // One set, study.json last as its commit (super::io::write_set); charts of an earlier,
-    // longer study are removed with it.
-    let chart_names: Vec<String> =
-        (1..=MAX_STUDY_CHARTS.max(charts.len())).map(|i| format!("chart-{i:02}.svg")).collect();
-    let mut files: Vec<(&str, Vec<u8>)> =
-        charts.iter().zip(&chart_names).map(|(svg, n)| (n.as_str(), svg.clone().into_bytes())).collect();
-    files.push(("study.csv", csv.into_bytes()));
-    files.push(("study.md", md.clone().into_bytes()));
-    files.push(("study.json", serde_json::to_string_pretty(&json)?.into_bytes()));
-    let mut set: Vec<&str> = chart_names.iter().map(String::as_str).collect();
-    set.extend(["study.csv", "study.md", "study.json"]);
-    super::io::write_set(&out, &files, &set)?;
+    // One set, study.json last as its commit; charts of an earlier, longer study go with it.
+    let files = vec![
+        ("study.csv", csv.into_bytes()),
+        ("study.md", md.clone().into_bytes()),
+        ("study.json", serde_json::to_string_pretty(&json)?.into_bytes()),
+    ];
+    super::io::write_set_with_charts(&out, &charts, files, &["study.csv", "study.md", "study.json"])?;
     print!("{md}");
     Ok(ExitCode::SUCCESS)
 }

@@ -157,13 +157,14 @@ impl<'a> EnvelopeRow<'a> {
             .iter()
             .find(|c| c.speed_km_h == p.speed_km_h && c.wavelength_m == p.wavelength_m && c.position == p.position)
             .map_or("", |c| if c.agrees { "agrees" } else { "DISAGREES" });
+        let (a_star, at_least, fails_at) = result_columns(p);
         Self {
             speed_km_h: p.speed_km_h,
             wavelength_m: p.wavelength_m,
             position: p.position,
-            allowable_amplitude_mm: (p.status == SearchStatus::Converged).then_some(p.allowable_amplitude_mm),
-            allowable_at_least_mm: (p.status == SearchStatus::PassesAtMax).then_some(p.bracket_lo_mm),
-            fails_at_min_mm: (p.status == SearchStatus::FailsAtMin).then_some(p.bracket_hi_mm),
+            allowable_amplitude_mm: a_star,
+            allowable_at_least_mm: at_least,
+            fails_at_min_mm: fails_at,
             governing: &p.governing,
             runs: p.runs,
             status: status_name(p.status),
@@ -227,13 +228,23 @@ impl<'a> EnvelopeJson<'a> {
 /// envelope.csv.
 pub fn point_json(p: &PointResult) -> serde_json::Value {
     let mut v = serde_json::to_value(p).expect("a point serialises");
-    let row = EnvelopeRow::new(p, None);
+    let (a_star, at_least, fails_at) = result_columns(p);
     if let Some(m) = v.as_object_mut() {
-        m.insert("allowable_amplitude_mm".into(), serde_json::json!(row.allowable_amplitude_mm));
-        m.insert("allowable_at_least_mm".into(), serde_json::json!(row.allowable_at_least_mm));
-        m.insert("fails_at_min_mm".into(), serde_json::json!(row.fails_at_min_mm));
+        m.insert("allowable_amplitude_mm".into(), serde_json::json!(a_star));
+        m.insert("allowable_at_least_mm".into(), serde_json::json!(at_least));
+        m.insert("fails_at_min_mm".into(), serde_json::json!(fails_at));
     }
     v
+}
+
+/// A point's result as written: (A* if the search converged, the bracket maximum if every
+/// amplitude passes, the bracket minimum if it already fails), exactly one of them given.
+fn result_columns(p: &PointResult) -> (Option<f64>, Option<f64>, Option<f64>) {
+    (
+        (p.status == SearchStatus::Converged).then_some(p.allowable_amplitude_mm),
+        (p.status == SearchStatus::PassesAtMax).then_some(p.bracket_lo_mm),
+        (p.status == SearchStatus::FailsAtMin).then_some(p.bracket_hi_mm),
+    )
 }
 
 /// The criteria of a pack with their letters: `[a] id (metric ≤ limit unit); …`.

@@ -46,6 +46,15 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ParamError> {
     }
 }
 
+/// Check that an integer count lies in `lo..=hi` (counts that scale the model are bounded).
+pub(crate) fn count_in(field: &str, value: usize, lo: usize, hi: usize) -> Result<(), ParamError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must be an integer {lo}..{hi}, got {value}")))
+    }
+}
+
 /// Check that an integer count is at least `min`.
 pub(crate) fn at_least(field: &str, value: usize, min: usize) -> Result<(), ParamError> {
     if value >= min {

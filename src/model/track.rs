@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{non_negative, positive};
+use super::{count_in, non_negative, positive};
 use crate::error::ParamError;
 
 /// The rail: CHN60, Euler beam (eq. 1, 2).
@@ -206,14 +206,7 @@ impl TrackParams {
         p("fastener.spacing_m", self.fastener.spacing_m)?;
         nn("fastener.first_offset_m", self.fastener.first_offset_m)?;
         // Counts that scale the model (rail modes follow the fasteners) are bounded.
-        let count = |name: &str, v: usize, lo: usize, hi: usize| {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(ParamError::new(format!("track.{name}"), format!("must be an integer {lo}..{hi}, got {v}")))
-            }
-        };
-        count("fastener.per_slab", self.fastener.per_slab, 1, 20)?;
+        count_in("track.fastener.per_slab", self.fastener.per_slab, 1, 20)?;
         p("slab.length_m", self.slab.length_m)?;
         p("slab.gap_m", self.slab.gap_m)?;
         if self.slab.length_m > 10.0 || self.slab.gap_m > 1.0 {
@@ -233,8 +226,8 @@ impl TrackParams {
         p("ca_mortar.stiffness_n_per_m3", self.ca_mortar.stiffness_n_per_m3)?;
         nn("ca_mortar.damping_n_s_per_m3", self.ca_mortar.damping_n_s_per_m3)?;
         p("ca_mortar.half_width_m", self.ca_mortar.half_width_m)?;
-        count("ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2, 64)?;
-        count("base.slabs_per_section", self.base.slabs_per_section, 1, 8)?;
+        count_in("track.ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2, 64)?;
+        count_in("track.base.slabs_per_section", self.base.slabs_per_section, 1, 8)?;
         p("base.half_width_m", self.base.half_width_m)?;
         p("base.thickness_m", self.base.thickness_m)?;
         p("base.youngs_modulus_pa", self.base.youngs_modulus_pa)?;
@@ -242,8 +235,8 @@ impl TrackParams {
         p("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3)?;
         nn("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3)?;
         p("subgrade.half_width_m", self.subgrade.half_width_m)?;
-        count("subgrade.springs_per_section", self.subgrade.springs_per_section, 2, 256)?;
-        count("layout.base_sections", self.layout.base_sections, 1, 60)?;
+        count_in("track.subgrade.springs_per_section", self.subgrade.springs_per_section, 2, 256)?;
+        count_in("track.layout.base_sections", self.layout.base_sections, 1, 60)?;
         if self.layout.settlement_section == 0 || self.layout.settlement_section > self.layout.base_sections {
             return Err(ParamError::new(
                 "track.layout.settlement_section",

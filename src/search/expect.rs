@@ -54,6 +54,7 @@ pub fn read_expected(bytes: &[u8]) -> Result<Vec<Expected>, ExpectError> {
     // in its own column.
     let bounds = [col("allowable_at_least_mm"), col("fails_at_min_mm")];
     let mut out: Vec<Expected> = Vec::new();
+    let mut seen: std::collections::HashMap<(u64, u64, u32), usize> = std::collections::HashMap::new();
     for (i, rec) in rdr.records().enumerate() {
         let line = i + 2;
         let rec = rec.map_err(|e| bad(line, e.to_string()))?;
@@ -91,8 +92,8 @@ pub fn read_expected(bytes: &[u8]) -> Result<Vec<Expected>, ExpectError> {
             governing: cg.map(|c| field(c, "governing")).transpose()?.filter(|g| !g.is_empty()).map(str::to_string),
             status,
         };
-        if let Some(d) = out.iter().find(|o| o.key() == e.key()) {
-            return Err(bad(line, format!("the point {} is listed twice (also on line {})", e.name(), d.line)));
+        if let Some(first) = seen.insert(e.key(), line) {
+            return Err(bad(line, format!("the point {} is listed twice (also on line {first})", e.name())));
         }
         if out.len() == MAX_EXPECTED {
             return Err(bad(line, format!("more than {MAX_EXPECTED} points")));

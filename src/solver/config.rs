@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
-use crate::model::{at_least, positive};
+use crate::model::{at_least, count_in, positive};
 
 /// Train speeds the model is run at (km/h): above 600 km/h no slab track line exists and the
 /// run would be shorter than the start-up transient; below 1 km/h a passage needs millions of
@@ -141,26 +141,10 @@ impl SolverParams {
 
     /// Reject impossible values, naming the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        at_least("solver.rail_modes_per_bay", self.rail_modes_per_bay, 1)?;
+        count_in("solver.rail_modes_per_bay", self.rail_modes_per_bay, 1, 16)?;
         at_least("solver.slab_modes", self.slab_modes, 2)?;
-        if !(1..=4).contains(&self.fe_subdivisions) {
-            return Err(ParamError::new(
-                "solver.fe_subdivisions",
-                format!("must be an integer 1..4, got {}", self.fe_subdivisions),
-            ));
-        }
-        if !(1..=16).contains(&self.ca_substeps) {
-            return Err(ParamError::new(
-                "solver.ca_substeps",
-                format!("must be an integer 1..16, got {}", self.ca_substeps),
-            ));
-        }
-        if !(1..=16).contains(&self.rail_modes_per_bay) {
-            return Err(ParamError::new(
-                "solver.rail_modes_per_bay",
-                format!("must be an integer 1..16, got {}", self.rail_modes_per_bay),
-            ));
-        }
+        count_in("solver.fe_subdivisions", self.fe_subdivisions, 1, 4)?;
+        count_in("solver.ca_substeps", self.ca_substeps, 1, 16)?;
         at_least("solver.base_modes", self.base_modes, 2)?;
         if self.slab_modes > 30 || self.base_modes > 30 {
             return Err(ParamError::new(
@@ -188,12 +172,7 @@ impl SolverParams {
             ));
         }
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;
-        if !(1..=10_000).contains(&self.static_max_iterations) {
-            return Err(ParamError::new(
-                "solver.static_max_iterations",
-                format!("must be an integer 1..10000, got {}", self.static_max_iterations),
-            ));
-        }
+        count_in("solver.static_max_iterations", self.static_max_iterations, 1, 10_000)?;
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
             return Err(ParamError::new("solver.car_start_m", "must be finite"));
         }

@@ -470,9 +470,6 @@ impl Model {
 /// Run one scenario.
 pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> Result<RunResult, SimError> {
     let clock = Instant::now();
-    if !(sc.speed_m_s.is_finite() && sc.speed_m_s > 0.0) {
-        return Err(ParamError::new("speed", format!("must be a finite speed > 0, got {} m/s", sc.speed_m_s)).into());
-    }
     super::config::check_speed_km_h("speed", sc.speed_m_s * 3.6)?;
     sc.settlement.validate()?;
     let (x_start, x_end) = car_path(model, sc)?;

@@ -1,0 +1,26 @@
+//! Helpers shared by the end-to-end tests (each test binary uses some of them).
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A fresh, empty folder of its own under the target directory (unique per call: tests run in
+/// parallel and must not share one), named after the test binary and `name`.
+pub fn tmp(name: &str) -> PathBuf {
+    tempfile::Builder::new()
+        .prefix(&format!("{}-{name}-", env!("CARGO_CRATE_NAME")))
+        .tempdir_in(env!("CARGO_TARGET_TMPDIR"))
+        .unwrap()
+        .keep()
+}
+
+/// Every file of a folder, by name, with its bytes.
+pub fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
