@@ -19,6 +19,7 @@ use slabsettle::files::envelope::{
 };
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::expect::{compare, read_expected, Comparison};
+use slabsettle::search::samples::DesignStatistic;
 use slabsettle::search::verify::{design_points, refined_model, verify_design_values};
 use slabsettle::search::{
     model_for_grid, run_envelope_points, search_point, shard_indices, EnvelopeConfig, PointResult,
@@ -73,6 +74,16 @@ pub struct EnvelopeArgs {
     /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub check_monotone: usize,
+    /// With --irregularity and --seeds K >= 2: the quantile q (0-1) of the per-sample A*
+    /// reported beside the worst and the median. Default 0.05: the A* that 95 % of rail
+    /// samples tolerate.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub quantile: Option<f64>,
+    /// The statistic of the per-sample A* that the design table reports: worst (every
+    /// amplitude up to A* passes on every sample), median, or quantile (--quantile); median and
+    /// quantile need --seeds K >= 2.
+    #[arg(long, value_enum, default_value_t = DesignArg::Worst)]
+    pub design: DesignArg,
     /// Output folder (default `reports/<standard name>`).
     #[arg(short, long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -110,6 +121,51 @@ pub struct EnvelopeArgs {
     pub files: ModelArgs,
     #[command(flatten)]
     pub rail: super::IrregularityArgs,
+}
+
+/// `--design`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DesignArg {
+    /// Every amplitude up to A* passes on every sample.
+    Worst,
+    /// The median of the per-sample A*.
+    Median,
+    /// The --quantile of the per-sample A*.
+    Quantile,
+}
+
+impl DesignArg {
+    fn statistic(self) -> DesignStatistic {
+        match self {
+            Self::Worst => DesignStatistic::Worst,
+            Self::Median => DesignStatistic::Median,
+            Self::Quantile => DesignStatistic::Quantile,
+        }
+    }
+}
+
+/// The sample statistics asked for need samples: `--quantile` and `--design median|quantile`
+/// without K >= 2 rail irregularity samples are refused, as is `--verify` of a design table
+/// that is not the worst sample's (the certificate re-simulates the joint search's values).
+fn check_sample_flags(a: &EnvelopeArgs, cfg: &EnvelopeConfig) -> Result<()> {
+    if a.quantile.is_some() && cfg.rail_profiles.len() < 2 {
+        return Err(InputError(format!(
+            "--quantile is a statistic over rail irregularity samples and needs --irregularity with --seeds K >= 2 \
+             ({} sample(s) given)",
+            cfg.rail_profiles.len()
+        ))
+        .into());
+    }
+    cfg.validate_samples()?;
+    if a.verify && cfg.design != DesignStatistic::Worst {
+        return Err(InputError(format!(
+            "--verify certifies the worst-sample design values (A* passes on every sample when re-simulated); it cannot \
+             certify --design {}: run it with --design worst",
+            cfg.design.name()
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// `shard.json`: the points one shard computed, with what `merge` needs to check and join it.
@@ -284,6 +340,8 @@ fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
         tol_mm: a.tol,
         max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
+        quantile: a.quantile.unwrap_or(EnvelopeConfig::default().quantile),
+        design: a.design.statistic(),
         rail_profiles: Vec::new(),
         ..EnvelopeConfig::default()
     }
@@ -321,6 +379,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let fine = if a.verify { Some(refined_model(&model)?) } else { None };
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
+    check_sample_flags(&a, &cfg)?;
     let inputs = EnvelopeInputs {
         standard: &standard,
         grid: &cfg,

@@ -8,6 +8,7 @@ use serde::Serialize;
 use crate::criteria::Standard;
 use crate::provenance::Provenance;
 use crate::search::march::SearchStatus;
+use crate::search::samples::{design_view, statistic_view, DesignStatistic, SampleStatistic};
 use crate::search::verify::{design_point, Certificate};
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
@@ -76,6 +77,34 @@ pub struct EnvelopeRow<'a> {
     /// (the column exists only when the standard processes a criterion).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub processed: Option<String>,
+    /// With K ≥ 2 rail irregularity samples (these columns exist only then): K.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// The median of the per-sample A* (mm; a lower bound when `median_status` is passes_at_max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_star_median_mm: Option<f64>,
+    /// converged, passes_at_max (a lower bound) or fails_at_min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_status: Option<&'a str>,
+    /// Governing criterion of the median.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_governing: Option<&'a str>,
+    /// The quantile q (0–1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantile: Option<f64>,
+    /// The q-quantile of the per-sample A* (mm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_star_quantile_mm: Option<f64>,
+    /// converged, passes_at_max (a lower bound) or fails_at_min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantile_status: Option<&'a str>,
+    /// Governing criterion of the quantile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantile_governing: Option<&'a str>,
+    /// A* of every sample, in sample order, joined by `;` (mm; `>=60` for a sample that passes
+    /// up to the bracket maximum, `fails_at_min:0` for one that fails at its minimum).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_star_per_sample_mm: Option<String>,
 }
 
 /// The processed criteria of a point in one cell: `id: processed P (raw R) unit; …`.
@@ -202,6 +231,25 @@ impl<'a> EnvelopeRow<'a> {
             fastener_compression_max_static_kn: m.map(|m| m.fastener_compression_max_static_kn),
             fastener_tension_max_static_kn: m.map(|m| m.fastener_tension_max_static_kn),
             processed: processed.then(|| processed_text(p)),
+            samples: p.samples.as_ref().map(|x| x.count),
+            a_star_median_mm: p.samples.as_ref().map(|x| x.median.allowable_amplitude_mm),
+            median_status: p.samples.as_ref().map(|x| status_name(x.median.status)),
+            median_governing: p.samples.as_ref().map(|x| x.median.governing.as_str()),
+            quantile: p.samples.as_ref().map(|x| x.quantile),
+            a_star_quantile_mm: p.samples.as_ref().map(|x| x.quantile_value.allowable_amplitude_mm),
+            quantile_status: p.samples.as_ref().map(|x| status_name(x.quantile_value.status)),
+            quantile_governing: p.samples.as_ref().map(|x| x.quantile_value.governing.as_str()),
+            a_star_per_sample_mm: p.samples.as_ref().map(|x| {
+                x.per_sample
+                    .iter()
+                    .map(|c| match c.status {
+                        SearchStatus::Converged => format!("{}", c.allowable_amplitude_mm),
+                        SearchStatus::PassesAtMax => format!(">={}", c.allowable_amplitude_mm),
+                        SearchStatus::FailsAtMin => format!("fails_at_min:{}", c.allowable_amplitude_mm),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(";")
+            }),
         }
     }
 }
@@ -284,6 +332,8 @@ pub fn legend(standard: &Standard) -> String {
 /// maximum or fails at its minimum), the position it occurs at, and its governing criterion
 /// (or the bound: `passes_at_max: A* >= 60 mm`). For spreadsheets.
 pub fn design_table_csv(cfg: &EnvelopeConfig, points: &[PointResult]) -> Vec<u8> {
+    let view = design_view(cfg, points);
+    let points = &view[..];
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["wavelength_m".to_string()];
     for v in &cfg.speeds_km_h {
@@ -317,10 +367,13 @@ pub fn design_table_csv(cfg: &EnvelopeConfig, points: &[PointResult]) -> Vec<u8>
 
 /// Per speed and wavelength, the minimum of A* over the positions (the design value).
 pub fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
+    let label = statistic_label(cfg, points);
+    let view = design_view(cfg, points);
+    let points = &view[..];
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Design value: allowable amplitude A* (mm), minimum over positions {:?} — standard {}",
+        "Design value: allowable amplitude A* (mm), minimum over positions {:?}{label} — standard {}",
         cfg.positions, standard.name
     );
     let _ = write!(s, "{:>12}", "λ (m)");
@@ -337,6 +390,18 @@ pub fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
     }
     let _ = write!(s, "criteria: {}", legend(standard));
     s
+}
+
+/// What the design values are over rail irregularity samples, for a title: empty on smooth
+/// rail or one sample, else e.g. `, median of A* over 5 rail irregularity samples`.
+pub fn statistic_label(cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
+    let Some(k) = points.iter().find_map(|p| p.samples.as_ref().map(|s| s.count)) else { return String::new() };
+    let what = match cfg.design {
+        DesignStatistic::Worst => "every amplitude up to A* passes on every one".to_string(),
+        DesignStatistic::Median => "median of the per-sample A*".to_string(),
+        DesignStatistic::Quantile => format!("{}-quantile of the per-sample A*", cfg.quantile),
+    };
+    format!(", over {k} rail irregularity samples ({what})")
 }
 
 /// The design-value cell of a speed and wavelength (minimum over the positions) and its position.
@@ -361,6 +426,7 @@ pub fn markdown(
     added: usize,
     points: &[PointResult],
 ) -> String {
+    let view = design_view(cfg, points);
     let mut s = String::new();
     let _ = writeln!(s, "# Allowable subgrade settlement envelope — {}\n", standard.name);
     let _ = writeln!(
@@ -415,7 +481,7 @@ pub fn markdown(
                     .map_or("-".to_string(), |q| cell_text(standard, cfg, q));
                 let _ = write!(s, " {c} |");
             }
-            let (c, pos) = minimum_cell(standard, cfg, points, v, l);
+            let (c, pos) = minimum_cell(standard, cfg, &view, v, l);
             let _ = writeln!(s, " **{c}** (pos {pos}) |");
         }
         let _ = writeln!(s);
@@ -423,9 +489,74 @@ pub fn markdown(
     if standard.needs_history() {
         s.push_str(&processed_markdown(standard, cfg, points));
     }
+    s.push_str(&samples_markdown(standard, cfg, points));
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     let _ = writeln!(s, "Criteria: {}.\n\n{} grid points, {} solver runs.", legend(standard), points.len(), runs);
     s
+}
+
+/// The design values over the rail irregularity samples: worst, quantile and median side by
+/// side, and the per-sample A* at the worst's design point (`envelope.md`; empty without
+/// samples).
+fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
+    let Some(k) = points.iter().find_map(|p| p.samples.as_ref().map(|s| s.count)) else { return String::new() };
+    let q = cfg.quantile;
+    let mut s = format!(
+        "## The design values over {k} rail irregularity samples\n\n\
+         Every point is searched on every sample on its own (A*_k, the first exceedance of sample k) besides the joint \
+         search in which an amplitude passes only if it passes on every sample (the **worst**). The **median** and the \
+         **{q}-quantile** (the A* that {:.0} % of the samples tolerate) interpolate linearly between the order statistics \
+         of the A*_k at rank (K − 1) q (Hyndman & Fan 7). Each column is the minimum over the positions of its own \
+         statistic; ≥ marks a value that draws on a sample passing up to the bracket maximum (a lower bound). The design \
+         table uses the **{}** (`--design`).\n\n\
+         | speed (km/h) | λ (m) | worst | {q}-quantile | median | A*_k at the worst's position (mm) |\n\
+         |---:|---:|---|---|---|---|\n",
+        100.0 * (1.0 - q),
+        cfg.design.name()
+    );
+    let views: Vec<Vec<PointResult>> = [DesignStatistic::Worst, DesignStatistic::Quantile, DesignStatistic::Median]
+        .iter()
+        .map(|&d| statistic_view(d, points))
+        .collect();
+    for &v in &cfg.speeds_km_h {
+        for &l in &cfg.wavelengths_m {
+            let cells: Vec<String> = views
+                .iter()
+                .map(|view| match design_point(view, v, l) {
+                    Some(p) => format!("{} (pos {})", cell_text(standard, cfg, p), p.position),
+                    None => "-".into(),
+                })
+                .collect();
+            let per = design_point(points, v, l)
+                .and_then(|p| p.samples.as_ref())
+                .map(|x| {
+                    x.per_sample
+                        .iter()
+                        .map(|c| {
+                            sample_value_text(&SampleStatistic {
+                                allowable_amplitude_mm: c.allowable_amplitude_mm,
+                                status: c.status,
+                                governing: c.governing.clone(),
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+                .unwrap_or_default();
+            let _ = writeln!(s, "| {v} | {l} | {} | {} | {} | {per} |", cells[0], cells[1], cells[2]);
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// A sample statistic as text: the value, `≥ value` for a lower bound, `fails at value`.
+pub fn sample_value_text(st: &SampleStatistic) -> String {
+    match st.status {
+        SearchStatus::Converged => format!("{:.2}", st.allowable_amplitude_mm),
+        SearchStatus::PassesAtMax => format!("≥ {:.2}", st.allowable_amplitude_mm),
+        SearchStatus::FailsAtMin => format!("fails at {:.2}", st.allowable_amplitude_mm),
+    }
 }
 
 /// The processed criteria at the design values, processed beside raw (`envelope.md`).

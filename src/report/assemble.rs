@@ -231,17 +231,26 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
     }
     let mut charts_queue: Vec<String> = Vec::new();
     if let Some(e) = &inputs.envelope {
+        // The design table and curve under the envelope's design statistic (`--design`).
+        let design = crate::search::samples::design_view(&e.grid, &e.points);
         // The table and its note on one page.
         page = flush_if_needed(page, &mut pages, title, 230.0 + 22.4 * e.grid.wavelengths_m.len() as f64);
         page.y += 10.0;
-        page.text(22.0, true, "Envelope: design value A* (mm), minimum over trough positions");
+        page.text(
+            22.0,
+            true,
+            &format!(
+                "Envelope: design value A* (mm), minimum over trough positions{}",
+                crate::files::envelope::statistic_label(&e.grid, &e.points)
+            ),
+        );
         let mut header = vec!["λ (m)".to_string()];
         header.extend(e.grid.speeds_km_h.iter().map(|v| format!("{v} km/h")));
         let mut rows = Vec::new();
         for &l in &e.grid.wavelengths_m {
             let mut r = vec![format!("{l}")];
             for &v in &e.grid.speeds_km_h {
-                let p = design_point(&e.points, v, l);
+                let p = design_point(&design, v, l);
                 r.push(p.map_or("-".into(), |p| cell_text(std_pack, &e.grid, p)));
             }
             rows.push(r);
@@ -271,7 +280,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                     .wavelengths_m
                     .iter()
                     .filter_map(|&l| {
-                        design_point(&e.points, v, l).map(|p| {
+                        design_point(&design, v, l).map(|p| {
                             let g = if p.status == SearchStatus::PassesAtMax {
                                 charts::CUT_OFF
                             } else {
@@ -296,6 +305,49 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             )
             .map_err(ChartError)?,
         );
+        // Over rail irregularity samples: the band between the worst and the median.
+        if let Some(k) = e.points.iter().find_map(|p| p.samples.as_ref().map(|s| s.count)) {
+            use crate::search::samples::{statistic_view, DesignStatistic};
+            let views: Vec<Vec<PointResult>> =
+                [DesignStatistic::Worst, DesignStatistic::Quantile, DesignStatistic::Median]
+                    .iter()
+                    .map(|&d| statistic_view(d, &e.points))
+                    .collect();
+            let bands: Vec<charts::Band> = e
+                .grid
+                .speeds_km_h
+                .iter()
+                .map(|&v| {
+                    let pts = e
+                        .grid
+                        .wavelengths_m
+                        .iter()
+                        .filter_map(|&l| {
+                            let a: Vec<f64> = views
+                                .iter()
+                                .map(|w| design_point(w, v, l).map(|p| p.allowable_amplitude_mm))
+                                .collect::<Option<_>>()?;
+                            Some((l, a[0], a[1], a[2]))
+                        })
+                        .collect();
+                    (format!("{v} km/h"), pts)
+                })
+                .collect();
+            charts_queue.push(
+                charts::band_chart(
+                    &format!("A* over {k} rail irregularity samples, between the worst and the median — {}", std_pack.name),
+                    &bands,
+                    e.grid.quantile,
+                    &format!(
+                        "Each curve: the minimum over positions {:?} of its statistic of the per-sample A*; the design table uses the {}. Values that draw on a sample passing up to {} mm are lower bounds.",
+                        e.grid.positions,
+                        e.grid.design.name(),
+                        e.grid.amp_max_mm
+                    ),
+                )
+                .map_err(ChartError)?,
+            );
+        }
         // Utilisation (value / limit) of every criterion at the design point (the position with
         // the smallest A*) against λ, one chart per speed.
         let p0 = model.static_wheel_load_n();

@@ -464,6 +464,57 @@ pub fn envelope_chart(
     Ok(s)
 }
 
+/// One speed of a [`band_chart`]: its label and, per wavelength, (λ, worst A*, quantile A*,
+/// median A*) in mm.
+pub type Band = (String, Vec<(f64, f64, f64, f64)>);
+
+/// The design value A*(λ) over rail irregularity samples: per speed, the band between the
+/// worst sample (solid line) and the median (dashed) shaded, the quantile dotted inside it.
+pub fn band_chart(title: &str, bands: &[Band], quantile: f64, caption_text: &str) -> Res<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, cap) = root.split_vertically(H - 50);
+        let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
+        let all: Vec<(f64, f64)> =
+            bands.iter().flat_map(|b| b.1.iter().flat_map(|p| [(p.0, p.1), (p.0, p.3)])).collect();
+        let (x0, x1, _, y1) = range(&[&all], 0.1);
+        let mut ch = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 24))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0 - 0.5)..(x1 + 0.5), 0.0..y1)
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc("settlement wavelength λ (m)")
+            .y_desc("allowable amplitude A* (mm)")
+            .label_style(("sans-serif", 15))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(err)?;
+        let mut entries = Vec::new();
+        for (i, (label, pts)) in bands.iter().enumerate() {
+            let (c, _) = series_style(i);
+            let mut poly: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+            poly.extend(pts.iter().rev().map(|p| (p.0, p.3)));
+            ch.draw_series(std::iter::once(Polygon::new(poly, c.mix(ZONE_ALPHA).filled()))).map_err(err)?;
+            draw_line(&mut ch, pts.iter().map(|p| (p.0, p.1)).collect(), (c, DASHES[0], 2))?;
+            draw_line(&mut ch, pts.iter().map(|p| (p.0, p.2)).collect(), (c, DASHES[2], 1))?;
+            draw_line(&mut ch, pts.iter().map(|p| (p.0, p.3)).collect(), (c, DASHES[1], 2))?;
+            entries.push((format!("{label}: worst to median"), Mark::Fill(c)));
+        }
+        entries.push(("solid: worst sample".into(), Mark::Line(BLACK, DASHES[0], 2)));
+        entries.push((format!("dotted: {quantile}-quantile"), Mark::Line(BLACK, DASHES[2], 1)));
+        entries.push(("dashed: median".into(), Mark::Line(BLACK, DASHES[1], 2)));
+        draw_legend(&legend_area, &entries)?;
+        caption(&cap, caption_text)?;
+        root.present().map_err(err)?;
+    }
+    Ok(s)
+}
+
 /// Heat map λ × position of A* with the values printed in the cells (darker = smaller A*).
 pub fn heat_map(
     title: &str,

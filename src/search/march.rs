@@ -102,6 +102,19 @@ pub struct MarchResult<T> {
 pub fn first_exceedance<T: Clone, E>(
     s: &MarchSettings,
     known_min: Option<Probe<T>>,
+    eval: impl FnMut(f64) -> Result<Probe<T>, E>,
+) -> Result<MarchResult<T>, E> {
+    first_exceedance_after(s, known_min, None, eval)
+}
+
+/// [`first_exceedance`] continuing a march: `before` is a pass below `min` (its argument and
+/// margins), so that the first step is bounded by the margins' rates as if the march had
+/// come through it. Used to continue one sample's search from where a joint search over
+/// several samples stopped (every probe up to `min` known to pass).
+pub fn first_exceedance_after<T: Clone, E>(
+    s: &MarchSettings,
+    known_min: Option<Probe<T>>,
+    before: Option<(f64, Vec<f64>)>,
     mut eval: impl FnMut(f64) -> Result<Probe<T>, E>,
 ) -> Result<MarchResult<T>, E> {
     assert!(
@@ -133,7 +146,7 @@ pub fn first_exceedance<T: Clone, E>(
     // March.
     let (mut lo, mut at_lo) = (s.min, first.payload);
     let mut margins_lo = first.margins;
-    let mut prev: Option<(f64, Vec<f64>)> = None; // (argument, margins) of the pass before `lo`
+    let mut prev: Option<(f64, Vec<f64>)> = before.filter(|b| b.0 < s.min); // (argument, margins) of the pass before `lo`
     let mut min_step = s.max_step;
     let (mut hi, mut at_hi) = loop {
         let mut h = s.max_step;

@@ -9,6 +9,7 @@
 
 pub mod expect;
 pub mod march;
+pub mod samples;
 pub mod verify;
 
 use rayon::prelude::*;
@@ -20,7 +21,8 @@ use crate::model::{CosineTrough, Settlement};
 use crate::output::{kmh_to_m_s, kn, mm, mpa};
 use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, RunResult, Scenario};
-use march::{first_exceedance, MarchSettings, Probe, SearchStatus};
+use march::{first_exceedance, MarchResult, MarchSettings, Probe, SearchStatus};
+use samples::{DesignStatistic, PointSamples, SampleSearch, SampleStatistic};
 
 /// The grid and the search bracket.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,11 +51,33 @@ pub struct EnvelopeConfig {
     /// Also sample this many equally spaced amplitudes per point (0 = off): a sample below A*
     /// that fails lowers A* to the first failure and is flagged.
     pub check_monotone: usize,
+    /// With K ≥ 2 rail irregularity samples: the quantile q (0–1) of the per-sample A*
+    /// reported beside the worst and the median ([`samples`]). Default 0.05: the amplitude
+    /// that 95 % of rail realisations tolerate.
+    #[serde(default = "default_quantile", skip_serializing_if = "is_default_quantile")]
+    pub quantile: f64,
+    /// The statistic of the per-sample A* in the design table. Default `worst` (the joint
+    /// search); `median` and `quantile` need K ≥ 2 samples.
+    #[serde(default, skip_serializing_if = "is_worst")]
+    pub design: DesignStatistic,
     /// Rail irregularity samples: an amplitude passes only if it passes on every sample (the
-    /// worst sample governs). Empty: smooth rail. Not serialised (the caller records how the
-    /// samples were made).
+    /// worst sample governs); with K ≥ 2, every sample is also searched on its own
+    /// ([`samples`]). Empty: smooth rail. Not serialised (the caller records how the samples
+    /// were made).
     #[serde(skip)]
     pub rail_profiles: Vec<std::sync::Arc<crate::model::RailProfile>>,
+}
+
+fn default_quantile() -> f64 {
+    0.05
+}
+
+fn is_default_quantile(q: &f64) -> bool {
+    q.to_bits() == default_quantile().to_bits()
+}
+
+fn is_worst(d: &DesignStatistic) -> bool {
+    *d == DesignStatistic::Worst
 }
 
 impl Default for EnvelopeConfig {
@@ -68,6 +92,8 @@ impl Default for EnvelopeConfig {
             max_step_mm: default_max_step(),
             margin_safety: default_margin_safety(),
             check_monotone: 0,
+            quantile: default_quantile(),
+            design: DesignStatistic::Worst,
             rail_profiles: Vec::new(),
         }
     }
@@ -194,8 +220,34 @@ impl EnvelopeConfig {
                 format!("must be 0..{MAX_MONOTONE_SAMPLES} samples per point, got {}", self.check_monotone),
             ));
         }
+        if !(self.quantile.is_finite() && (0.0..=1.0).contains(&self.quantile)) {
+            return Err(ParamError::new(
+                "--quantile",
+                format!(
+                    "must be a fraction in [0, 1] (0.05: the A* that 95 % of samples tolerate), got {}",
+                    self.quantile
+                ),
+            ));
+        }
         if !(self.margin_safety > 0.0 && self.margin_safety <= 1.0) {
             return Err(ParamError::new("margin_safety", format!("must be in (0, 1], got {}", self.margin_safety)));
+        }
+        Ok(())
+    }
+
+    /// Reject a sample statistic without samples: `--design median|quantile` needs K ≥ 2 rail
+    /// irregularity samples (checked once `rail_profiles` is set).
+    pub fn validate_samples(&self) -> Result<(), ParamError> {
+        if self.design != DesignStatistic::Worst && self.rail_profiles.len() < 2 {
+            return Err(ParamError::new(
+                "--design",
+                format!(
+                    "`{}` is a statistic over rail irregularity samples and needs --irregularity with --seeds K >= 2 \
+                     ({} sample(s) given)",
+                    self.design.name(),
+                    self.rail_profiles.len()
+                ),
+            ));
         }
         Ok(())
     }
@@ -356,6 +408,10 @@ pub struct PointResult {
     /// the amplitude here; A* is still the first exceedance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub monotone: Option<bool>,
+    /// With K ≥ 2 rail irregularity samples: A* of every sample searched on its own, and the
+    /// worst, median and quantile ([`samples`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<PointSamples>,
 }
 
 impl PointResult {
@@ -436,6 +492,46 @@ fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {
     Scenario::new(kmh_to_m_s(speed_km_h), settlement)
 }
 
+/// One rail irregularity sample simulated at one amplitude (see [`trial`]).
+#[derive(Debug, Clone)]
+pub enum SampleRun {
+    /// The run stopped at the first exceeded limit: the index of that criterion in the pack.
+    Stopped(usize),
+    /// A complete run: the verdict of every dynamic criterion and the metrics.
+    Complete {
+        /// Verdicts in the pack's order.
+        verdicts: Vec<CriterionResult>,
+        /// Metrics of the run.
+        metrics: Metrics,
+    },
+}
+
+/// Simulate one sample (`None`: smooth rail) and judge it, stopping at the first exceeded limit.
+pub fn run_sample(
+    model: &Model,
+    standard: &Standard,
+    speed_km_h: f64,
+    settlement: &Settlement,
+    profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
+) -> Result<SampleRun, SimError> {
+    let mut sc = scenario(speed_km_h, settlement.clone());
+    sc.rail_profile = profile.cloned();
+    let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
+    // A processed criterion is judged on the whole history (the watch does not stop on it).
+    let (r, history) = if standard.needs_history() {
+        let mut obs = (watch, VehicleHistory::new());
+        let r = simulate(model, &sc, &mut obs)?;
+        watch = obs.0;
+        (r, Some(obs.1))
+    } else {
+        (simulate(model, &sc, &mut watch)?, None)
+    };
+    if let Some(i) = watch.exceeded {
+        return Ok(SampleRun::Stopped(i));
+    }
+    Ok(SampleRun::Complete { verdicts: evaluate(standard, &r, speed_km_h, history.as_ref()), metrics: Metrics::of(&r) })
+}
+
 /// Simulate one amplitude (on every rail irregularity sample) and judge it, stopping a run at
 /// the first exceeded limit; the metrics are those of the worst sample.
 pub fn trial(
@@ -446,18 +542,34 @@ pub fn trial(
     amplitude_mm: f64,
     profiles: &[std::sync::Arc<crate::model::RailProfile>],
 ) -> Result<Trial, SimError> {
-    // Geometric (chord) criteria need no simulation.
-    let chords = evaluate_chords(standard, &settlement);
+    let n = profiles.len().max(1);
+    trial_with(standard, &settlement, amplitude_mm, n, |k| {
+        run_sample(model, standard, speed_km_h, &settlement, profiles.get(k))
+    })
+}
+
+/// [`trial`] with the sample runs supplied by `run(k)` for samples k = 0..n in order (the
+/// caller may take them from a cache); a run that stops at an exceeded limit ends the trial
+/// (the later samples are not asked for). Geometric (chord) criteria need no run.
+pub fn trial_with(
+    standard: &Standard,
+    settlement: &Settlement,
+    amplitude_mm: f64,
+    n_samples: usize,
+    mut run: impl FnMut(usize) -> Result<SampleRun, SimError>,
+) -> Result<Trial, SimError> {
+    let chords = evaluate_chords(standard, settlement);
+    let fail_early = |id: &str| Trial {
+        amplitude_mm,
+        pass: false,
+        margin: None,
+        margins: vec![],
+        failed: Some(id.to_string()),
+        metrics: None,
+        processed: Vec::new(),
+    };
     if let Some(f) = chords.iter().find(|c| !c.pass) {
-        return Ok(Trial {
-            amplitude_mm,
-            pass: false,
-            margin: None,
-            margins: vec![],
-            failed: Some(f.id.clone()),
-            metrics: None,
-            processed: Vec::new(),
-        });
+        return Ok(fail_early(&f.id));
     }
     let chord_margin = chords.iter().filter_map(|c| c.margin).fold(f64::INFINITY, f64::min);
     let mut margins: Vec<f64> = chords.iter().map(|c| c.margin.unwrap_or(f64::NAN)).collect();
@@ -475,36 +587,14 @@ pub fn trial(
     }
     let n_chords = margins.len();
     margins.resize(n_chords + standard.criteria.len(), f64::INFINITY);
-    let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
-        if profiles.is_empty() { vec![None] } else { profiles.iter().map(Some).collect() };
     let mut worst_sample: Option<(f64, Metrics, Vec<CriterionResult>)> = None;
     let mut worst_margin = chord_margin;
     let mut failed: Option<(f64, String)> = None;
-    for prof in samples {
-        let mut sc = scenario(speed_km_h, settlement.clone());
-        sc.rail_profile = prof.cloned();
-        let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
-        // A processed criterion is judged on the whole history (the watch does not stop on it).
-        let (r, history) = if standard.needs_history() {
-            let mut obs = (watch, VehicleHistory::new());
-            let r = simulate(model, &sc, &mut obs)?;
-            watch = obs.0;
-            (r, Some(obs.1))
-        } else {
-            (simulate(model, &sc, &mut watch)?, None)
+    for k in 0..n_samples.max(1) {
+        let (verdicts, metrics) = match run(k)? {
+            SampleRun::Stopped(i) => return Ok(fail_early(&standard.criteria[i].id)),
+            SampleRun::Complete { verdicts, metrics } => (verdicts, metrics),
         };
-        if let Some(i) = watch.exceeded {
-            return Ok(Trial {
-                amplitude_mm,
-                pass: false,
-                margin: None,
-                margins: vec![],
-                failed: Some(standard.criteria[i].id.clone()),
-                metrics: None,
-                processed: Vec::new(),
-            });
-        }
-        let verdicts = evaluate(standard, &r, speed_km_h, history.as_ref());
         for (m, v) in margins[n_chords..].iter_mut().zip(&verdicts) {
             // NaN (no value) stays NaN: `f64::min` would drop it.
             *m = match v.margin {
@@ -525,7 +615,7 @@ pub fn trial(
         }
         if worst_sample.as_ref().is_none_or(|w| min_margin < w.0) {
             let processed = verdicts.into_iter().filter(|v| v.processing.is_some()).collect();
-            worst_sample = Some((min_margin, Metrics::of(&r), processed));
+            worst_sample = Some((min_margin, metrics, processed));
         }
     }
     Ok(Trial {
@@ -554,23 +644,98 @@ pub fn trough_at_position(
     Ok(Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m, amplitude_m: amplitude_mm / 1e3 }))
 }
 
-/// Search one grid point for its first exceedance. `baseline` is the trial at the bracket
-/// minimum when it is shared (zero amplitude: the same for every wavelength and position at a
-/// speed).
+/// The zero-amplitude runs of one speed (the bracket minimum when it is 0): the same for every
+/// wavelength and position, so made once per speed and shared.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    /// The trial over every sample.
+    pub trial: Trial,
+    /// The run of every sample (all of them, so that each sample's own search can share it).
+    pub runs: Vec<SampleRun>,
+}
+
+impl Baseline {
+    /// The zero-amplitude runs at `speed_km_h` on every sample of `profiles` (smooth rail if
+    /// empty).
+    pub fn new(
+        model: &Model,
+        standard: &Standard,
+        speed_km_h: f64,
+        profiles: &[std::sync::Arc<crate::model::RailProfile>],
+    ) -> Result<Self, SimError> {
+        let runs: Vec<SampleRun> = (0..profiles.len().max(1))
+            .map(|k| run_sample(model, standard, speed_km_h, &Settlement::None, profiles.get(k)))
+            .collect::<Result<_, _>>()?;
+        let trial = trial_with(standard, &Settlement::None, 0.0, runs.len(), |k| Ok(runs[k].clone()))?;
+        Ok(Self { trial, runs })
+    }
+}
+
+/// The criterion that fails just above A* and the trial at A* (at the bracket minimum when
+/// even that fails) of a finished search.
+fn governing_of(b: &MarchResult<Trial>) -> (String, Option<&Trial>) {
+    match b.status {
+        SearchStatus::FailsAtMin => {
+            let t = b.at_hi.as_ref().expect("failed trial");
+            (t.failed.clone().unwrap_or_default(), Some(t))
+        }
+        SearchStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref()),
+        SearchStatus::Converged => {
+            (b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(), b.at_lo.as_ref())
+        }
+    }
+}
+
+/// Search one grid point for its first exceedance. `baseline` holds the runs at the bracket
+/// minimum when they are shared (zero amplitude: the same for every wavelength and position
+/// at a speed). With K ≥ 2 rail irregularity samples the point's A* is the joint search's
+/// (every sample must pass) and each sample is then searched on its own ([`samples`]), the
+/// runs of one search reused by the others.
 pub fn search_point(
     model: &Model,
     standard: &Standard,
     cfg: &EnvelopeConfig,
     index: usize,
     (speed, wavelength, position): (f64, f64, u32),
-    baseline: Option<&Trial>,
+    baseline: Option<&Baseline>,
 ) -> Result<PointResult, SimError> {
-    let eval = |a: f64| -> Result<Probe<Trial>, SimError> {
-        let t =
-            trial(model, standard, speed, trough_at_position(model, wavelength, position, a)?, a, &cfg.rail_profiles)?;
+    use std::cell::{Cell, RefCell};
+    use std::collections::HashMap;
+    let k = cfg.rail_profiles.len();
+    let statistics = k >= 2;
+    // Runs by (sample, amplitude bits); only kept when several searches share them.
+    let cache: RefCell<HashMap<(usize, u64), SampleRun>> = RefCell::new(HashMap::new());
+    let made = Cell::new(0u32);
+    if let (true, Some(b)) = (statistics, baseline) {
+        let mut c = cache.borrow_mut();
+        for (i, r) in b.runs.iter().enumerate() {
+            c.insert((i, cfg.amp_min_mm.to_bits()), r.clone());
+        }
+    }
+    let sample = |i: usize, a: f64, s: &Settlement| -> Result<SampleRun, SimError> {
+        if !statistics {
+            return run_sample(model, standard, speed, s, cfg.rail_profiles.get(i));
+        }
+        if let Some(r) = cache.borrow().get(&(i, a.to_bits())) {
+            return Ok(r.clone());
+        }
+        let r = run_sample(model, standard, speed, s, cfg.rail_profiles.get(i))?;
+        made.set(made.get() + 1);
+        cache.borrow_mut().insert((i, a.to_bits()), r.clone());
+        Ok(r)
+    };
+    // The trial at `a` on the samples `which` (all of them: None).
+    let judge = |a: f64, which: Option<usize>| -> Result<Probe<Trial>, SimError> {
+        let s = trough_at_position(model, wavelength, position, a)?;
+        let t = match which {
+            None => trial_with(standard, &s, a, k.max(1), |i| sample(i, a, &s))?,
+            Some(j) => trial_with(standard, &s, a, 1, |_| sample(j, a, &s))?,
+        };
         Ok(Probe { pass: t.pass, margins: t.margins.clone(), payload: t })
     };
-    let known = baseline.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t.clone() });
+    let eval = |a: f64| judge(a, None);
+    let known =
+        baseline.map(|b| Probe { pass: b.trial.pass, margins: b.trial.margins.clone(), payload: b.trial.clone() });
     let mut b = first_exceedance(&cfg.march(), known, eval)?;
     let mut runs = b.evaluations + u32::from(baseline.is_some());
     let mut monotone_samples = Vec::new();
@@ -600,7 +765,11 @@ pub fn search_point(
         if let Some(a_fail) = first_fail.filter(|a| *a < b.lo) {
             let mut s = cfg.march();
             s.max = a_fail;
-            let known = baseline.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t.clone() });
+            let known = baseline.map(|t| Probe {
+                pass: t.trial.pass,
+                margins: t.trial.margins.clone(),
+                payload: t.trial.clone(),
+            });
             // The march reaches the failing sample at the latest (runs are deterministic).
             let b2 = first_exceedance(&s, known, eval)?;
             runs += b2.evaluations;
@@ -610,18 +779,35 @@ pub fn search_point(
             b.probes = probes;
         }
     }
-    let (governing, at) = match b.status {
-        SearchStatus::FailsAtMin => {
-            let t = b.at_hi.as_ref().expect("failed trial");
-            (t.failed.clone().unwrap_or_default(), Some(t))
-        }
-        SearchStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref()),
-        SearchStatus::Converged => {
-            (b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(), b.at_lo.as_ref())
-        }
-    };
+    let (governing, at) = governing_of(&b);
     let at_allowable = at.and_then(|t| t.metrics);
     let processed_at_allowable = at.map(|t| t.processed.clone()).unwrap_or_default();
+    let samples = if statistics {
+        let joint_made = made.get();
+        let per_sample = (0..k)
+            .map(|j| {
+                // Sample j's trial at `a` when known without a new run (a cached run, or a
+                // geometric criterion that fails whatever the rail).
+                let cached = |a: f64| -> Result<Option<Trial>, SimError> {
+                    let s = trough_at_position(model, wavelength, position, a)?;
+                    let mut missing = false;
+                    let t = trial_with(standard, &s, a, 1, |_| match cache.borrow().get(&(j, a.to_bits())) {
+                        Some(r) => Ok(r.clone()),
+                        None => {
+                            missing = true;
+                            Ok(SampleRun::Stopped(0))
+                        }
+                    })?;
+                    Ok((!missing).then_some(t))
+                };
+                sample_search(cfg, &b, &governing, j, cached, |a| judge(a, Some(j)))
+            })
+            .collect::<Result<Vec<_>, SimError>>()?;
+        let worst = SampleStatistic { allowable_amplitude_mm: b.lo, status: b.status, governing: governing.clone() };
+        Some(PointSamples::new(per_sample, worst, cfg.quantile, made.get() - joint_made))
+    } else {
+        None
+    };
     Ok(PointResult {
         index,
         speed_km_h: speed,
@@ -641,7 +827,66 @@ pub fn search_point(
         processed_at_allowable,
         monotone_samples,
         monotone,
+        samples,
     })
+}
+
+/// The search of sample `j` on its own, continued from the joint search `joint` over every
+/// sample: every joint probe up to its A* passed on every sample, so sample j's first
+/// exceedance is at least the joint A*, and its march continues from there ([`samples`]):
+///
+/// * the joint search passed up to the bracket maximum: so did sample j;
+/// * sample j failed at the joint search's first failure: its A* is the joint A*;
+/// * otherwise the march continues upward from the joint A* (from the bracket minimum when
+///   even that failed on another sample), its first step bounded by sample j's margins at the
+///   joint's last two passes.
+///
+/// `cached(a)`: sample j's trial at `a` if it is known without a new run; `eval` judges
+/// sample j alone (through the cache).
+fn sample_search(
+    cfg: &EnvelopeConfig,
+    joint: &MarchResult<Trial>,
+    joint_governing: &str,
+    j: usize,
+    cached: impl Fn(f64) -> Result<Option<Trial>, SimError>,
+    eval: impl FnMut(f64) -> Result<Probe<Trial>, SimError>,
+) -> Result<SampleSearch, SimError> {
+    let done = |status: SearchStatus, a: f64, hi: f64, governing: String| SampleSearch {
+        sample: j,
+        status,
+        allowable_amplitude_mm: a,
+        bracket_hi_mm: hi,
+        governing,
+        probes: 0,
+    };
+    if joint.status == SearchStatus::PassesAtMax {
+        return Ok(done(SearchStatus::PassesAtMax, joint.lo, joint.hi, joint_governing.to_string()));
+    }
+    if let Some(t) = cached(joint.hi)?.filter(|t| !t.pass) {
+        return Ok(done(joint.status, joint.lo, joint.hi, t.failed.unwrap_or_default()));
+    }
+    let mut s = cfg.march();
+    let (known, before) = if joint.status == SearchStatus::Converged {
+        s.min = joint.lo;
+        let before = joint
+            .probes
+            .iter()
+            .filter(|&&(a, pass)| pass && a < joint.lo)
+            .map(|&(a, _)| a)
+            .fold(None, |m: Option<f64>, a| Some(m.map_or(a, |m| m.max(a))))
+            .map(&cached)
+            .transpose()?
+            .flatten()
+            .map(|t| (t.amplitude_mm, t.margins));
+        (cached(joint.lo)?, before)
+    } else {
+        (cached(s.min)?, None)
+    };
+    let known = known.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t });
+    let r = march::first_exceedance_after(&s, known, before, eval)?;
+    let mut out = done(r.status, r.lo, r.hi, governing_of(&r).0);
+    out.probes = r.evaluations;
+    Ok(out)
 }
 
 /// Compute every grid point not in `done`, in parallel; `on_point` is called (from worker
@@ -680,6 +925,7 @@ pub fn run_envelope_points(
     on_point: &(dyn Fn(&PointResult) + Sync),
 ) -> Result<Vec<PointResult>, SimError> {
     cfg.validate()?;
+    cfg.validate_samples()?;
     model.check_processing(standard, None)?;
     // Build the shared caches (stability limit, static factorisations) once, before the threads.
     model.stability(true);
@@ -692,10 +938,10 @@ pub fn run_envelope_points(
     }
     let pending: Vec<usize> = indices.iter().copied().filter(|&i| i < points.len() && !have[i]).collect();
     // The zero-amplitude run is the same for every wavelength and position at a speed.
-    let baselines: Vec<Option<Trial>> = if cfg.amp_min_mm == 0.0 && !pending.is_empty() {
+    let baselines: Vec<Option<Baseline>> = if cfg.amp_min_mm == 0.0 && !pending.is_empty() {
         cfg.speeds_km_h
             .par_iter()
-            .map(|&s| trial(model, standard, s, Settlement::None, 0.0, &cfg.rail_profiles).map(Some))
+            .map(|&s| Baseline::new(model, standard, s, &cfg.rail_profiles).map(Some))
             .collect::<Result<_, _>>()?
     } else {
         vec![None; cfg.speeds_km_h.len()]
