@@ -12,6 +12,8 @@
 //! * [`study`]: the paper's studies and the convergence study, as functions returning their rows;
 //! * [`search`]: the first-exceedance search and the allowable-settlement envelope;
 //! * [`signal`]: Butterworth filters, sliding means and percentiles for the criteria's processing;
+//! * [`sweep`]: design sweeps: campaigns of varied parameters (paths as `slabsettle params`
+//!   prints them) and their combinations;
 //! * [`check`]: a measured settlement profile against standards;
 //! * [`report`]: charts (SVG), the report's page assembly from result data, A4 pages and the PDF;
 //! * [`output`]: the result records (summary, time series and static rows) in the units of the
@@ -35,5 +37,6 @@ pub mod search;
 pub mod signal;
 pub mod solver;
 pub mod study;
+pub mod sweep;
 
 pub use error::{ChartError, ParamError, SimError};

@@ -170,7 +170,7 @@ fn cli_statistics_design_choice_and_refusals() {
     assert_eq!(json_m["grid"]["design"], "median");
     // The band chart is in the report.
     assert!(dm.join("report.pdf").exists());
-    assert!(read(&dm, "report.svg").contains("between the worst and the median"), "band chart missing");
+    assert!(read(&dm, "report.svg").contains("rail samples: worst to median"), "band chart missing");
 
     // Refusals, before any work: exit 2, the flag named, nothing written.
     let smooth = |extra: &[&str]| {

@@ -74,6 +74,7 @@ mod report;
 mod simulate;
 mod standards;
 mod study;
+mod sweep;
 
 pub use io::InputError;
 
@@ -118,6 +119,11 @@ enum Command {
         after_help = "Examples:\n  slabsettle check survey.csv --speeds 250,300\n  slabsettle check survey.csv --standard china-hsr --json > verdicts.json\n  cat survey.txt | slabsettle check - --delimiter ';' --settlement-col depth_mm"
     )]
     Check(check::CheckArgs),
+    /// An envelope per combination of varied inputs (a design sweep), side by side.
+    #[command(
+        after_help = "Examples:\n  slabsettle sweep base-thickness.toml -o sweeps/base   # one envelope per combination\n  slabsettle sweep base-thickness.toml -o sweeps/base --resume\n  slabsettle sweep base-thickness.toml -o sweeps/base --shard 2/4   # on a cluster, then --resume"
+    )]
+    Sweep(sweep::SweepArgs),
     /// Join the shards of an envelope (`envelope --shard I/N`) into its result set.
     #[command(
         after_help = "Examples:\n  slabsettle envelope --shard 1/3 -o shards/1   # ... 2/3, 3/3, on as many machines\n  slabsettle merge shards/1 shards/2 shards/3 -o reports/china-hsr"
@@ -349,6 +355,7 @@ pub fn run() -> Result<ExitCode> {
         Command::Envelope(a) => envelope::run(a),
         Command::Standards(a) => standards::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::Check(a) => check::run(a),
         Command::Report(a) => report::run(a),
         Command::Study(a) => study::run_study(a),

@@ -685,6 +685,7 @@ mod tests {
             processed_at_allowable: vec![],
             monotone_samples: vec![],
             monotone: Some(false),
+            samples: None,
         }
     }
 

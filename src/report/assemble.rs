@@ -335,14 +335,13 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                 .collect();
             charts_queue.push(
                 charts::band_chart(
-                    &format!("A* over {k} rail irregularity samples, between the worst and the median — {}", std_pack.name),
+                    &format!("A* over {k} rail samples: worst to median — {}", std_pack.name),
                     &bands,
                     e.grid.quantile,
                     &format!(
-                        "Each curve: the minimum over positions {:?} of its statistic of the per-sample A*; the design table uses the {}. Values that draw on a sample passing up to {} mm are lower bounds.",
+                        "Minimum over positions {:?} of each statistic of the per-sample A*; design table: the {}.",
                         e.grid.positions,
                         e.grid.design.name(),
-                        e.grid.amp_max_mm
                     ),
                 )
                 .map_err(ChartError)?,

@@ -142,6 +142,7 @@ mod tests {
             processed_at_allowable: vec![],
             monotone_samples: vec![],
             monotone: None,
+            samples: None,
         }
     }
 

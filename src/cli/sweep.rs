@@ -1,0 +1,500 @@
+//! `slabsettle sweep CAMPAIGN.toml`: an envelope per combination of varied inputs
+//! ([`slabsettle::sweep`]), each in its own folder of the output (resumable like `envelope`),
+//! and the design values side by side in `sweep.md/csv/json` with a chart per speed.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use serde::Serialize;
+
+use slabsettle::criteria::Standard;
+use slabsettle::model::{TrackParams, VehicleParams};
+use slabsettle::provenance::Provenance;
+use slabsettle::report::charts::{self, Series};
+use slabsettle::search::march::SearchStatus;
+use slabsettle::search::verify::design_point;
+use slabsettle::search::{cell_text, EnvelopeConfig, PointResult};
+use slabsettle::solver::SolverParams;
+use slabsettle::sweep::{self, Campaign, Combination};
+
+use super::io::InputError;
+use super::standards::load_standard;
+
+/// Arguments of `sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The campaign (TOML): `combine = "product"|"zip"`, `[envelope]` settings and `[vary]`
+    /// lists of values per parameter path (as `slabsettle params` prints them), parameter files
+    /// (`vehicle`, `track`, `solver`) or standards (`standard`). Files are relative to it.
+    #[arg(value_name = "CAMPAIGN")]
+    pub campaign: PathBuf,
+    /// Output folder (default `reports/sweeps/<campaign name>`): one folder per combination
+    /// (`001`, `002`, …) with its envelope, and sweep.md/csv/json.
+    #[arg(short, long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue an interrupted sweep: finished combinations are read back from their journals,
+    /// the others resumed or computed.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+    /// Start afresh in an output folder that holds a sweep, replacing its results.
+    #[arg(long)]
+    pub force: bool,
+    /// Compute the combinations of shard I of N only (every N-th from the I-th), into the same
+    /// output folder layout; after all shards, `slabsettle sweep CAMPAIGN --resume -o DIR` on
+    /// the joined folder writes the summary without recomputing.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+/// One combination, resolved: its inputs and the `envelope` arguments that compute it.
+struct Resolved {
+    combination: Combination,
+    folder: String,
+    standard: Standard,
+    vehicle: VehicleParams,
+    track: TrackParams,
+    solver: SolverParams,
+    /// `slabsettle envelope …` arguments (without the program name).
+    argv: Vec<String>,
+}
+
+#[derive(Parser)]
+#[command(name = "slabsettle")]
+struct EnvelopeOnly {
+    #[command(flatten)]
+    a: super::envelope::EnvelopeArgs,
+}
+
+/// `sweep.json`.
+#[derive(Serialize)]
+struct SweepJson<'a> {
+    format: &'static str,
+    provenance: &'a Provenance,
+    campaign: &'a Campaign,
+    combinations: Vec<CombinationJson>,
+}
+
+#[derive(Serialize)]
+struct CombinationJson {
+    index: usize,
+    folder: String,
+    values: serde_json::Map<String, serde_json::Value>,
+    /// The equivalent plain `slabsettle envelope` command (from the output folder's parent).
+    envelope_command: String,
+    /// Hash of the combination envelope's effective inputs (its envelope.json provenance).
+    inputs_hash: String,
+    design_values: Vec<DesignRow>,
+}
+
+/// One design value of one combination (`sweep.csv` row without the varied values).
+#[derive(Serialize, Clone)]
+struct DesignRow {
+    speed_km_h: f64,
+    wavelength_m: f64,
+    /// Design value: the minimum of A* over the positions (mm); a lower bound for
+    /// passes_at_max, the bracket minimum for fails_at_min.
+    a_star_mm: f64,
+    status: &'static str,
+    position: u32,
+    governing: String,
+}
+
+fn campaign_error(path: &Path, e: slabsettle::ParamError) -> anyhow::Error {
+    InputError(format!("campaign {}: {}: {}", path.display(), e.field, e.message)).into()
+}
+
+/// Read every combination's inputs and check them (and the grid) before any work.
+fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let rel = |f: &str| -> String {
+        let p = Path::new(f);
+        if p.is_absolute() {
+            f.to_string()
+        } else {
+            dir.join(p).display().to_string()
+        }
+    };
+    for v in &c.vary {
+        let head = v.path.split('.').next().unwrap_or_default();
+        if !(v.is_whole() || (["vehicle", "track", "solver"].contains(&head) && v.path.contains('.'))) {
+            return Err(campaign_error(
+                path,
+                slabsettle::ParamError::new(
+                    format!("vary.{}", v.path),
+                    "unknown input: vary a parameter (vehicle.…, track.…, solver.…, as `slabsettle params` prints \
+                     them), a parameter file (vehicle, track, solver) or a standard (standard)",
+                ),
+            ));
+        }
+    }
+    let e = &c.envelope;
+    let d = EnvelopeConfig::default();
+    let cfg = EnvelopeConfig {
+        speeds_km_h: e.speeds_km_h.clone().unwrap_or(d.speeds_km_h.clone()),
+        wavelengths_m: e.wavelengths_m.clone().unwrap_or(d.wavelengths_m.clone()),
+        positions: e.positions.clone().unwrap_or(d.positions.clone()),
+        amp_min_mm: e.amp_min_mm.unwrap_or(d.amp_min_mm),
+        amp_max_mm: e.amp_max_mm.unwrap_or(d.amp_max_mm),
+        tol_mm: e.tol_mm.unwrap_or(d.tol_mm),
+        max_step_mm: e.max_step_mm.unwrap_or(d.max_step_mm.max(e.tol_mm.unwrap_or(d.tol_mm))),
+        ..d
+    };
+    cfg.validate().map_err(|e| {
+        let key = match e.field.as_str() {
+            "--speeds" => "speeds_km_h",
+            "--wavelengths" => "wavelengths_m",
+            "--positions" => "positions",
+            "--amp-min" => "amp_min_mm",
+            "--amp-max" => "amp_max_mm",
+            "--tol" => "tol_mm",
+            "--max-step" => "max_step_mm",
+            other => other,
+        };
+        InputError(format!("campaign {}: envelope.{key}: {}", path.display(), e.message))
+    })?;
+    // A combination's parameter file: its own, else the campaign's base file, else none.
+    let load = |file: Option<&toml::Value>, base: &Option<String>| -> Option<String> {
+        match (file, base) {
+            (Some(v), _) => Some(rel(v.as_str().expect("checked: strings"))),
+            (None, Some(b)) => Some(rel(b)),
+            (None, None) => None,
+        }
+    };
+    let combos = c.combinations().map_err(|e| campaign_error(path, e))?;
+    let width = combos.len().to_string().len().max(3);
+    let mut out = Vec::new();
+    for combo in combos {
+        let at = |e: anyhow::Error| -> anyhow::Error {
+            InputError(format!("campaign {}, combination {} ({}): {e:#}", path.display(), combo.index, combo.label()))
+                .into()
+        };
+        let vehicle_file = load(combo.get("vehicle"), &e.vehicle);
+        let track_file = load(combo.get("track"), &e.track);
+        let solver_file = load(combo.get("solver"), &e.solver);
+        let mut vehicle: VehicleParams = match &vehicle_file {
+            Some(f) => super::io::load_toml(Path::new(f), "vehicle").map_err(at)?,
+            None => VehicleParams::default(),
+        };
+        let mut track: TrackParams = match &track_file {
+            Some(f) => super::io::load_toml(Path::new(f), "track").map_err(at)?,
+            None => TrackParams::default(),
+        };
+        let mut solver: SolverParams = match &solver_file {
+            Some(f) => super::io::load_toml(Path::new(f), "solver").map_err(at)?,
+            None => SolverParams::default(),
+        };
+        for (p, v) in combo.values.iter().filter(|(p, _)| p.contains('.')) {
+            let bad = |e: slabsettle::ParamError| at(anyhow::anyhow!("{}: {}", e.field, e.message));
+            match p.split('.').next() {
+                Some("vehicle") => vehicle = sweep::apply(&vehicle, "vehicle", p, v).map_err(bad)?,
+                Some("track") => track = sweep::apply(&track, "track", p, v).map_err(bad)?,
+                _ => solver = sweep::apply(&solver, "solver", p, v).map_err(bad)?,
+            }
+        }
+        vehicle.validate().map_err(|e| at(e.into()))?;
+        track.validate().map_err(|e| at(e.into()))?;
+        solver.validate().map_err(|e| at(e.into()))?;
+        slabsettle::model::TrackLayout::new(&track).map_err(|e| at(e.into()))?;
+        let standard_name = match combo.get("standard") {
+            Some(v) => {
+                let s = v.as_str().expect("checked: strings");
+                if Standard::builtin(s).is_some() {
+                    s.to_string()
+                } else {
+                    rel(s)
+                }
+            }
+            None => match &e.standard {
+                Some(s) if Standard::builtin(s).is_none() => rel(s),
+                Some(s) => s.clone(),
+                None => "china-hsr".to_string(),
+            },
+        };
+        let standard = load_standard(&standard_name).map_err(at)?;
+        let folder = format!("{:0width$}", combo.index);
+        let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+        let argv = vec![
+            "envelope".to_string(),
+            "--standard".into(),
+            standard_name,
+            "--speeds".into(),
+            list(&cfg.speeds_km_h),
+            "--wavelengths".into(),
+            list(&cfg.wavelengths_m),
+            "--positions".into(),
+            cfg.positions.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(","),
+            "--amp-min".into(),
+            cfg.amp_min_mm.to_string(),
+            "--amp-max".into(),
+            cfg.amp_max_mm.to_string(),
+            "--tol".into(),
+            cfg.tol_mm.to_string(),
+            "--max-step".into(),
+            cfg.max_step_mm.to_string(),
+        ];
+        out.push(Resolved { combination: combo, folder, standard, vehicle, track, solver, argv });
+    }
+    Ok((cfg, out))
+}
+
+/// Parse `--shard I/N` against the number of combinations.
+fn parse_shard(s: &str, n: usize) -> Result<(usize, usize)> {
+    let bad = || InputError(format!("--shard must be I/N with 1 <= I <= N <= {n} (the combinations), got `{s}`"));
+    let (i, k) = s.split_once('/').ok_or_else(bad)?;
+    let (i, k): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, k.trim().parse().map_err(|_| bad())?);
+    if !(1 <= i && i <= k && k <= n) {
+        return Err(bad().into());
+    }
+    Ok((i, k))
+}
+
+/// The points of a finished envelope folder, read back from its envelope.json.
+fn read_points(dir: &Path) -> Result<(String, Vec<PointResult>)> {
+    let f = dir.join("envelope.json");
+    let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read {}", f.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} does not parse", f.display()))?;
+    let hash = v["provenance"]["inputs_hash"].as_str().unwrap_or_default().to_string();
+    let mut points = Vec::new();
+    for p in v["points"].as_array().into_iter().flatten() {
+        let mut p = p.clone();
+        // envelope.json writes A* as null unless converged; the record's A* is its bracket_lo_mm.
+        p["allowable_amplitude_mm"] = p["bracket_lo_mm"].clone();
+        points.push(serde_json::from_value(p).with_context(|| format!("{}: a point does not parse", f.display()))?);
+    }
+    Ok((hash, points))
+}
+
+/// Run `sweep`.
+pub fn run(a: SweepArgs) -> Result<ExitCode> {
+    let text = std::fs::read_to_string(&a.campaign)
+        .map_err(|e| InputError(format!("cannot read campaign {}: {e}", a.campaign.display())))?;
+    let campaign = sweep::parse(&text).map_err(|e| campaign_error(&a.campaign, e))?;
+    let (cfg, combos) = resolve(&a.campaign, &campaign)?;
+    let shard = a.shard.as_deref().map(|s| parse_shard(s, combos.len())).transpose()?;
+    let stem = a.campaign.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/sweeps").join(stem));
+    super::io::check_out(&out, "--out")?;
+    let mine: Vec<&Resolved> =
+        combos.iter().filter(|c| shard.is_none_or(|(i, n)| (c.combination.index - 1) % n == i - 1)).collect();
+    // Past results are never replaced unasked (a shard looks at its own combinations only).
+    if !a.resume && !a.force {
+        let taken =
+            (shard.is_none() && out.join("sweep.json").exists()) || mine.iter().any(|c| out.join(&c.folder).exists());
+        if taken {
+            return Err(InputError(format!(
+                "--out {} already holds a sweep: continue it with --resume, replace it with --force, or choose another --out folder",
+                out.display()
+            ))
+            .into());
+        }
+    }
+    for (k, c) in mine.iter().enumerate() {
+        let dir = out.join(&c.folder);
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        // The program name, then the envelope's flags (argv[0] of `c.argv` is the subcommand).
+        let mut argv: Vec<String> = vec!["slabsettle".into()];
+        argv.extend(c.argv[1..].iter().cloned());
+        for (flag, name, text) in [
+            ("--vehicle", "vehicle.toml", toml::to_string(&c.vehicle)?),
+            ("--track", "track.toml", toml::to_string(&c.track)?),
+            ("--solver", "solver.toml", toml::to_string(&c.solver)?),
+        ] {
+            super::io::write_set(&dir, &[(name, text.into_bytes())], &[name])?;
+            argv.extend([flag.to_string(), dir.join(name).display().to_string()]);
+        }
+        argv.extend(["--out".to_string(), dir.display().to_string()]);
+        if a.resume {
+            argv.push("--resume".into());
+        } else {
+            argv.push("--force".into());
+        }
+        status!("combination {} ({}/{}): {}", c.folder, k + 1, mine.len(), c.combination.label());
+        let e =
+            EnvelopeOnly::try_parse_from(&argv).map_err(|e| anyhow::anyhow!("internal: envelope arguments: {e}"))?;
+        let code = super::envelope::run(e.a)?;
+        if code != ExitCode::SUCCESS {
+            return Ok(code);
+        }
+    }
+    if let Some((i, n)) = shard {
+        println!(
+            "shard {i}/{n}: {} of {} combinations computed in {}; when every shard is done, `slabsettle sweep {} --resume -o {}` writes the summary",
+            mine.len(),
+            combos.len(),
+            out.display(),
+            a.campaign.display(),
+            out.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    write_summary(&a, &out, &campaign, &cfg, &combos)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn status_word(s: SearchStatus) -> &'static str {
+    slabsettle::files::envelope::status_name(s)
+}
+
+/// sweep.csv, sweep.md, sweep.json and a chart per speed, from the combinations' envelopes.
+fn write_summary(
+    a: &SweepArgs,
+    out: &Path,
+    campaign: &Campaign,
+    cfg: &EnvelopeConfig,
+    combos: &[Resolved],
+) -> Result<()> {
+    let paths: Vec<String> = campaign.vary.iter().map(|v| v.path.clone()).collect();
+    let mut json_combos = Vec::new();
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["combination".to_string(), "folder".into()];
+    header.extend(paths.iter().cloned());
+    header.extend(["speed_km_h", "wavelength_m", "a_star_mm", "status", "position", "governing"].map(String::from));
+    csv.write_record(&header)?;
+    let mut md = format!(
+        "# Sweep {}\n\nEach combination is an envelope in its own folder (its envelope.md has the full tables). \
+         Grid: speeds {:?} km/h, wavelengths {:?} m, positions {:?}; bracket {}–{} mm, tolerance {} mm. \
+         Design value: the minimum of A* over the positions (≥: every amplitude up to the bracket maximum passes). \
+         Combine: {:?}.\n\n| # | folder | {} |\n|---:|---|{}\n",
+        a.campaign.display(),
+        cfg.speeds_km_h,
+        cfg.wavelengths_m,
+        cfg.positions,
+        cfg.amp_min_mm,
+        cfg.amp_max_mm,
+        cfg.tol_mm,
+        campaign.combine,
+        paths.join(" | "),
+        "---|".repeat(paths.len())
+    );
+    let mut all_points: Vec<Vec<PointResult>> = Vec::new();
+    for c in combos {
+        let dir = out.join(&c.folder);
+        let (hash, points) = read_points(&dir)
+            .map_err(|e| InputError(format!("combination {} ({}): {e:#}", c.folder, c.combination.label())))?;
+        let vals: Vec<String> = c.combination.values.iter().map(|(_, v)| sweep::value_text(v)).collect();
+        md.push_str(&format!("| {} | {} | {} |\n", c.combination.index, c.folder, vals.join(" | ")));
+        let mut rows = Vec::new();
+        for &v in &cfg.speeds_km_h {
+            for &l in &cfg.wavelengths_m {
+                let Some(p) = design_point(&points, v, l) else { continue };
+                let r = DesignRow {
+                    speed_km_h: v,
+                    wavelength_m: l,
+                    a_star_mm: p.allowable_amplitude_mm,
+                    status: status_word(p.status),
+                    position: p.position,
+                    governing: p.governing.clone(),
+                };
+                let mut rec = vec![c.combination.index.to_string(), c.folder.clone()];
+                rec.extend(vals.iter().cloned());
+                rec.extend([
+                    v.to_string(),
+                    l.to_string(),
+                    r.a_star_mm.to_string(),
+                    r.status.to_string(),
+                    r.position.to_string(),
+                    r.governing.clone(),
+                ]);
+                csv.write_record(&rec)?;
+                rows.push(r);
+            }
+        }
+        let mut envelope_command = c.argv.join(" ");
+        for f in ["vehicle", "track", "solver"] {
+            envelope_command.push_str(&format!(" --{f} {}/{f}.toml", c.folder));
+        }
+        json_combos.push(CombinationJson {
+            index: c.combination.index,
+            folder: c.folder.clone(),
+            values: c
+                .combination
+                .values
+                .iter()
+                .map(|(p, v)| (p.clone(), serde_json::to_value(v).unwrap_or(serde_json::Value::Null)))
+                .collect(),
+            envelope_command,
+            inputs_hash: hash,
+            design_values: rows,
+        });
+        all_points.push(points);
+    }
+    // Design values side by side, one table per speed.
+    let mut charts_out = Vec::new();
+    for &v in &cfg.speeds_km_h {
+        md.push_str(&format!("\n## {v} km/h: design value A* (mm), governing criterion, position\n\n| λ (m) |"));
+        for c in combos {
+            md.push_str(&format!(" #{} |", c.combination.index));
+        }
+        md.push_str("\n|---:|");
+        md.push_str(&"---:|".repeat(combos.len()));
+        md.push('\n');
+        for &l in &cfg.wavelengths_m {
+            md.push_str(&format!("| {l} |"));
+            for (c, points) in combos.iter().zip(&all_points) {
+                let cell = design_point(points, v, l)
+                    .map_or("-".to_string(), |p| format!("{} (pos {})", cell_text(&c.standard, cfg, p), p.position));
+                md.push_str(&format!(" {cell} |"));
+            }
+            md.push('\n');
+        }
+        let curves: Vec<(String, Vec<(f64, f64)>)> = combos
+            .iter()
+            .zip(&all_points)
+            .map(|(c, points)| {
+                let pts = cfg
+                    .wavelengths_m
+                    .iter()
+                    .filter_map(|&l| design_point(points, v, l).map(|p| (l, p.allowable_amplitude_mm)))
+                    .collect();
+                let vals: Vec<String> = c.combination.values.iter().map(|(_, v)| sweep::value_text(v)).collect();
+                (format!("#{} {}", c.combination.index, vals.join(", ")), pts)
+            })
+            .collect();
+        let series: Vec<Series> = curves.iter().map(|(l, p)| Series { label: l.clone(), points: p }).collect();
+        charts_out.push(
+            charts::line_chart(
+                &format!("Design curves of the sweep — {v} km/h"),
+                "settlement wavelength λ (m)",
+                "design value A* (mm)",
+                &series,
+                false,
+                false,
+                &format!(
+                    "Minimum of A* over positions {:?}, one curve per combination ({}).",
+                    cfg.positions,
+                    paths.join(", ")
+                ),
+                None,
+            )
+            .map_err(|e| anyhow::anyhow!(e))?,
+        );
+    }
+    let mut legends: Vec<String> = Vec::new();
+    for c in combos {
+        let l = format!("{}: {}", c.standard.name, slabsettle::files::envelope::legend(&c.standard));
+        if !legends.contains(&l) {
+            legends.push(l);
+        }
+    }
+    md.push_str(&format!("\nCriteria (letters): {}.\n", legends.join("; ")));
+    #[derive(Serialize)]
+    struct Inputs<'a> {
+        campaign: &'a Campaign,
+        combinations: Vec<(&'a str, &'a str)>,
+    }
+    let hashes: Vec<(&str, &str)> = json_combos.iter().map(|c| (c.folder.as_str(), c.inputs_hash.as_str())).collect();
+    let provenance = Provenance::new(std::env::args().collect(), &Inputs { campaign, combinations: hashes })?;
+    let json = SweepJson { format: "slabsettle-sweep", provenance: &provenance, campaign, combinations: json_combos };
+    let files = vec![
+        ("sweep.csv", csv.into_inner()?),
+        ("sweep.md", md.clone().into_bytes()),
+        ("sweep.json", serde_json::to_string_pretty(&json)?.into_bytes()),
+    ];
+    super::io::write_set_with_charts(out, &charts_out, files, &["sweep.csv", "sweep.md", "sweep.json"])?;
+    print!("{md}");
+    status!("wrote {}", out.display());
+    Ok(())
+}

@@ -1,0 +1,112 @@
+//! `slabsettle sweep`: a combination equals the plain envelope with the same inputs, byte for
+//! byte; the summary lists every combination; a resumed sweep recomputes nothing; shards
+//! joined by `--resume` give the unsharded summary; an existing sweep is not replaced unasked.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::tmp;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+}
+
+fn run(args: &[&str], dir: &Path) -> std::process::Output {
+    let o = bin().args(args).current_dir(dir).output().unwrap();
+    o
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The grid of every envelope here: 300 km/h, λ 20 m, position 1, bracket 0–30 mm.
+const CAMPAIGN: &str = "[envelope]\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\n\n\
+                        [vary]\ntrack.fastener.stiffness_n_per_m = [4e7, 6e7]\n";
+
+#[test]
+fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
+    let dir = tmp("sweep");
+    std::fs::write(dir.join("c.toml"), CAMPAIGN).unwrap();
+    ok(&run(&["sweep", "c.toml", "-o", "out", "-q"], &dir));
+    // 6e7 N/m is the default fastener stiffness: combination 2 is the default envelope.
+    ok(&run(
+        &[
+            "envelope",
+            "--speeds",
+            "300",
+            "--wavelengths",
+            "20",
+            "--positions",
+            "1",
+            "--amp-max",
+            "30",
+            "-o",
+            "plain",
+            "-q",
+        ],
+        &dir,
+    ));
+    let read = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    for f in ["envelope.csv", "design_table.csv", "envelope.md"] {
+        assert!(read(&format!("plain/{f}")) == read(&format!("out/002/{f}")), "{f} differs from the plain envelope");
+    }
+    let json = |p: &str| {
+        let mut v: serde_json::Value = serde_json::from_slice(&read(p)).unwrap();
+        v["provenance"].as_object_mut().unwrap().remove("command_line");
+        v
+    };
+    assert_eq!(json("plain/envelope.json"), json("out/002/envelope.json"), "envelope.json beyond the command line");
+    // Combination 1 is another track: its fastener forces differ.
+    let csv1 = String::from_utf8(read("out/001/envelope.csv")).unwrap();
+    assert_ne!(csv1, String::from_utf8(read("out/002/envelope.csv")).unwrap());
+    let track1 = String::from_utf8(read("out/001/track.toml")).unwrap();
+    assert!(track1.contains("stiffness_n_per_m = 40000000.0"), "{track1}");
+
+    // The summary: one row per combination and design value, the varied path as a column.
+    let sweep_csv = String::from_utf8(read("out/sweep.csv")).unwrap();
+    let lines: Vec<&str> = sweep_csv.lines().collect();
+    assert_eq!(lines[0], "combination,folder,track.fastener.stiffness_n_per_m,speed_km_h,wavelength_m,a_star_mm,status,position,governing");
+    assert_eq!(lines.len(), 3, "{sweep_csv}");
+    let plain_design = String::from_utf8(read("plain/design_table.csv")).unwrap();
+    let a_star = plain_design.lines().nth(1).unwrap().split(',').nth(1).unwrap().to_string();
+    assert!(lines[2].starts_with(&format!("2,002,60000000.0,300,20,{a_star},converged,1,")), "{}", lines[2]);
+    let sj: serde_json::Value = serde_json::from_slice(&read("out/sweep.json")).unwrap();
+    assert_eq!(sj["format"], "slabsettle-sweep");
+    assert_eq!(sj["combinations"].as_array().unwrap().len(), 2);
+    assert_eq!(sj["combinations"][1]["inputs_hash"], json("plain/envelope.json")["provenance"]["inputs_hash"]);
+    assert!(dir.join("out/chart-01.svg").exists());
+    assert!(String::from_utf8(read("out/sweep.md")).unwrap().contains("| 2 | 002 | 60000000.0 |"));
+
+    // Not replaced unasked.
+    let o = run(&["sweep", "c.toml", "-o", "out", "-q"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("already holds a sweep"));
+
+    // Resumed: nothing is recomputed (the journals do not grow) and the summary is the same.
+    let journals = |d: &str| (read(&format!("{d}/001/journal.jsonl")), read(&format!("{d}/002/journal.jsonl")));
+    let before = journals("out");
+    ok(&run(&["sweep", "c.toml", "-o", "out", "--resume", "-q"], &dir));
+    assert!(journals("out") == before, "a resumed sweep recomputed points");
+    assert!(read("out/sweep.csv") == sweep_csv.as_bytes());
+
+    // Two shards, then --resume on the joined folder: the same summary, no recomputation.
+    for s in ["1/2", "2/2"] {
+        let o = run(&["sweep", "c.toml", "-o", "sharded", "--shard", s, "-q"], &dir);
+        ok(&o);
+        if s == "1/2" {
+            assert!(!dir.join("sharded/002").exists(), "shard 1/2 computed combination 2");
+            assert!(!dir.join("sharded/sweep.csv").exists(), "a shard wrote the summary");
+        }
+    }
+    let before = journals("sharded");
+    ok(&run(&["sweep", "c.toml", "-o", "sharded", "--resume", "-q"], &dir));
+    assert!(journals("sharded") == before);
+    let strip = |s: &str| s.replace("sharded", "out");
+    assert_eq!(strip(&String::from_utf8(read("sharded/sweep.csv")).unwrap()), sweep_csv);
+    for c in ["001", "002"] {
+        assert!(read(&format!("sharded/{c}/envelope.csv")) == read(&format!("out/{c}/envelope.csv")));
+    }
+}
