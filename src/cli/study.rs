@@ -12,15 +12,15 @@ use serde::Serialize;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::solver::SolverParams;
-use slabsettle::study::{amplitude, convergence, position, verify, wavelength, Rendered, StudyJson};
+use slabsettle::study::{amplitude, convergence, position, sensitivity, verify, wavelength, Rendered, StudyJson};
 
 use super::ModelArgs;
 
 /// Arguments of `study`.
 #[derive(Debug, clap::Args)]
 pub struct StudyArgs {
-    /// verify, amplitude, wavelength, position or convergence.
-    #[arg(value_parser = ["verify", "amplitude", "wavelength", "position", "convergence"])]
+    /// verify, amplitude, wavelength, position, convergence or sensitivity.
+    #[arg(value_parser = ["verify", "amplitude", "wavelength", "position", "convergence", "sensitivity"])]
     pub name: String,
     /// Output folder (default `reports/studies/NAME`).
     #[arg(short, long, value_name = "DIR")]
@@ -49,6 +49,7 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         "verify" => verify::render(&model, &verify::run_study(&model)?)?,
         "amplitude" => amplitude::render(&model, &amplitude::run_study(&model)?)?,
         "wavelength" => wavelength::render(&model, &wavelength::run_study(&model)?)?,
+        "sensitivity" => sensitivity::render(&model, &sensitivity::run_study(&model)?)?,
         "convergence" => convergence::render(&model, &convergence::run(&model, &convergence::default_cases())?),
         _ => position::render(&model, &position::run_study(&model)?)?,
     };

@@ -1,12 +1,13 @@
 //! The studies as library functions that return their data (rows with units): the paper's
 //! verification cases ([`verify`]), its parameter studies ([`amplitude`], [`wavelength`],
-//! [`position`]) and the [`convergence`] study. Each study's `render` turns its data into the
+//! [`position`]), the [`convergence`] study and the [`sensitivity`] study. Each study's `render` turns its data into the
 //! text of `study.csv`, the body of `study.md` and its charts (SVG); writing them out is the
 //! caller's.
 
 pub mod amplitude;
 pub mod convergence;
 pub mod position;
+pub mod sensitivity;
 pub mod verify;
 pub mod wavelength;
 

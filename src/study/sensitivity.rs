@@ -1,0 +1,470 @@
+//! The sensitivity study: which of the track parameters the paper does not publish move our
+//! critical wavelength (the λ at which the car body acceleration peaks over a 20 mm trough at
+//! 300 km/h; ours ≈ 15 m, the paper's 8 m) and our PD, wheel force and Table 1 values towards
+//! the paper's.
+//!
+//! One parameter at a time is varied over a plausible range around the default (the ranges and
+//! their sources are in [`PARAMETERS`]), addressed by the parameter paths of a design sweep
+//! ([`crate::sweep::apply`]). Per variant: 300 km/h over 20 mm troughs of λ 5–30 m at position
+//! 1 (the paper's Fig. 8–10 case), and its Table 1 case (350 km/h, λ 20 m, A 20 mm, German low
+//! interference, the median of seeds 1–3). The defaults are not changed to fit the paper.
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::{header, trough, CsvText, Rendered};
+use crate::error::{ChartError, ParamError, SimError};
+use crate::model::{RailProfile, Spectrum, TrackParams};
+use crate::output::kmh_to_m_s;
+use crate::report::charts::{self, Series};
+use crate::solver::{simulate, Model, Scenario};
+
+/// The speed of the wavelength response (km/h).
+pub const SPEED_KM_H: f64 = 300.0;
+/// The wavelengths of the response (m).
+pub const WAVELENGTHS_M: [f64; 10] = [5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 30.0];
+/// The trough depth (mm).
+pub const AMPLITUDE_MM: f64 = 20.0;
+/// Seeds of the Table 1 case (German low interference, 1–120 m).
+pub const TABLE1_SEEDS: [u64; 3] = [1, 2, 3];
+
+/// A varied parameter: its path, the values, the unit and scale for display, and the source of
+/// the range.
+#[derive(Debug, Clone, Copy)]
+pub struct Parameter {
+    /// Parameter path (as `slabsettle params` prints it).
+    pub path: &'static str,
+    /// Values in SI units (the default among them).
+    pub values: &'static [f64],
+    /// Display unit and the factor from SI to it.
+    pub unit: (&'static str, f64),
+    /// Where the range comes from.
+    pub source: &'static str,
+}
+
+/// The parameters the paper does not publish, with plausible ranges.
+pub const PARAMETERS: [Parameter; 5] = [
+    Parameter {
+        path: "track.base.thickness_m",
+        values: &[0.20, 0.25, 0.30, 0.40],
+        unit: ("m", 1.0),
+        source: "0.30 m is the value commonly used for CRTS I on subgrade (unconfirmed); CRTS III bases on subgrade \
+                 are 0.2–0.3 m thick (confirmed, docs/sources.md §2); 0.40 m as a stiff bound. The base's bending \
+                 stiffness goes with the cube of its thickness (×8 over the range).",
+    },
+    Parameter {
+        path: "track.base.slabs_per_section",
+        values: &[1.0, 2.0, 3.0, 4.0],
+        unit: ("slabs", 1.0),
+        source: "one base expansion joint every 3 slabs (≈ 15 m) is commonly used (unconfirmed); 2 and 4 slabs \
+                 (≈ 10 and 20 m) as plausible alternatives, 1 slab (≈ 5 m) as a lower bound.",
+    },
+    Parameter {
+        path: "track.subgrade.stiffness_n_per_m3",
+        values: &[1.0e8, 1.9e8, 3.0e8, 5.0e8],
+        unit: ("MPa/m", 1e-6),
+        source: "K30 ≥ 190 MPa/m for the bed surface of ballastless-track subgrade (TB 10621, unconfirmed); lower \
+                 values stand for a weakened subgrade, higher for a stiffer one (an assumption).",
+    },
+    Parameter {
+        path: "track.ca_mortar.stiffness_n_per_m3",
+        values: &[1.0e9, 2.0e9, 6.0e9, 1.2e10],
+        unit: ("GN/m³", 1e-9),
+        source: "E/h over the 50 mm layer (computed) for E = 50–600 MPa, the range reported for CRTS I CA mortar \
+                 (100–300 MPa typical; unconfirmed).",
+    },
+    Parameter {
+        path: "track.fastener.stiffness_n_per_m",
+        values: &[2.9e7, 4.0e7, 6.0e7],
+        unit: ("MN/m", 1e-6),
+        source: "29 MN/m (Huo & Dai 2019, Shock Vib. 2019/2015465) and 40 MN/m (Shock Vib. 2020/6878252), both \
+                 confirmed; 60 MN/m the usual value of Zhai's slab-track model (the default, unconfirmed).",
+    },
+];
+
+/// The paper's values: the critical wavelength (m), the PD > 0.6 range at 300 km/h (m), the
+/// largest wheel force at 300 km/h (kN, at 8 m), and Table 1 of its own model (car body
+/// acceleration m/s², wheel force kN, fastener compression and tension kN, CA pressure MPa).
+pub const PAPER_CRITICAL_WAVELENGTH_M: f64 = 8.0;
+/// The paper's PD > 0.6 range at 300 km/h (m).
+pub const PAPER_PD_RANGE_M: (f64, f64) = (7.0, 15.0);
+/// The paper's largest wheel force at 300 km/h (kN).
+pub const PAPER_WHEEL_FORCE_KN: f64 = 221.0;
+/// The paper's Table 1 (its model): accel, wheel force, fastener compression, tension, CA pressure.
+pub const PAPER_TABLE1: [f64; 5] = [1.323, 90.213, 47.934, 15.271, 0.138];
+
+/// One variant: a parameter at one value (the default variant has `parameter` = "default").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The parameter path, or `default`.
+    pub parameter: String,
+    /// Its value (SI).
+    pub value: f64,
+    /// Per wavelength of [`WAVELENGTHS_M`]: (car body acceleration above the bogies m/s², PD,
+    /// largest wheel force kN).
+    pub response: Vec<(f64, f64, f64)>,
+    /// Table 1 case, median over [`TABLE1_SEEDS`]: accel above the bogies (m/s²), wheel force
+    /// (kN), fastener compression and tension (kN), CA pressure (MPa).
+    pub table1: [f64; 5],
+}
+
+impl Row {
+    /// The wavelength of the largest car body acceleration (the critical wavelength, m).
+    pub fn critical_wavelength_m(&self) -> f64 {
+        self.peak(|r| r.0).0
+    }
+
+    /// (λ, value) of the largest of a response quantity.
+    fn peak(&self, f: impl Fn(&(f64, f64, f64)) -> f64) -> (f64, f64) {
+        WAVELENGTHS_M.iter().zip(&self.response).map(|(&l, r)| (l, f(r))).fold((f64::NAN, f64::NEG_INFINITY), |a, b| {
+            if b.1 > a.1 {
+                b
+            } else {
+                a
+            }
+        })
+    }
+
+    /// The wavelengths at which PD exceeds 0.6.
+    pub fn pd_over_limit(&self) -> Vec<f64> {
+        WAVELENGTHS_M.iter().zip(&self.response).filter(|(_, r)| r.1 > 0.6).map(|(&l, _)| l).collect()
+    }
+}
+
+/// The track of a variant: the default with `path` set to `value`. A base section of another
+/// length keeps the settled section's start at least where it is by default (the train's
+/// approach to the trough unchanged or longer), with as many sections after it: its index and
+/// the section count are set along with it.
+fn variant_track(base: &TrackParams, path: &str, value: f64) -> Result<TrackParams, ParamError> {
+    if !path.ends_with("slabs_per_section") {
+        return crate::sweep::apply(base, "track", path, &toml::Value::Float(value));
+    }
+    let mut t = crate::sweep::apply(base, "track", path, &toml::Value::Integer(value as i64))?;
+    let len = |p: &TrackParams| f64::from(p.base.slabs_per_section as u32) * (p.slab.length_m + p.slab.gap_m);
+    let start = (base.layout.settlement_section - 1) as f64 * len(base);
+    let before = (start / len(&t) - 1e-9).ceil() as i64;
+    let after = (base.layout.base_sections - base.layout.settlement_section) as i64;
+    t = crate::sweep::apply(&t, "track", "track.layout.settlement_section", &toml::Value::Integer(before + 1))?;
+    crate::sweep::apply(&t, "track", "track.layout.base_sections", &toml::Value::Integer(before + 1 + after))
+}
+
+/// The variants: the default, then every parameter at its non-default values.
+pub fn variants(model: &Model) -> Result<Vec<(String, f64, TrackParams)>, ParamError> {
+    let mut v = vec![("default".to_string(), f64::NAN, model.track.clone())];
+    let base = toml::Value::try_from(&model.track).map_err(|e| ParamError::new("track", e.to_string()))?;
+    for p in &PARAMETERS {
+        let mut here = &base;
+        for k in p.path.split('.').skip(1) {
+            here = &here[k];
+        }
+        let default = here.as_float().or(here.as_integer().map(|i| i as f64)).unwrap_or(f64::NAN);
+        for &x in p.values.iter().filter(|&&x| x != default) {
+            v.push((p.path.to_string(), x, variant_track(&model.track, p.path, x)?));
+        }
+    }
+    Ok(v)
+}
+
+/// Run the study (in parallel; the rows come in the order of [`variants`] whatever the thread
+/// count).
+pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
+    let vs = variants(model)?;
+    // Each variant's model, lengthened so that every trough with its run-out fits.
+    let models: Vec<Model> = vs
+        .par_iter()
+        .map(|(_, _, t)| -> Result<Model, SimError> {
+            let m = Model::new(model.vehicle.clone(), t.clone(), model.solver.clone())?;
+            let grid = crate::search::EnvelopeConfig {
+                speeds_km_h: vec![SPEED_KM_H, 350.0],
+                wavelengths_m: WAVELENGTHS_M.to_vec(),
+                positions: vec![1],
+                ..Default::default()
+            };
+            let (m, _) = crate::search::model_for_grid(&m, &grid)?;
+            m.stability(true);
+            Ok(m)
+        })
+        .collect::<Result<_, _>>()?;
+    // Every run of every variant: the wavelengths, then the Table 1 seeds.
+    let per = WAVELENGTHS_M.len() + TABLE1_SEEDS.len();
+    let runs: Vec<[f64; 5]> = (0..vs.len() * per)
+        .into_par_iter()
+        .map(|i| -> Result<[f64; 5], SimError> {
+            let (m, k) = (&models[i / per], i % per);
+            let r = if k < WAVELENGTHS_M.len() {
+                let sc = Scenario::new(kmh_to_m_s(SPEED_KM_H), trough(m, 1, WAVELENGTHS_M[k], AMPLITUDE_MM)?);
+                simulate(m, &sc, &mut ())?
+            } else {
+                let seed = TABLE1_SEEDS[k - WAVELENGTHS_M.len()];
+                let front = m.solver.car_start_m + m.vehicle.wheel_offsets_m()[0];
+                let mut p = RailProfile::zeros(0.0, m.layout.rail_length_m, 0.01);
+                p.add_random(Spectrum::GermanLow, (1.0, 120.0), seed, 2000, (front, front + 10.0));
+                let mut sc = Scenario::new(kmh_to_m_s(350.0), trough(m, 1, 20.0, 20.0)?);
+                sc.rail_profile = Some(Arc::new(p));
+                simulate(m, &sc, &mut ())?
+            };
+            let x = &r.maxima;
+            Ok(if k < WAVELENGTHS_M.len() {
+                [
+                    x.car_accel_bogie_m_s2,
+                    x.wheel_load_reduction(r.static_wheel_load_n),
+                    x.wheel_force_max_n / 1e3,
+                    0.0,
+                    0.0,
+                ]
+            } else {
+                [
+                    x.car_accel_bogie_m_s2,
+                    x.wheel_force_max_n / 1e3,
+                    x.fastener_compression_max_n / 1e3,
+                    x.fastener_tension_max_n / 1e3,
+                    x.ca_pressure_max_pa / 1e6,
+                ]
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(vs
+        .into_iter()
+        .enumerate()
+        .map(|(j, (parameter, value, _))| {
+            let r = &runs[j * per..(j + 1) * per];
+            let response = r[..WAVELENGTHS_M.len()].iter().map(|x| (x[0], x[1], x[2])).collect();
+            let seeds = &r[WAVELENGTHS_M.len()..];
+            let table1 = std::array::from_fn(|q| {
+                let mut v: Vec<f64> = seeds.iter().map(|s| s[q]).collect();
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            });
+            Row { parameter, value, response, table1 }
+        })
+        .collect())
+}
+
+fn display(p: &str, value: f64) -> String {
+    match PARAMETERS.iter().find(|q| q.path == p) {
+        Some(q) => format!("{} {}", value * q.unit.1, q.unit.0),
+        None => "default".into(),
+    }
+}
+
+/// `study.csv`, the markdown and the charts (car body acceleration and PD against λ per
+/// parameter).
+pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
+    let mut md = header("sensitivity to the parameters the paper does not publish", model);
+    let mut csv = CsvText::new(&[
+        "parameter",
+        "value_si",
+        "critical_wavelength_m",
+        "car_body_accel_peak_m_s2",
+        "pd_peak_wavelength_m",
+        "pd_max",
+        "pd_at_8m",
+        "wheel_force_max_at_8m_kn",
+        "pd_over_0_6_at_wavelengths_m",
+        "table1_car_body_accel_bogie_m_s2",
+        "table1_wheel_force_kn",
+        "table1_fastener_compression_kn",
+        "table1_fastener_tension_kn",
+        "table1_ca_pressure_mpa",
+    ]);
+    let i8 = WAVELENGTHS_M.iter().position(|&l| l == 8.0).expect("8 m is studied");
+    let _ = writeln!(
+        md,
+        "One parameter at a time over a plausible range, the others at their defaults (the defaults are not changed to \
+         fit the paper). Response: {SPEED_KM_H} km/h over {AMPLITUDE_MM} mm cosine troughs at position 1, λ = {:?} m, \
+         smooth rail. The **critical wavelength** is the λ of the largest car body acceleration above the bogies. Table 1 \
+         case: 350 km/h, λ 20 m, A 20 mm, German low-interference irregularity 1–120 m, the median of seeds {:?}.\n\n\
+         Paper: critical wavelength {PAPER_CRITICAL_WAVELENGTH_M} m (every measure peaks there), PD > 0.6 for λ = {}–{} m \
+         at 300 km/h, largest wheel force {PAPER_WHEEL_FORCE_KN} kN at 8 m; Table 1 (its model): {} m/s², {} kN, {} kN, {} \
+         kN, {} MPa.\n\n\
+         | parameter | value | critical λ (m) | peak accel (m/s²) | PD peak λ (m) | PD max | PD at 8 m | wheel force at 8 m (kN) \
+         | PD > 0.6 at λ (m) | T1 accel (m/s²) | T1 wheel force (kN) | T1 fastener comp. (kN) | T1 fastener tension (kN) | T1 CA (MPa) |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|",
+        WAVELENGTHS_M,
+        TABLE1_SEEDS,
+        PAPER_PD_RANGE_M.0,
+        PAPER_PD_RANGE_M.1,
+        PAPER_TABLE1[0],
+        PAPER_TABLE1[1],
+        PAPER_TABLE1[2],
+        PAPER_TABLE1[3],
+        PAPER_TABLE1[4],
+    );
+    for r in rows {
+        let (la, a) = r.peak(|x| x.0);
+        let (lp, p) = r.peak(|x| x.1);
+        let over = r.pd_over_limit();
+        let over_text = if over.is_empty() {
+            "none".to_string()
+        } else {
+            over.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", ")
+        };
+        let t = r.table1;
+        let _ = writeln!(
+            md,
+            "| {} | {} | **{la}** | {a:.3} | {lp} | {p:.3} | {:.3} | {:.1} | {over_text} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} |",
+            r.parameter,
+            display(&r.parameter, r.value),
+            r.response[i8].1,
+            r.response[i8].2,
+            t[0],
+            t[1],
+            t[2],
+            t[3],
+            t[4]
+        );
+        let mut f = vec![r.parameter.clone(), if r.value.is_nan() { String::new() } else { r.value.to_string() }];
+        f.extend([la, a, lp, p, r.response[i8].1, r.response[i8].2].map(|x| x.to_string()));
+        f.push(over.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(";"));
+        f.extend(t.map(|x| x.to_string()));
+        csv.row(f);
+    }
+    // What moves what: per parameter, the range over its values (the default included).
+    let base = rows.iter().find(|r| r.parameter == "default");
+    let _ = writeln!(md, "\n## What moves what\n");
+    let span = |v: &[f64], digits: usize| -> String {
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        if lo == hi {
+            format!("{lo:.digits$} (unchanged)")
+        } else {
+            format!("{lo:.digits$}–{hi:.digits$}")
+        }
+    };
+    let mut reaches = Vec::new();
+    for p in &PARAMETERS {
+        let here: Vec<&Row> = rows.iter().filter(|r| r.parameter == p.path).chain(base).collect();
+        let mut lams: Vec<(f64, f64)> = here
+            .iter()
+            .map(|r| (if r.parameter == "default" { f64::NAN } else { r.value }, r.critical_wavelength_m()))
+            .collect();
+        lams.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let crit: Vec<String> = lams
+            .iter()
+            .map(|&(v, l)| {
+                let shown = if v.is_nan() {
+                    format!("{} (default)", display_default(p, &model.track))
+                } else {
+                    display(p.path, v)
+                };
+                format!("{shown}: {l} m")
+            })
+            .collect();
+        let col = |f: &dyn Fn(&Row) -> f64| here.iter().map(|r| f(r)).collect::<Vec<f64>>();
+        if here.iter().any(|r| r.critical_wavelength_m() <= PAPER_CRITICAL_WAVELENGTH_M) {
+            reaches.push(p.path);
+        }
+        let _ = writeln!(
+            md,
+            "- **`{}`** — critical λ: {}. PD at 8 m {}, wheel force at 8 m {} kN (paper {PAPER_WHEEL_FORCE_KN}); Table 1: \
+             car body acceleration {} m/s² (paper {}), wheel force {} kN (paper {}), CA pressure {} MPa (paper {}). \
+             Range: {}",
+            p.path,
+            crit.join(", "),
+            span(&col(&|r| r.response[i8].1), 3),
+            span(&col(&|r| r.response[i8].2), 1),
+            span(&col(&|r| r.table1[0]), 3),
+            PAPER_TABLE1[0],
+            span(&col(&|r| r.table1[1]), 1),
+            PAPER_TABLE1[1],
+            span(&col(&|r| r.table1[4]), 3),
+            PAPER_TABLE1[4],
+            p.source
+        );
+    }
+    let t1_min = rows.iter().map(|r| r.table1[0]).fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        md,
+        "\n{} {}\n",
+        if reaches.is_empty() {
+            "No parameter moves the critical wavelength to the paper's 8 m within its range.".to_string()
+        } else {
+            format!(
+                "Within its range, only {} moves the critical wavelength to the paper's 8 m.",
+                reaches.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(" and ")
+            )
+        },
+        if t1_min > 1.2 * PAPER_TABLE1[0] {
+            format!(
+                "None of these parameters brings Table 1's car body acceleration near the paper's {} m/s² (the smallest here \
+                 is {t1_min:.3} m/s²): that difference is not explained by them (see the verify study for the measuring \
+                 point and the irregularity).",
+                PAPER_TABLE1[0]
+            )
+        } else {
+            String::new()
+        }
+    );
+    // Charts: acceleration and PD against λ, one line per value, per parameter.
+    let mut out = Vec::new();
+    for (what, idx, unit) in [("car body acceleration above the bogies", 0usize, "m/s²"), ("PD", 1, "-")] {
+        for p in &PARAMETERS {
+            let mut lines: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+            for r in rows.iter().filter(|r| r.parameter == p.path || r.parameter == "default") {
+                let label = if r.parameter == "default" {
+                    format!("{} (default)", display_default(p, &model.track))
+                } else {
+                    display(p.path, r.value)
+                };
+                let pts = WAVELENGTHS_M.iter().zip(&r.response).map(|(&l, x)| (l, [x.0, x.1, x.2][idx])).collect();
+                lines.push((label, pts));
+            }
+            let series: Vec<Series> = lines.iter().map(|(l, p)| Series { label: l.clone(), points: p }).collect();
+            out.push(
+                charts::line_chart(
+                    &format!("{what} vs λ — {}", p.path),
+                    "settlement wavelength λ (m)",
+                    &format!("max {what} ({unit})"),
+                    &series,
+                    false,
+                    false,
+                    &format!("{SPEED_KM_H} km/h, {AMPLITUDE_MM} mm trough at position 1, smooth rail; one line per value of {}.", p.path),
+                    None,
+                )
+                .map_err(ChartError)?,
+            );
+        }
+    }
+    Ok(Rendered { csv: csv.finish(), md, charts: out })
+}
+
+/// The default value of a parameter, as displayed.
+fn display_default(p: &Parameter, track: &TrackParams) -> String {
+    let v = toml::Value::try_from(track).ok();
+    let mut here = v.as_ref();
+    for k in p.path.split('.').skip(1) {
+        here = here.and_then(|h| h.get(k));
+    }
+    let x = here.and_then(|h| h.as_float().or(h.as_integer().map(|i| i as f64))).unwrap_or(f64::NAN);
+    display(p.path, x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every variant changes exactly its parameter (through the sweep's parameter paths), and
+    /// every range holds the default.
+    #[test]
+    fn variants_change_one_parameter_each() {
+        let model = Model::default_model();
+        let vs = variants(&model).unwrap();
+        let n: usize = PARAMETERS.iter().map(|p| p.values.len() - 1).sum();
+        assert_eq!(vs.len(), 1 + n, "every range holds the default once");
+        let t = vs.iter().find(|v| v.0 == "track.base.thickness_m" && v.1 == 0.4).unwrap();
+        assert_eq!(t.2.base.thickness_m, 0.4);
+        let mut back = t.2.clone();
+        back.base.thickness_m = model.track.base.thickness_m;
+        assert_eq!(back, model.track);
+        // A shorter base section: the settled section starts no earlier than by default.
+        let s = vs.iter().find(|v| v.0 == "track.base.slabs_per_section" && v.1 == 1.0).unwrap();
+        assert_eq!(s.2.base.slabs_per_section, 1);
+        let start = |t: &TrackParams| {
+            let m = Model::new(model.vehicle.clone(), t.clone(), model.solver.clone()).unwrap();
+            m.layout.base_start_m[m.layout.settlement_section]
+        };
+        let (d, v) = (start(&model.track), start(&s.2));
+        assert!(v >= d - 1e-9 && v < d + 5.1, "settled section at {v} m, default {d} m");
+    }
+}
