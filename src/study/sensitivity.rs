@@ -57,7 +57,7 @@ pub const PARAMETERS: [Parameter; 5] = [
     Parameter {
         path: "track.base.slabs_per_section",
         values: &[1.0, 2.0, 3.0, 4.0],
-        unit: ("slabs", 1.0),
+        unit: ("slab(s)", 1.0),
         source: "one base expansion joint every 3 slabs (≈ 15 m) is commonly used (unconfirmed); 2 and 4 slabs \
                  (≈ 10 and 20 m) as plausible alternatives, 1 slab (≈ 5 m) as a lower bound.",
     },
