@@ -107,6 +107,30 @@ fn per_sample_values_are_first_exceedances_and_the_worst_is_the_joint_search() {
         assert_eq!(v.allowable_amplitude_mm, p.samples.as_ref().unwrap().median.allowable_amplitude_mm);
     }
     assert_eq!(slabsettle::search::samples::statistic_view(DesignStatistic::Worst, &points), points);
+
+    // With --check-monotone, every monotonicity amplitude below a sample's own A* passes on
+    // that sample alone (re-simulated here).
+    let cfg = EnvelopeConfig { check_monotone: 6, ..cfg };
+    let points = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap();
+    let mut checked = 0;
+    for p in &points {
+        for (k, c) in p.samples.as_ref().unwrap().per_sample.iter().enumerate() {
+            for &(a, _) in p.monotone_samples.iter().filter(|m| m.0 < c.allowable_amplitude_mm) {
+                let t = trial(
+                    &model,
+                    &standard,
+                    p.speed_km_h,
+                    trough_at_position(&model, p.wavelength_m, p.position, a).unwrap(),
+                    a,
+                    &cfg.rail_profiles[k..=k],
+                )
+                .unwrap();
+                assert!(t.pass, "sample {k} fails at {a} mm below its A* {}", c.allowable_amplitude_mm);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 0, "no monotonicity amplitude below any A*: the check checked nothing");
 }
 
 /// The CLI: the distribution in every output, bit-identical on 1 and 2 threads; `--design
@@ -123,7 +147,7 @@ fn cli_statistics_design_choice_and_refusals() {
             "--wavelengths",
             "20",
             "--positions",
-            "1",
+            "1,6",
             "--amp-max",
             "30",
             "--irregularity",
@@ -155,16 +179,29 @@ fn cli_statistics_design_choice_and_refusals() {
     let json: serde_json::Value = serde_json::from_str(&read(&d1, "envelope.json")).unwrap();
     let s = &json["points"][0]["samples"];
     assert_eq!(s["count"], 2);
-    let median = s["median"]["allowable_amplitude_mm"].as_f64().unwrap();
-    let worst = json["points"][0]["allowable_amplitude_mm"].as_f64().unwrap();
     assert!(read(&d1, "envelope.md").contains("## The design values over 2 rail irregularity samples"));
     // The worst design table is the joint A*; the median one the median.
+    // (Two points on two threads: the design value is the smaller A* of the two positions.)
+    let stat = |d: &str| -> Vec<f64> {
+        (0..2)
+            .map(|i| {
+                let p = &json["points"][i];
+                if d == "worst" {
+                    p["bracket_lo_mm"].as_f64().unwrap()
+                } else {
+                    p["samples"]["median"]["allowable_amplitude_mm"].as_f64().unwrap()
+                }
+            })
+            .collect()
+    };
+    let min = |v: Vec<f64>| v.into_iter().fold(f64::INFINITY, f64::min);
     let cell = |d: &std::path::Path| -> f64 {
         let t = read(d, "design_table.csv");
         t.lines().nth(1).unwrap().split(',').nth(1).unwrap().parse().unwrap()
     };
-    assert_eq!(cell(&d1), worst);
-    assert_eq!(cell(&dm), median);
+    assert_eq!(cell(&d1), min(stat("worst")));
+    assert_eq!(cell(&dm), min(stat("median")));
+
     assert!(read(&dm, "envelope.md").contains("The design table uses the **median**"));
     let json_m: serde_json::Value = serde_json::from_str(&read(&dm, "envelope.json")).unwrap();
     assert_eq!(json_m["grid"]["design"], "median");
@@ -189,6 +226,7 @@ fn cli_statistics_design_choice_and_refusals() {
         (&["--quantile", "0.1"][..], "--quantile"),
         (&["--quantile", "1.5", "--irregularity", "german-low", "--seeds", "2"][..], "--quantile"),
         (&["--verify", "--design", "median", "--irregularity", "german-low", "--seeds", "2"][..], "--verify"),
+        (&["--amp-min", "1", "--irregularity", "german-low", "--seeds", "2"][..], "--amp-min"),
     ] {
         let (o, out) = smooth(extra);
         let err = String::from_utf8_lossy(&o.stderr);

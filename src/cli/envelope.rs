@@ -302,6 +302,7 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     cfg.validate().map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
     let (model, _) = model_for_grid(&a.files.model()?, &cfg)?;
     cfg.rail_profiles = a.rail.profiles(&model)?;
+    check_sample_flags(a, &cfg)?;
     let results: Vec<PointResult> = expected
         .par_iter()
         .enumerate()
@@ -330,7 +331,7 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
 }
 
 /// The grid and search settings of the flags.
-fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
+pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
     EnvelopeConfig {
         speeds_km_h: a.speeds.clone(),
         wavelengths_m: a.wavelengths.clone(),
@@ -503,8 +504,14 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     write_results(&out, &provenance, &standard, &cfg, (&model, added), &points, certificates.as_deref(), a.report)?;
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
+    let sample_runs: u64 = points.iter().filter_map(|p| p.samples.as_ref()).map(|s| u64::from(s.sample_runs)).sum();
+    let per_sample = if sample_runs > 0 {
+        format!(" and {sample_runs} single-sample runs of the per-sample searches")
+    } else {
+        String::new()
+    };
     println!(
-        "{} points, {} solver runs ({:.1} per point), {elapsed:.1} s wall time; wrote {}",
+        "{} points, {} solver runs ({:.1} per point){per_sample}, {elapsed:.1} s wall time; wrote {}",
         points.len(),
         runs,
         runs as f64 / points.len() as f64,

@@ -9,14 +9,15 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use serde::Serialize;
 
+use rayon::prelude::*;
 use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::report::charts::{self, Series};
 use slabsettle::search::march::SearchStatus;
 use slabsettle::search::verify::design_point;
-use slabsettle::search::{cell_text, EnvelopeConfig, PointResult};
-use slabsettle::solver::SolverParams;
+use slabsettle::search::{cell_text, model_for_grid, EnvelopeConfig, PointResult};
+use slabsettle::solver::{Model, SolverParams};
 use slabsettle::sweep::{self, Campaign, Combination};
 
 use super::io::InputError;
@@ -81,7 +82,8 @@ struct CombinationJson {
     index: usize,
     folder: String,
     values: serde_json::Map<String, serde_json::Value>,
-    /// The equivalent plain `slabsettle envelope` command (from the output folder's parent).
+    /// The plain `slabsettle envelope` command that computes this combination, paths as the
+    /// sweep gave them (relative to the working directory of the sweep).
     envelope_command: String,
     /// Hash of the combination envelope's effective inputs (its envelope.json provenance).
     inputs_hash: String,
@@ -130,19 +132,25 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
         }
     }
     let e = &c.envelope;
-    let d = EnvelopeConfig::default();
-    let cfg = EnvelopeConfig {
-        speeds_km_h: e.speeds_km_h.clone().unwrap_or(d.speeds_km_h.clone()),
-        wavelengths_m: e.wavelengths_m.clone().unwrap_or(d.wavelengths_m.clone()),
-        positions: e.positions.clone().unwrap_or(d.positions.clone()),
-        amp_min_mm: e.amp_min_mm.unwrap_or(d.amp_min_mm),
-        amp_max_mm: e.amp_max_mm.unwrap_or(d.amp_max_mm),
-        tol_mm: e.tol_mm.unwrap_or(d.tol_mm),
-        max_step_mm: e.max_step_mm.unwrap_or(d.max_step_mm.max(e.tol_mm.unwrap_or(d.tol_mm))),
-        ..d
-    };
-    cfg.validate().map_err(|e| {
-        let key = match e.field.as_str() {
+    // The grid as `envelope` flags (only those the campaign sets: the others take the
+    // envelope's defaults), read by the envelope's own flag parser.
+    let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+    let mut grid_flags: Vec<String> = Vec::new();
+    for (flag, v) in [
+        ("--speeds", e.speeds_km_h.as_deref().map(list)),
+        ("--wavelengths", e.wavelengths_m.as_deref().map(list)),
+        ("--positions", e.positions.as_ref().map(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))),
+        ("--amp-min", e.amp_min_mm.map(|x| x.to_string())),
+        ("--amp-max", e.amp_max_mm.map(|x| x.to_string())),
+        ("--tol", e.tol_mm.map(|x| x.to_string())),
+        ("--max-step", e.max_step_mm.map(|x| x.to_string())),
+    ] {
+        if let Some(v) = v {
+            grid_flags.extend([flag.to_string(), v]);
+        }
+    }
+    let key = |flag: &str| -> String {
+        match flag {
             "--speeds" => "speeds_km_h",
             "--wavelengths" => "wavelengths_m",
             "--positions" => "positions",
@@ -151,8 +159,17 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
             "--tol" => "tol_mm",
             "--max-step" => "max_step_mm",
             other => other,
-        };
-        InputError(format!("campaign {}: envelope.{key}: {}", path.display(), e.message))
+        }
+        .to_string()
+    };
+    let parsed =
+        EnvelopeOnly::try_parse_from(std::iter::once("slabsettle".to_string()).chain(grid_flags.iter().cloned()))
+            .map_err(|err| {
+                InputError(format!("campaign {}: [envelope]: {}", path.display(), err.to_string().trim()))
+            })?;
+    let cfg = super::envelope::grid_config(&parsed.a);
+    cfg.validate().map_err(|err| {
+        InputError(format!("campaign {}: envelope.{}: {}", path.display(), key(&err.field), err.message))
     })?;
     // A combination's parameter file: its own, else the campaign's base file, else none.
     let load = |file: Option<&toml::Value>, base: &Option<String>| -> Option<String> {
@@ -214,28 +231,29 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
         };
         let standard = load_standard(&standard_name).map_err(at)?;
         let folder = format!("{:0width$}", combo.index);
-        let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-        let argv = vec![
-            "envelope".to_string(),
-            "--standard".into(),
-            standard_name,
-            "--speeds".into(),
-            list(&cfg.speeds_km_h),
-            "--wavelengths".into(),
-            list(&cfg.wavelengths_m),
-            "--positions".into(),
-            cfg.positions.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(","),
-            "--amp-min".into(),
-            cfg.amp_min_mm.to_string(),
-            "--amp-max".into(),
-            cfg.amp_max_mm.to_string(),
-            "--tol".into(),
-            cfg.tol_mm.to_string(),
-            "--max-step".into(),
-            cfg.max_step_mm.to_string(),
-        ];
+        let mut argv = vec!["envelope".to_string(), "--standard".into(), standard_name];
+        argv.extend(grid_flags.iter().cloned());
         out.push(Resolved { combination: combo, folder, standard, vehicle, track, solver, argv });
     }
+    // Every combination's model on the grid (the troughs fit, the standard's processing suits
+    // the solver's step), checked before any envelope runs, in parallel.
+    out.par_iter()
+        .map(|r| -> Result<()> {
+            let named = |e: anyhow::Error| -> anyhow::Error {
+                InputError(format!(
+                    "campaign {}, combination {} ({}): {e:#}",
+                    path.display(),
+                    r.combination.index,
+                    r.combination.label()
+                ))
+                .into()
+            };
+            let m = Model::new(r.vehicle.clone(), r.track.clone(), r.solver.clone()).map_err(|e| named(e.into()))?;
+            let (m, _) = model_for_grid(&m, &cfg).map_err(|e| named(e.into()))?;
+            m.check_processing(&r.standard, None).map_err(|e| named(e.into()))?;
+            Ok(())
+        })
+        .collect::<Result<Vec<()>>>()?;
     Ok((cfg, out))
 }
 
@@ -291,6 +309,39 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             .into());
         }
     }
+    // Combination folders of another campaign would sit beside this one's summary: refused.
+    if let Ok(entries) = std::fs::read_dir(&out) {
+        let ours: Vec<&str> = combos.iter().map(|c| c.folder.as_str()).collect();
+        let mut foreign: Vec<String> = entries
+            .flatten()
+            .filter(|e| e.path().is_dir())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) && !ours.contains(&n.as_str()))
+            .collect();
+        foreign.sort();
+        if !foreign.is_empty() {
+            return Err(InputError(format!(
+                "--out {} holds combination folders that this campaign ({} combinations) does not have: {}; remove them \
+                 or choose another --out folder",
+                out.display(),
+                combos.len(),
+                foreign.join(", ")
+            ))
+            .into());
+        }
+    }
+    // The summary of an earlier run goes first (its commit file first), so that it never
+    // describes folders that are being recomputed.
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    for f in ["sweep.json", "sweep.csv", "sweep.md"] {
+        match std::fs::remove_file(out.join(f)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
+            }
+            _ => {}
+        }
+    }
+    let mut commands: Vec<String> = Vec::new();
     for (k, c) in mine.iter().enumerate() {
         let dir = out.join(&c.folder);
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -311,10 +362,18 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         } else {
             argv.push("--force".into());
         }
+        commands.push(
+            std::iter::once("slabsettle envelope".to_string())
+                .chain(argv[1..].iter().filter(|x| *x != "--resume" && *x != "--force").cloned())
+                .collect::<Vec<_>>()
+                .join(" "),
+        );
         status!("combination {} ({}/{}): {}", c.folder, k + 1, mine.len(), c.combination.label());
         let e =
             EnvelopeOnly::try_parse_from(&argv).map_err(|e| anyhow::anyhow!("internal: envelope arguments: {e}"))?;
-        let code = super::envelope::run(e.a)?;
+        // Errors keep their kind (an input error exits 2), named by the combination.
+        let code = super::envelope::run(e.a)
+            .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
         if code != ExitCode::SUCCESS {
             return Ok(code);
         }
@@ -330,7 +389,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    write_summary(&a, &out, &campaign, &cfg, &combos)?;
+    write_summary(&a, &out, &campaign, &cfg, &combos, &commands)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -345,6 +404,7 @@ fn write_summary(
     campaign: &Campaign,
     cfg: &EnvelopeConfig,
     combos: &[Resolved],
+    commands: &[String],
 ) -> Result<()> {
     let paths: Vec<String> = campaign.vary.iter().map(|v| v.path.clone()).collect();
     let mut json_combos = Vec::new();
@@ -370,7 +430,7 @@ fn write_summary(
         "---|".repeat(paths.len())
     );
     let mut all_points: Vec<Vec<PointResult>> = Vec::new();
-    for c in combos {
+    for (c, envelope_command) in combos.iter().zip(commands) {
         let dir = out.join(&c.folder);
         let (hash, points) = read_points(&dir)
             .map_err(|e| InputError(format!("combination {} ({}): {e:#}", c.folder, c.combination.label())))?;
@@ -402,10 +462,6 @@ fn write_summary(
                 rows.push(r);
             }
         }
-        let mut envelope_command = c.argv.join(" ");
-        for f in ["vehicle", "track", "solver"] {
-            envelope_command.push_str(&format!(" --{f} {}/{f}.toml", c.folder));
-        }
         json_combos.push(CombinationJson {
             index: c.combination.index,
             folder: c.folder.clone(),
@@ -415,7 +471,7 @@ fn write_summary(
                 .iter()
                 .map(|(p, v)| (p.clone(), serde_json::to_value(v).unwrap_or(serde_json::Value::Null)))
                 .collect(),
-            envelope_command,
+            envelope_command: envelope_command.clone(),
             inputs_hash: hash,
             design_values: rows,
         });
@@ -435,7 +491,7 @@ fn write_summary(
             md.push_str(&format!("| {l} |"));
             for (c, points) in combos.iter().zip(&all_points) {
                 let cell = design_point(points, v, l)
-                    .map_or("-".to_string(), |p| format!("{} (pos {})", cell_text(&c.standard, cfg, p), p.position));
+                    .map_or("-".to_string(), |p| format!("{} (pos {})", cell_text(&c.standard, p), p.position));
                 md.push_str(&format!(" {cell} |"));
             }
             md.push('\n');

@@ -384,7 +384,7 @@ pub fn design_table(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
     for &l in &cfg.wavelengths_m {
         let _ = write!(s, "{l:>12}");
         for &v in &cfg.speeds_km_h {
-            let _ = write!(s, " {:>16}", minimum_cell(standard, cfg, points, v, l).0);
+            let _ = write!(s, " {:>16}", minimum_cell(standard, points, v, l).0);
         }
         let _ = writeln!(s);
     }
@@ -405,15 +405,9 @@ pub fn statistic_label(cfg: &EnvelopeConfig, points: &[PointResult]) -> String {
 }
 
 /// The design-value cell of a speed and wavelength (minimum over the positions) and its position.
-pub fn minimum_cell(
-    standard: &Standard,
-    cfg: &EnvelopeConfig,
-    points: &[PointResult],
-    speed: f64,
-    wavelength: f64,
-) -> (String, u32) {
+pub fn minimum_cell(standard: &Standard, points: &[PointResult], speed: f64, wavelength: f64) -> (String, u32) {
     match design_point(points, speed, wavelength) {
-        Some(p) => (cell_text(standard, cfg, p), p.position),
+        Some(p) => (cell_text(standard, p), p.position),
         None => ("-".into(), 0),
     }
 }
@@ -460,6 +454,10 @@ pub fn markdown(
         model.layout.settlement_section + 1,
         model.layout.base_start_m[model.layout.settlement_section],
     );
+    let label = statistic_label(cfg, points);
+    if !label.is_empty() {
+        let _ = writeln!(s, "The tables per speed give A*{label}.\n");
+    }
     for &v in &cfg.speeds_km_h {
         let _ = writeln!(s, "## {v} km/h\n");
         let _ = write!(s, "| λ (m) |");
@@ -475,13 +473,13 @@ pub fn markdown(
         for &l in &cfg.wavelengths_m {
             let _ = write!(s, "| {l} |");
             for &p in &cfg.positions {
-                let c = points
+                let c = view
                     .iter()
                     .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map_or("-".to_string(), |q| cell_text(standard, cfg, q));
+                    .map_or("-".to_string(), |q| cell_text(standard, q));
                 let _ = write!(s, " {c} |");
             }
-            let (c, pos) = minimum_cell(standard, cfg, &view, v, l);
+            let (c, pos) = minimum_cell(standard, &view, v, l);
             let _ = writeln!(s, " **{c}** (pos {pos}) |");
         }
         let _ = writeln!(s);
@@ -523,7 +521,7 @@ fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
             let cells: Vec<String> = views
                 .iter()
                 .map(|view| match design_point(view, v, l) {
-                    Some(p) => format!("{} (pos {})", cell_text(standard, cfg, p), p.position),
+                    Some(p) => format!("{} (pos {})", cell_text(standard, p), p.position),
                     None => "-".into(),
                 })
                 .collect();
@@ -577,7 +575,7 @@ fn processed_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[Point
                     s,
                     "| {v} | {l} | {} | {} | {} {} | {} | {} | {} |",
                     p.position,
-                    cell_text(standard, cfg, p),
+                    cell_text(standard, p),
                     standard.letter(&c.id),
                     c.id,
                     num(c.value),
@@ -716,5 +714,51 @@ mod tests {
             table,
             "wavelength_m,a_star_mm_300_km_h,position_300_km_h,governing_300_km_h\n6,,2,fails_at_min: fails at 0 mm (wheel-load-reduction)\n"
         );
+    }
+
+    /// A sample statistic that draws on a sample passing up to the bracket maximum is a lower
+    /// bound of its own value, shown as such (`≥ 24.00`), never as the bracket maximum and
+    /// never as an exact design value; with `--design median` it is the design value.
+    #[test]
+    fn a_censored_statistic_is_a_bound_of_its_own_value() {
+        use crate::search::samples::{order_statistic, PointSamples, SampleSearch, SampleStatistic};
+        let c = |k: usize, a: f64, st: SearchStatus| SampleSearch {
+            sample: k,
+            status: st,
+            allowable_amplitude_mm: a,
+            bracket_hi_mm: a,
+            governing: if st == SearchStatus::PassesAtMax { "none".into() } else { "wheel-load-reduction".into() },
+            probes: 1,
+        };
+        // K = 2: 20 mm (converged) and ≥ 60 mm: the median 40 mm draws on the bound.
+        let per = vec![c(0, 20.0, SearchStatus::Converged), c(1, 60.0, SearchStatus::PassesAtMax)];
+        assert_eq!(order_statistic(&per, 0.5).status, SearchStatus::PassesAtMax);
+        let mut p = point(1, SearchStatus::Converged, 20.0, 20.25);
+        let worst = SampleStatistic {
+            allowable_amplitude_mm: 20.0,
+            status: SearchStatus::Converged,
+            governing: "wheel-load-reduction".into(),
+        };
+        p.samples = Some(PointSamples::new(per, worst, 0.05, 4));
+        let standard = Standard::builtin("china-hsr").unwrap().unwrap();
+        let cfg = EnvelopeConfig {
+            speeds_km_h: vec![300.0],
+            wavelengths_m: vec![6.0],
+            positions: vec![1],
+            design: DesignStatistic::Median,
+            ..EnvelopeConfig::default()
+        };
+        let pts = [p];
+        let table = design_table(&standard, &cfg, &pts);
+        assert!(table.contains("≥ 40.00") && !table.contains("≥ 60.00"), "{table}");
+        assert!(table.contains("median of the per-sample A*"), "{table}");
+        let csv = String::from_utf8(design_table_csv(&cfg, &pts)).unwrap();
+        assert!(csv.contains("passes_at_max: A* >= 40 mm"), "{csv}");
+        let md = markdown(&standard, &cfg, &Model::default_model(), 0, &pts);
+        assert!(md.contains("| **≥ 40.00 (non-monotone)** (pos 1) |"), "{md}");
+        assert!(md.contains("The tables per speed give A*, over 2 rail irregularity samples (median"), "{md}");
+        // The worst stays the joint search's exact value.
+        let cfg = EnvelopeConfig { design: DesignStatistic::Worst, ..cfg };
+        assert!(design_table(&standard, &cfg, &pts).contains("20.00 [b]"));
     }
 }

@@ -251,7 +251,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             let mut r = vec![format!("{l}")];
             for &v in &e.grid.speeds_km_h {
                 let p = design_point(&design, v, l);
-                r.push(p.map_or("-".into(), |p| cell_text(std_pack, &e.grid, p)));
+                r.push(p.map_or("-".into(), |p| cell_text(std_pack, p)));
             }
             rows.push(r);
         }
@@ -396,7 +396,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                 e.points
                     .iter()
                     .find(|q| q.speed_km_h == v && q.wavelength_m == l && q.position == p)
-                    .map(|q| (q.allowable_amplitude_mm, cell_text(std_pack, &e.grid, q)))
+                    .map(|q| (q.allowable_amplitude_mm, cell_text(std_pack, q)))
             };
             charts_queue.push(
                 charts::heat_map(

@@ -478,7 +478,7 @@ pub fn band_chart(title: &str, bands: &[Band], quantile: f64, caption_text: &str
         let (top, cap) = root.split_vertically(H - 50);
         let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
         let all: Vec<(f64, f64)> =
-            bands.iter().flat_map(|b| b.1.iter().flat_map(|p| [(p.0, p.1), (p.0, p.3)])).collect();
+            bands.iter().flat_map(|b| b.1.iter().flat_map(|p| [(p.0, p.1), (p.0, p.2), (p.0, p.3)])).collect();
         let (x0, x1, _, y1) = range(&[&all], 0.1);
         let mut ch = ChartBuilder::on(&top)
             .caption(title, ("sans-serif", 24))

@@ -235,9 +235,20 @@ impl EnvelopeConfig {
         Ok(())
     }
 
-    /// Reject a sample statistic without samples: `--design median|quantile` needs K ≥ 2 rail
-    /// irregularity samples (checked once `rail_profiles` is set).
+    /// Reject a sample statistic without samples (`--design median|quantile` needs K ≥ 2 rail
+    /// irregularity samples) and a bracket minimum above 0 with samples (checked once
+    /// `rail_profiles` is set).
     pub fn validate_samples(&self) -> Result<(), ParamError> {
+        if self.rail_profiles.len() >= 2 && self.amp_min_mm > 0.0 {
+            return Err(ParamError::new(
+                "--amp-min",
+                format!(
+                    "must be 0 with --seeds K >= 2: a sample that fails at a minimum of {} mm has an unknown A* below \
+                     it, so no statistic over the samples could be stated",
+                    self.amp_min_mm
+                ),
+            ));
+        }
         if self.design != DesignStatistic::Worst && self.rail_profiles.len() < 2 {
             return Err(ParamError::new(
                 "--design",
@@ -461,13 +472,15 @@ impl PointResult {
 
 /// Table cell of a grid point: A* with the governing criterion's letter, or the
 /// out-of-bracket statement.
-pub fn cell_text(standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> String {
+pub fn cell_text(standard: &Standard, p: &PointResult) -> String {
     let mark = standard.letter(&p.governing);
     let flag = if p.monotone == Some(false) { " (non-monotone)" } else { "" };
     match p.status {
         SearchStatus::Converged => format!("{:.2} {mark}{flag}", p.allowable_amplitude_mm),
-        SearchStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", cfg.amp_min_mm),
-        SearchStatus::PassesAtMax => format!("≥ {:.2}{flag}", cfg.amp_max_mm),
+        // The point's own value: the bracket's end for a search, the bound for a sample
+        // statistic that draws on a sample passing up to the maximum (see `samples`).
+        SearchStatus::FailsAtMin => format!("fails at {:.2} {mark}{flag}", p.allowable_amplitude_mm),
+        SearchStatus::PassesAtMax => format!("≥ {:.2}{flag}", p.allowable_amplitude_mm),
     }
 }
 
@@ -800,7 +813,8 @@ pub fn search_point(
                     })?;
                     Ok((!missing).then_some(t))
                 };
-                sample_search(cfg, &b, &governing, j, cached, |a| judge(a, Some(j)))
+                let monotone: Vec<f64> = monotone_samples.iter().map(|m: &(f64, bool)| m.0).collect();
+                sample_search(cfg, &b, &governing, &monotone, j, cached, |a| judge(a, Some(j)))
             })
             .collect::<Result<Vec<_>, SimError>>()?;
         let worst = SampleStatistic { allowable_amplitude_mm: b.lo, status: b.status, governing: governing.clone() };
@@ -839,14 +853,17 @@ pub fn search_point(
 /// * sample j failed at the joint search's first failure: its A* is the joint A*;
 /// * otherwise the march continues upward from the joint A* (from the bracket minimum when
 ///   even that failed on another sample), its first step bounded by sample j's margins at the
-///   joint's last two passes.
+///   joint's last two passes; with `--check-monotone`, a monotonicity sample below the result
+///   that failed on sample j lowers it to the first exceedance below that sample.
 ///
 /// `cached(a)`: sample j's trial at `a` if it is known without a new run; `eval` judges
 /// sample j alone (through the cache).
+#[allow(clippy::too_many_arguments)]
 fn sample_search(
     cfg: &EnvelopeConfig,
     joint: &MarchResult<Trial>,
     joint_governing: &str,
+    joint_monotone: &[f64],
     j: usize,
     cached: impl Fn(f64) -> Result<Option<Trial>, SimError>,
     eval: impl FnMut(f64) -> Result<Probe<Trial>, SimError>,
@@ -883,9 +900,26 @@ fn sample_search(
         (cached(s.min)?, None)
     };
     let known = known.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t });
-    let r = march::first_exceedance_after(&s, known, before, eval)?;
+    let mut eval = eval;
+    let mut r = march::first_exceedance_after(&s, known.clone(), before.clone(), &mut eval)?;
+    let mut probes = r.evaluations;
+    // `--check-monotone`: the joint search's monotonicity samples judged on sample j (from
+    // the cache where the joint search ran them); one below A*_j that fails means the march
+    // stepped over a failure window: march again below it.
+    let mut first_fail = None;
+    for &a in joint_monotone.iter().filter(|&&a| a < r.lo && a > s.min) {
+        if !eval(a)?.pass {
+            first_fail = Some(a);
+            break;
+        }
+    }
+    if let Some(a_fail) = first_fail {
+        s.max = a_fail;
+        r = march::first_exceedance_after(&s, known, before, &mut eval)?;
+        probes += r.evaluations;
+    }
     let mut out = done(r.status, r.lo, r.hi, governing_of(&r).0);
-    out.probes = r.evaluations;
+    out.probes = probes;
     Ok(out)
 }
 

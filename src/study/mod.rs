@@ -64,6 +64,28 @@ fn run(model: &Model, speed_km_h: f64, s: Settlement) -> Result<RunResult, SimEr
     simulate(model, &Scenario::new(kmh_to_m_s(speed_km_h), s), &mut ())
 }
 
+/// The paper's Table 1 case: 350 km/h over a 20 m / 20 mm trough at position 1 with one
+/// sample (`seed`) of the German low-interference irregularity over `band_m` (m), faded in
+/// over the 10 m ahead of the leading wheel.
+fn table1_run(model: &Model, seed: u64, band_m: (f64, f64)) -> Result<RunResult, SimError> {
+    let front = model.solver.car_start_m + model.vehicle.wheel_offsets_m()[0];
+    let mut p = crate::model::RailProfile::zeros(0.0, model.layout.rail_length_m, 0.01);
+    p.add_random(crate::model::Spectrum::GermanLow, band_m, seed, 2000, (front, front + 10.0));
+    let mut sc = Scenario::new(kmh_to_m_s(350.0), trough(model, 1, 20.0, 20.0)?);
+    sc.rail_profile = Some(std::sync::Arc::new(p));
+    simulate(model, &sc, &mut ())
+}
+
+/// The seeds of the Table 1 case (its median is the middle one of five).
+const TABLE1_SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
+
+/// The median of an odd number of values (the middle one).
+fn median_odd(mut v: Vec<f64>) -> f64 {
+    assert!(v.len() % 2 == 1, "median_odd of an even count");
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 /// The common head of a study's markdown: title and the model's modes.
 fn header(title: &str, model: &Model) -> String {
     format!(

@@ -7,16 +7,16 @@
 //! their sources are in [`PARAMETERS`]), addressed by the parameter paths of a design sweep
 //! ([`crate::sweep::apply`]). Per variant: 300 km/h over 20 mm troughs of λ 5–30 m at position
 //! 1 (the paper's Fig. 8–10 case), and its Table 1 case (350 km/h, λ 20 m, A 20 mm, German low
-//! interference, the median of seeds 1–3). The defaults are not changed to fit the paper.
+//! interference, the median of seeds 1–5, as in the verify study). The defaults are not
+//! changed to fit the paper.
 
 use std::fmt::Write as _;
-use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{header, trough, CsvText, Rendered};
+use super::{header, median_odd, table1_run, trough, CsvText, Rendered, TABLE1_SEEDS};
 use crate::error::{ChartError, ParamError, SimError};
-use crate::model::{RailProfile, Spectrum, TrackParams};
+use crate::model::TrackParams;
 use crate::output::kmh_to_m_s;
 use crate::report::charts::{self, Series};
 use crate::solver::{simulate, Model, Scenario};
@@ -27,8 +27,6 @@ pub const SPEED_KM_H: f64 = 300.0;
 pub const WAVELENGTHS_M: [f64; 10] = [5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 30.0];
 /// The trough depth (mm).
 pub const AMPLITUDE_MM: f64 = 20.0;
-/// Seeds of the Table 1 case (German low interference, 1–120 m).
-pub const TABLE1_SEEDS: [u64; 3] = [1, 2, 3];
 
 /// A varied parameter: its path, the values, the unit and scale for display, and the source of
 /// the range.
@@ -95,29 +93,53 @@ pub const PAPER_WHEEL_FORCE_KN: f64 = 221.0;
 /// The paper's Table 1 (its model): accel, wheel force, fastener compression, tension, CA pressure.
 pub const PAPER_TABLE1: [f64; 5] = [1.323, 90.213, 47.934, 15.271, 0.138];
 
+/// The response to one trough.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Response {
+    /// max |car body acceleration| above the bogies (m/s²).
+    pub car_body_accel_bogie_m_s2: f64,
+    /// Wheel load reduction rate PD (-).
+    pub wheel_load_reduction: f64,
+    /// Largest wheel–rail force (kN).
+    pub wheel_force_max_kn: f64,
+}
+
+/// The Table 1 case, median over the seeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Table1 {
+    /// max |car body acceleration| above the bogies (m/s²).
+    pub car_body_accel_bogie_m_s2: f64,
+    /// Largest wheel–rail force (kN).
+    pub wheel_force_max_kn: f64,
+    /// Largest fastener compression (kN).
+    pub fastener_compression_max_kn: f64,
+    /// Largest fastener tension (kN).
+    pub fastener_tension_max_kn: f64,
+    /// Largest CA mortar pressure (MPa).
+    pub ca_pressure_max_mpa: f64,
+}
+
 /// One variant: a parameter at one value (the default variant has `parameter` = "default").
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     /// The parameter path, or `default`.
     pub parameter: String,
-    /// Its value (SI).
-    pub value: f64,
-    /// Per wavelength of [`WAVELENGTHS_M`]: (car body acceleration above the bogies m/s², PD,
-    /// largest wheel force kN).
-    pub response: Vec<(f64, f64, f64)>,
-    /// Table 1 case, median over [`TABLE1_SEEDS`]: accel above the bogies (m/s²), wheel force
-    /// (kN), fastener compression and tension (kN), CA pressure (MPa).
-    pub table1: [f64; 5],
+    /// Its value in the SI unit of its name (NaN for the default variant).
+    pub value_si: f64,
+    /// Per wavelength of [`WAVELENGTHS_M`].
+    pub response: Vec<Response>,
+    /// The Table 1 case, median over the seeds 1–5.
+    pub table1: Table1,
 }
 
 impl Row {
     /// The wavelength of the largest car body acceleration (the critical wavelength, m).
     pub fn critical_wavelength_m(&self) -> f64 {
-        self.peak(|r| r.0).0
+        self.peak(|r| r.car_body_accel_bogie_m_s2).0
     }
 
     /// (λ, value) of the largest of a response quantity.
-    fn peak(&self, f: impl Fn(&(f64, f64, f64)) -> f64) -> (f64, f64) {
+    fn peak(&self, f: impl Fn(&Response) -> f64) -> (f64, f64) {
         WAVELENGTHS_M.iter().zip(&self.response).map(|(&l, r)| (l, f(r))).fold((f64::NAN, f64::NEG_INFINITY), |a, b| {
             if b.1 > a.1 {
                 b
@@ -129,7 +151,12 @@ impl Row {
 
     /// The wavelengths at which PD exceeds 0.6.
     pub fn pd_over_limit(&self) -> Vec<f64> {
-        WAVELENGTHS_M.iter().zip(&self.response).filter(|(_, r)| r.1 > 0.6).map(|(&l, _)| l).collect()
+        WAVELENGTHS_M
+            .iter()
+            .zip(&self.response)
+            .filter(|(_, r)| r.wheel_load_reduction > 0.6)
+            .map(|(&l, _)| l)
+            .collect()
     }
 }
 
@@ -188,56 +215,43 @@ pub fn run_study(model: &Model) -> Result<Vec<Row>, SimError> {
         })
         .collect::<Result<_, _>>()?;
     // Every run of every variant: the wavelengths, then the Table 1 seeds.
-    let per = WAVELENGTHS_M.len() + TABLE1_SEEDS.len();
-    let runs: Vec<[f64; 5]> = (0..vs.len() * per)
+    let seeds: Vec<u64> = TABLE1_SEEDS.collect();
+    let per = WAVELENGTHS_M.len() + seeds.len();
+    let runs: Vec<crate::solver::RunResult> = (0..vs.len() * per)
         .into_par_iter()
-        .map(|i| -> Result<[f64; 5], SimError> {
+        .map(|i| {
             let (m, k) = (&models[i / per], i % per);
-            let r = if k < WAVELENGTHS_M.len() {
+            if k < WAVELENGTHS_M.len() {
                 let sc = Scenario::new(kmh_to_m_s(SPEED_KM_H), trough(m, 1, WAVELENGTHS_M[k], AMPLITUDE_MM)?);
-                simulate(m, &sc, &mut ())?
+                simulate(m, &sc, &mut ())
             } else {
-                let seed = TABLE1_SEEDS[k - WAVELENGTHS_M.len()];
-                let front = m.solver.car_start_m + m.vehicle.wheel_offsets_m()[0];
-                let mut p = RailProfile::zeros(0.0, m.layout.rail_length_m, 0.01);
-                p.add_random(Spectrum::GermanLow, (1.0, 120.0), seed, 2000, (front, front + 10.0));
-                let mut sc = Scenario::new(kmh_to_m_s(350.0), trough(m, 1, 20.0, 20.0)?);
-                sc.rail_profile = Some(Arc::new(p));
-                simulate(m, &sc, &mut ())?
-            };
-            let x = &r.maxima;
-            Ok(if k < WAVELENGTHS_M.len() {
-                [
-                    x.car_accel_bogie_m_s2,
-                    x.wheel_load_reduction(r.static_wheel_load_n),
-                    x.wheel_force_max_n / 1e3,
-                    0.0,
-                    0.0,
-                ]
-            } else {
-                [
-                    x.car_accel_bogie_m_s2,
-                    x.wheel_force_max_n / 1e3,
-                    x.fastener_compression_max_n / 1e3,
-                    x.fastener_tension_max_n / 1e3,
-                    x.ca_pressure_max_pa / 1e6,
-                ]
-            })
+                table1_run(m, seeds[k - WAVELENGTHS_M.len()], (1.0, 120.0))
+            }
         })
         .collect::<Result<_, _>>()?;
     Ok(vs
         .into_iter()
         .enumerate()
-        .map(|(j, (parameter, value, _))| {
+        .map(|(j, (parameter, value_si, _))| {
             let r = &runs[j * per..(j + 1) * per];
-            let response = r[..WAVELENGTHS_M.len()].iter().map(|x| (x[0], x[1], x[2])).collect();
-            let seeds = &r[WAVELENGTHS_M.len()..];
-            let table1 = std::array::from_fn(|q| {
-                let mut v: Vec<f64> = seeds.iter().map(|s| s[q]).collect();
-                v.sort_by(f64::total_cmp);
-                v[v.len() / 2]
-            });
-            Row { parameter, value, response, table1 }
+            let response = r[..WAVELENGTHS_M.len()]
+                .iter()
+                .map(|x| Response {
+                    car_body_accel_bogie_m_s2: x.maxima.car_accel_bogie_m_s2,
+                    wheel_load_reduction: x.maxima.wheel_load_reduction(x.static_wheel_load_n),
+                    wheel_force_max_kn: x.maxima.wheel_force_max_n / 1e3,
+                })
+                .collect();
+            let t = &r[WAVELENGTHS_M.len()..];
+            let med = |f: fn(&crate::solver::RunResult) -> f64| median_odd(t.iter().map(f).collect());
+            let table1 = Table1 {
+                car_body_accel_bogie_m_s2: med(|x| x.maxima.car_accel_bogie_m_s2),
+                wheel_force_max_kn: med(|x| x.maxima.wheel_force_max_n / 1e3),
+                fastener_compression_max_kn: med(|x| x.maxima.fastener_compression_max_n / 1e3),
+                fastener_tension_max_kn: med(|x| x.maxima.fastener_tension_max_n / 1e3),
+                ca_pressure_max_mpa: med(|x| x.maxima.ca_pressure_max_pa / 1e6),
+            };
+            Row { parameter, value_si, response, table1 }
         })
         .collect())
 }
@@ -275,7 +289,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         "One parameter at a time over a plausible range, the others at their defaults (the defaults are not changed to \
          fit the paper). Response: {SPEED_KM_H} km/h over {AMPLITUDE_MM} mm cosine troughs at position 1, λ = {:?} m, \
          smooth rail. The **critical wavelength** is the λ of the largest car body acceleration above the bogies. Table 1 \
-         case: 350 km/h, λ 20 m, A 20 mm, German low-interference irregularity 1–120 m, the median of seeds {:?}.\n\n\
+         case: 350 km/h, λ 20 m, A 20 mm, German low-interference irregularity 1–120 m, the median of seeds {:?} (as in the verify study).\n\n\
          Paper: critical wavelength {PAPER_CRITICAL_WAVELENGTH_M} m (every measure peaks there), PD > 0.6 for λ = {}–{} m \
          at 300 km/h, largest wheel force {PAPER_WHEEL_FORCE_KN} kN at 8 m; Table 1 (its model): {} m/s², {} kN, {} kN, {} \
          kN, {} MPa.\n\n\
@@ -283,7 +297,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
          | PD > 0.6 at λ (m) | T1 accel (m/s²) | T1 wheel force (kN) | T1 fastener comp. (kN) | T1 fastener tension (kN) | T1 CA (MPa) |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|",
         WAVELENGTHS_M,
-        TABLE1_SEEDS,
+        TABLE1_SEEDS.collect::<Vec<_>>(),
         PAPER_PD_RANGE_M.0,
         PAPER_PD_RANGE_M.1,
         PAPER_TABLE1[0],
@@ -293,8 +307,8 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         PAPER_TABLE1[4],
     );
     for r in rows {
-        let (la, a) = r.peak(|x| x.0);
-        let (lp, p) = r.peak(|x| x.1);
+        let (la, a) = r.peak(|x| x.car_body_accel_bogie_m_s2);
+        let (lp, p) = r.peak(|x| x.wheel_load_reduction);
         let over = r.pd_over_limit();
         let over_text = if over.is_empty() {
             "none".to_string()
@@ -302,21 +316,31 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
             over.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", ")
         };
         let t = r.table1;
+        let t = [
+            t.car_body_accel_bogie_m_s2,
+            t.wheel_force_max_kn,
+            t.fastener_compression_max_kn,
+            t.fastener_tension_max_kn,
+            t.ca_pressure_max_mpa,
+        ];
         let _ = writeln!(
             md,
             "| {} | {} | **{la}** | {a:.3} | {lp} | {p:.3} | {:.3} | {:.1} | {over_text} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} |",
             r.parameter,
-            display(&r.parameter, r.value),
-            r.response[i8].1,
-            r.response[i8].2,
+            display(&r.parameter, r.value_si),
+            r.response[i8].wheel_load_reduction,
+            r.response[i8].wheel_force_max_kn,
             t[0],
             t[1],
             t[2],
             t[3],
             t[4]
         );
-        let mut f = vec![r.parameter.clone(), if r.value.is_nan() { String::new() } else { r.value.to_string() }];
-        f.extend([la, a, lp, p, r.response[i8].1, r.response[i8].2].map(|x| x.to_string()));
+        let mut f = vec![r.parameter.clone(), if r.value_si.is_nan() { String::new() } else { r.value_si.to_string() }];
+        f.extend(
+            [la, a, lp, p, r.response[i8].wheel_load_reduction, r.response[i8].wheel_force_max_kn]
+                .map(|x| x.to_string()),
+        );
         f.push(over.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(";"));
         f.extend(t.map(|x| x.to_string()));
         csv.row(f);
@@ -337,7 +361,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
         let here: Vec<&Row> = rows.iter().filter(|r| r.parameter == p.path).chain(base).collect();
         let mut lams: Vec<(f64, f64)> = here
             .iter()
-            .map(|r| (if r.parameter == "default" { f64::NAN } else { r.value }, r.critical_wavelength_m()))
+            .map(|r| (if r.parameter == "default" { f64::NAN } else { r.value_si }, r.critical_wavelength_m()))
             .collect();
         lams.sort_by(|a, b| a.0.total_cmp(&b.0));
         let crit: Vec<String> = lams
@@ -362,18 +386,18 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
              Range: {}",
             p.path,
             crit.join(", "),
-            span(&col(&|r| r.response[i8].1), 3),
-            span(&col(&|r| r.response[i8].2), 1),
-            span(&col(&|r| r.table1[0]), 3),
+            span(&col(&|r| r.response[i8].wheel_load_reduction), 3),
+            span(&col(&|r| r.response[i8].wheel_force_max_kn), 1),
+            span(&col(&|r| r.table1.car_body_accel_bogie_m_s2), 3),
             PAPER_TABLE1[0],
-            span(&col(&|r| r.table1[1]), 1),
+            span(&col(&|r| r.table1.wheel_force_max_kn), 1),
             PAPER_TABLE1[1],
-            span(&col(&|r| r.table1[4]), 3),
+            span(&col(&|r| r.table1.ca_pressure_max_mpa), 3),
             PAPER_TABLE1[4],
             p.source
         );
     }
-    let t1_min = rows.iter().map(|r| r.table1[0]).fold(f64::INFINITY, f64::min);
+    let t1_min = rows.iter().map(|r| r.table1.car_body_accel_bogie_m_s2).fold(f64::INFINITY, f64::min);
     let _ = writeln!(
         md,
         "\n{} {}\n",
@@ -405,9 +429,13 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
                 let label = if r.parameter == "default" {
                     format!("{} (default)", display_default(p, &model.track))
                 } else {
-                    display(p.path, r.value)
+                    display(p.path, r.value_si)
                 };
-                let pts = WAVELENGTHS_M.iter().zip(&r.response).map(|(&l, x)| (l, [x.0, x.1, x.2][idx])).collect();
+                let pts = WAVELENGTHS_M
+                    .iter()
+                    .zip(&r.response)
+                    .map(|(&l, x)| (l, if idx == 0 { x.car_body_accel_bogie_m_s2 } else { x.wheel_load_reduction }))
+                    .collect();
                 lines.push((label, pts));
             }
             let series: Vec<Series> = lines.iter().map(|(l, p)| Series { label: l.clone(), points: p }).collect();

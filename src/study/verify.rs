@@ -9,9 +9,9 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{header, run, trough, CsvText, Rendered};
+use super::{header, median_odd, run, table1_run, trough, CsvText, Rendered, TABLE1_SEEDS};
 use crate::error::{ChartError, SimError};
-use crate::model::{RailProfile, Settlement, Spectrum};
+use crate::model::{RailProfile, Settlement};
 use crate::output::kmh_to_m_s;
 use crate::report::charts::{self, Series};
 use crate::solver::{simulate, Model, Observer, RunResult, Scenario, StepView};
@@ -168,24 +168,13 @@ pub fn run_study(model: &Model) -> Result<Verify, SimError> {
         fastener_force_kn: st.fastener_force_n.iter().map(|f| f / 1e3).collect(),
     };
     // (3) 350 km/h, 20 m / 20 mm, German low-interference irregularity (Table 1), 5 seeds.
-    let front = model.solver.car_start_m + model.vehicle.wheel_offsets_m()[0];
     let sample = |band: (f64, f64)| -> Result<Vec<RunResult>, SimError> {
-        (1..=5u64)
-            .into_par_iter()
-            .map(|seed| {
-                let mut p = RailProfile::zeros(0.0, model.layout.rail_length_m, 0.01);
-                p.add_random(Spectrum::GermanLow, band, seed, 2000, (front, front + 10.0));
-                let mut sc = Scenario::new(kmh_to_m_s(350.0), trough(model, 1, 20.0, 20.0)?);
-                sc.rail_profile = Some(Arc::new(p));
-                simulate(model, &sc, &mut ())
-            })
-            .collect()
+        TABLE1_SEEDS.into_par_iter().map(|seed| table1_run(model, seed, band)).collect()
     };
     let (runs, runs2) = (sample((1.0, 120.0))?, sample((2.0, 120.0))?);
     let stat = |rs: &[RunResult], f: &dyn Fn(&RunResult) -> f64| {
-        let mut v: Vec<f64> = rs.iter().map(f).collect();
-        v.sort_by(f64::total_cmp);
-        (v[v.len() / 2], v[v.len() - 1])
+        let v: Vec<f64> = rs.iter().map(f).collect();
+        (median_odd(v.clone()), v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
     };
     type Getter = fn(&RunResult) -> f64;
     let rows: [(&str, Getter, f64, &str); 6] = [

@@ -147,6 +147,12 @@ pub fn parse(text: &str) -> Result<Campaign, ParamError> {
         return Err(ParamError::new("vary", "lists no input to vary (e.g. track.base.thickness_m = [0.25, 0.3])"));
     }
     vary.sort_by(|a, b| a.path.cmp(&b.path));
+    if let Some(w) = vary.windows(2).find(|w| w[0].path == w[1].path) {
+        return Err(ParamError::new(
+            format!("vary.{}", w[0].path),
+            "is given twice (quoted and as dotted keys are the same path)",
+        ));
+    }
     for v in &vary {
         if v.values.is_empty() {
             return Err(ParamError::new(format!("vary.{}", v.path), "needs at least one value"));
@@ -389,6 +395,7 @@ mod tests {
             ("[vary]\ntrack.base.thickness_m = []\n", "vary.track.base.thickness_m", "at least one"),
             ("[vary]\nvehicle = [1]\n", "vary.vehicle", "string"),
             ("[envelope]\nspeed = [300]\n[vary]\na.b = [1]\n", "campaign", "unknown field"),
+            ("[vary]\n\"a.b\" = [1]\na.b = [2]\n", "vary.a.b", "twice"),
         ] {
             let e = parse(text).unwrap_err();
             assert_eq!(e.field, field, "{text}: {e}");
