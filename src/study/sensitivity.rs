@@ -57,7 +57,9 @@ pub const PARAMETERS: [Parameter; 5] = [
         values: &[1.0, 2.0, 3.0, 4.0],
         unit: ("slab(s)", 1.0),
         source: "one base expansion joint every 3 slabs (≈ 15 m) is commonly used (unconfirmed); 2 and 4 slabs \
-                 (≈ 10 and 20 m) as plausible alternatives, 1 slab (≈ 5 m) as a lower bound.",
+                 (≈ 10 and 20 m) as plausible alternatives, 1 slab (≈ 5 m) as a lower bound. The settled \
+                 section is kept at or beyond its default start (45.3 m; 50.3 m for 2 slabs, 60.4 m for 4), so the \
+                 rail irregularity under the trough differs too and the Table 1 values mix both effects.",
     },
     Parameter {
         path: "track.subgrade.stiffness_n_per_m3",
