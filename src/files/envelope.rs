@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::criteria::Standard;
 use crate::provenance::Provenance;
 use crate::search::march::SearchStatus;
-use crate::search::samples::{design_view, statistic_view, DesignStatistic, SampleStatistic};
+use crate::search::samples::{design_view, statistic_views, DesignStatistic, SampleStatistic};
 use crate::search::verify::{design_point, Certificate};
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
@@ -512,10 +512,7 @@ fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
         100.0 * (1.0 - q),
         cfg.design.name()
     );
-    let views: Vec<Vec<PointResult>> = [DesignStatistic::Worst, DesignStatistic::Quantile, DesignStatistic::Median]
-        .iter()
-        .map(|&d| statistic_view(d, points))
-        .collect();
+    let views = statistic_views(points);
     for &v in &cfg.speeds_km_h {
         for &l in &cfg.wavelengths_m {
             let cells: Vec<String> = views

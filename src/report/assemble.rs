@@ -307,12 +307,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         );
         // Over rail irregularity samples: the band between the worst and the median.
         if let Some(k) = e.points.iter().find_map(|p| p.samples.as_ref().map(|s| s.count)) {
-            use crate::search::samples::{statistic_view, DesignStatistic};
-            let views: Vec<Vec<PointResult>> =
-                [DesignStatistic::Worst, DesignStatistic::Quantile, DesignStatistic::Median]
-                    .iter()
-                    .map(|&d| statistic_view(d, &e.points))
-                    .collect();
+            let views = crate::search::samples::statistic_views(&e.points);
             let bands: Vec<charts::Band> = e
                 .grid
                 .speeds_km_h

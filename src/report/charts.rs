@@ -405,6 +405,37 @@ pub const CUT_OFF: usize = usize::MAX;
 /// Line style of the limits drawn across a chart.
 const LIMIT_DASH: (u32, u32) = (2, 6);
 
+/// The axes of an A*(λ) chart on `area`: λ (m) across, with half a metre either side of the
+/// points' range, and A* (mm) up from 0.
+fn amplitude_axes<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+    all: &[(f64, f64)],
+) -> Res<
+    ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let (x0, x1, _, y1) = range(&[all], 0.1);
+    let mut ch = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 24))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0 - 0.5)..(x1 + 0.5), 0.0..y1)
+        .map_err(err)?;
+    ch.configure_mesh()
+        .x_desc("settlement wavelength λ (m)")
+        .y_desc("allowable amplitude A* (mm)")
+        .label_style(("sans-serif", 15))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(err)?;
+    Ok(ch)
+}
+
 /// Allowable amplitude against wavelength, one line per speed, marker by governing criterion.
 /// `curves`: (speed label, points (λ, A*, governing index or [`CUT_OFF`])).
 pub fn envelope_chart(
@@ -420,21 +451,7 @@ pub fn envelope_chart(
         let (top, cap) = root.split_vertically(H - 50);
         let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
         let all: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().map(|p| (p.0, p.1))).collect();
-        let (x0, x1, _, y1) = range(&[&all], 0.1);
-        let mut ch = ChartBuilder::on(&top)
-            .caption(title, ("sans-serif", 24))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d((x0 - 0.5)..(x1 + 0.5), 0.0..y1)
-            .map_err(err)?;
-        ch.configure_mesh()
-            .x_desc("settlement wavelength λ (m)")
-            .y_desc("allowable amplitude A* (mm)")
-            .label_style(("sans-serif", 15))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(err)?;
+        let mut ch = amplitude_axes(&top, title, &all)?;
         let mut entries = Vec::new();
         for (i, (label, pts)) in curves.iter().enumerate() {
             let (c, dash) = series_style(i);
@@ -479,21 +496,7 @@ pub fn band_chart(title: &str, bands: &[Band], quantile: f64, caption_text: &str
         let (top, legend_area) = top.split_horizontally(W - LEGEND_W);
         let all: Vec<(f64, f64)> =
             bands.iter().flat_map(|b| b.1.iter().flat_map(|p| [(p.0, p.1), (p.0, p.2), (p.0, p.3)])).collect();
-        let (x0, x1, _, y1) = range(&[&all], 0.1);
-        let mut ch = ChartBuilder::on(&top)
-            .caption(title, ("sans-serif", 24))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d((x0 - 0.5)..(x1 + 0.5), 0.0..y1)
-            .map_err(err)?;
-        ch.configure_mesh()
-            .x_desc("settlement wavelength λ (m)")
-            .y_desc("allowable amplitude A* (mm)")
-            .label_style(("sans-serif", 15))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(err)?;
+        let mut ch = amplitude_axes(&top, title, &all)?;
         let mut entries = Vec::new();
         for (i, (label, pts)) in bands.iter().enumerate() {
             let (c, _) = series_style(i);

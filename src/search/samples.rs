@@ -180,6 +180,11 @@ pub fn statistic_view(d: DesignStatistic, points: &[PointResult]) -> Vec<PointRe
         .collect()
 }
 
+/// The points seen through each statistic, in the order worst, quantile, median.
+pub fn statistic_views(points: &[PointResult]) -> [Vec<PointResult>; 3] {
+    [DesignStatistic::Worst, DesignStatistic::Quantile, DesignStatistic::Median].map(|d| statistic_view(d, points))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
