@@ -4,9 +4,12 @@
 //!
 //! * **worst**: the joint search of the envelope, where an amplitude passes only if it passes
 //!   on every sample: the first exceedance of the worst rail (today's design value);
-//! * **per sample**: the first exceedance A*_k of each sample k on its own, by the same march
-//!   ([`super::march`]). Runs are shared: a sample simulated at an amplitude by one search is
-//!   not simulated again by another (the runs are deterministic, so a cached run is the run).
+//! * **per sample**: the first exceedance A*_k of each sample k on its own. Every joint probe
+//!   up to the joint A* passed on every sample, so sample k's march ([`super::march`])
+//!   continues from there (and A*_k ≥ the worst by construction); a sample that failed at the
+//!   joint search's first failure has A*_k = the joint A*. Runs are shared: a sample simulated
+//!   at an amplitude by one search is not simulated again by another (the runs are
+//!   deterministic, so a cached run is the run).
 //!
 //! From the K values A*_k the point reports their **median** and the **quantile** q (default
 //! 0.05: the amplitude that a fraction 1 − q of rail realisations tolerate), both by linear
