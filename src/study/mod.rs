@@ -64,9 +64,9 @@ fn run(model: &Model, speed_km_h: f64, s: Settlement) -> Result<RunResult, SimEr
     simulate(model, &Scenario::new(kmh_to_m_s(speed_km_h), s), &mut ())
 }
 
-/// The paper's Table 1 case: 350 km/h over a 20 m / 20 mm trough at position 1 with one
-/// sample (`seed`) of the German low-interference irregularity over `band_m` (m), faded in
-/// over the 10 m ahead of the leading wheel.
+/// The Table 1 case of Zhang, Burrow & Zhou: 350 km/h over a 20 m / 20 mm trough at position
+/// 1 with one sample (random-number seed `seed`) of the German low-interference irregularity
+/// over `band_m` (m), faded in over the 10 m ahead of the leading wheel.
 fn table1_run(model: &Model, seed: u64, band_m: (f64, f64)) -> Result<RunResult, SimError> {
     let front = model.solver.car_start_m + model.vehicle.wheel_offsets_m()[0];
     let mut p = crate::model::RailProfile::zeros(0.0, model.layout.rail_length_m, 0.01);
@@ -76,7 +76,8 @@ fn table1_run(model: &Model, seed: u64, band_m: (f64, f64)) -> Result<RunResult,
     simulate(model, &sc, &mut ())
 }
 
-/// The seeds of the Table 1 case (its median is the middle one of five).
+/// Random-number seeds of the Table 1 case's five irregularity samples (their median is the
+/// middle one).
 const TABLE1_SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
 
 /// The median of an odd number of values (the middle one).

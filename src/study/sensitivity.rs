@@ -106,7 +106,7 @@ pub struct Response {
     pub wheel_force_max_kn: f64,
 }
 
-/// The Table 1 case, median over the seeds.
+/// The Table 1 case, median over its five irregularity samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Table1 {
     /// max |car body acceleration| above the bogies (m/s²).
@@ -130,7 +130,7 @@ pub struct Row {
     pub value_si: f64,
     /// Per wavelength of [`WAVELENGTHS_M`].
     pub response: Vec<Response>,
-    /// The Table 1 case, median over the seeds 1–5.
+    /// The Table 1 case, median over its irregularity samples (random-number seeds 1–5).
     pub table1: Table1,
 }
 
