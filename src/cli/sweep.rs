@@ -14,7 +14,6 @@ use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::report::charts::{self, Series};
-use slabsettle::search::march::SearchStatus;
 use slabsettle::search::verify::design_point;
 use slabsettle::search::{cell_text, model_for_grid, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
@@ -135,33 +134,21 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
     // The grid as `envelope` flags (only those the campaign sets: the others take the
     // envelope's defaults), read by the envelope's own flag parser.
     let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-    let mut grid_flags: Vec<String> = Vec::new();
-    for (flag, v) in [
-        ("--speeds", e.speeds_km_h.as_deref().map(list)),
-        ("--wavelengths", e.wavelengths_m.as_deref().map(list)),
-        ("--positions", e.positions.as_ref().map(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))),
-        ("--amp-min", e.amp_min_mm.map(|x| x.to_string())),
-        ("--amp-max", e.amp_max_mm.map(|x| x.to_string())),
-        ("--tol", e.tol_mm.map(|x| x.to_string())),
-        ("--max-step", e.max_step_mm.map(|x| x.to_string())),
-    ] {
-        if let Some(v) = v {
-            grid_flags.extend([flag.to_string(), v]);
-        }
-    }
-    let key = |flag: &str| -> String {
-        match flag {
-            "--speeds" => "speeds_km_h",
-            "--wavelengths" => "wavelengths_m",
-            "--positions" => "positions",
-            "--amp-min" => "amp_min_mm",
-            "--amp-max" => "amp_max_mm",
-            "--tol" => "tol_mm",
-            "--max-step" => "max_step_mm",
-            other => other,
-        }
-        .to_string()
-    };
+    let num = |x: Option<f64>| x.map(|x| x.to_string());
+    let positions = e.positions.as_ref().map(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+    // Each `[envelope]` key, its envelope flag and its value (when given).
+    let grid: [(&str, &str, Option<String>); 7] = [
+        ("speeds_km_h", "--speeds", e.speeds_km_h.as_deref().map(list)),
+        ("wavelengths_m", "--wavelengths", e.wavelengths_m.as_deref().map(list)),
+        ("positions", "--positions", positions),
+        ("amp_min_mm", "--amp-min", num(e.amp_min_mm)),
+        ("amp_max_mm", "--amp-max", num(e.amp_max_mm)),
+        ("tol_mm", "--tol", num(e.tol_mm)),
+        ("max_step_mm", "--max-step", num(e.max_step_mm)),
+    ];
+    let grid_flags: Vec<String> =
+        grid.iter().filter_map(|(_, flag, v)| v.as_ref().map(|v| [flag.to_string(), v.clone()])).flatten().collect();
+    let key = |flag: &str| grid.iter().find(|g| g.1 == flag).map_or(flag, |g| g.0).to_string();
     let parsed =
         EnvelopeOnly::try_parse_from(std::iter::once("slabsettle".to_string()).chain(grid_flags.iter().cloned()))
             .map_err(|err| {
@@ -393,10 +380,6 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn status_word(s: SearchStatus) -> &'static str {
-    slabsettle::files::envelope::status_name(s)
-}
-
 /// sweep.csv, sweep.md, sweep.json and a chart per speed, from the combinations' envelopes.
 fn write_summary(
     a: &SweepArgs,
@@ -444,7 +427,7 @@ fn write_summary(
                     speed_km_h: v,
                     wavelength_m: l,
                     a_star_mm: p.allowable_amplitude_mm,
-                    status: status_word(p.status),
+                    status: slabsettle::files::envelope::status_name(p.status),
                     position: p.position,
                     governing: p.governing.clone(),
                 };

@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::criteria::Standard;
 use crate::provenance::Provenance;
 use crate::search::march::SearchStatus;
-use crate::search::samples::{design_view, statistic_views, DesignStatistic, SampleStatistic};
+use crate::search::samples::{design_view, statistic_views, DesignStatistic};
 use crate::search::verify::{design_point, Certificate};
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
@@ -527,13 +527,7 @@ fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
                 .map(|x| {
                     x.per_sample
                         .iter()
-                        .map(|c| {
-                            sample_value_text(&SampleStatistic {
-                                allowable_amplitude_mm: c.allowable_amplitude_mm,
-                                status: c.status,
-                                governing: c.governing.clone(),
-                            })
-                        })
+                        .map(|c| sample_value_text(c.status, c.allowable_amplitude_mm))
                         .collect::<Vec<_>>()
                         .join(", ")
                 })
@@ -545,12 +539,12 @@ fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
     s
 }
 
-/// A sample statistic as text: the value, `≥ value` for a lower bound, `fails at value`.
-pub fn sample_value_text(st: &SampleStatistic) -> String {
-    match st.status {
-        SearchStatus::Converged => format!("{:.2}", st.allowable_amplitude_mm),
-        SearchStatus::PassesAtMax => format!("≥ {:.2}", st.allowable_amplitude_mm),
-        SearchStatus::FailsAtMin => format!("fails at {:.2}", st.allowable_amplitude_mm),
+/// A sample's A* (mm) as text: the value, `≥ value` for a lower bound, `fails at value`.
+pub fn sample_value_text(status: SearchStatus, a_mm: f64) -> String {
+    match status {
+        SearchStatus::Converged => format!("{a_mm:.2}"),
+        SearchStatus::PassesAtMax => format!("≥ {a_mm:.2}"),
+        SearchStatus::FailsAtMin => format!("fails at {a_mm:.2}"),
     }
 }
 
@@ -718,7 +712,7 @@ mod tests {
     /// never as an exact design value; with `--design median` it is the design value.
     #[test]
     fn a_censored_statistic_is_a_bound_of_its_own_value() {
-        use crate::search::samples::{order_statistic, PointSamples, SampleSearch, SampleStatistic};
+        use crate::search::samples::{order_statistic, PointSamples, SampleSearch};
         let c = |k: usize, a: f64, st: SearchStatus| SampleSearch {
             sample: k,
             status: st,
@@ -731,12 +725,7 @@ mod tests {
         let per = vec![c(0, 20.0, SearchStatus::Converged), c(1, 60.0, SearchStatus::PassesAtMax)];
         assert_eq!(order_statistic(&per, 0.5).status, SearchStatus::PassesAtMax);
         let mut p = point(1, SearchStatus::Converged, 20.0, 20.25);
-        let worst = SampleStatistic {
-            allowable_amplitude_mm: 20.0,
-            status: SearchStatus::Converged,
-            governing: "wheel-load-reduction".into(),
-        };
-        p.samples = Some(PointSamples::new(per, worst, 0.05, 4));
+        p.samples = Some(PointSamples::new(per, 0.05, 4));
         let standard = Standard::builtin("china-hsr").unwrap().unwrap();
         let cfg = EnvelopeConfig {
             speeds_km_h: vec![300.0],

@@ -270,29 +270,16 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             ),
         );
         let crit_names: Vec<String> = std_pack.criteria.iter().map(|c| c.id.clone()).collect();
-        let curves: Vec<(String, Vec<(f64, f64, usize)>)> = e
-            .grid
-            .speeds_km_h
-            .iter()
-            .map(|&v| {
-                let pts = e
-                    .grid
-                    .wavelengths_m
-                    .iter()
-                    .filter_map(|&l| {
-                        design_point(&design, v, l).map(|p| {
-                            let g = if p.status == SearchStatus::PassesAtMax {
-                                charts::CUT_OFF
-                            } else {
-                                std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len())
-                            };
-                            (l, p.allowable_amplitude_mm, g)
-                        })
-                    })
-                    .collect();
-                (format!("{v} km/h"), pts)
+        let curves: Vec<(String, Vec<(f64, f64, usize)>)> = per_speed(&e.grid, |v, l| {
+            design_point(&design, v, l).map(|p| {
+                let g = if p.status == SearchStatus::PassesAtMax {
+                    charts::CUT_OFF
+                } else {
+                    std_pack.criterion_index(&p.governing).unwrap_or(crit_names.len())
+                };
+                (l, p.allowable_amplitude_mm, g)
             })
-            .collect();
+        });
         charts_queue.push(
             charts::envelope_chart(
                 &format!("Allowable settlement amplitude — {}", std_pack.name),
@@ -308,26 +295,13 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         // Over rail irregularity samples: the band between the worst and the median.
         if let Some(k) = e.points.iter().find_map(|p| p.samples.as_ref().map(|s| s.count)) {
             let views = crate::search::samples::statistic_views(&e.points);
-            let bands: Vec<charts::Band> = e
-                .grid
-                .speeds_km_h
-                .iter()
-                .map(|&v| {
-                    let pts = e
-                        .grid
-                        .wavelengths_m
-                        .iter()
-                        .filter_map(|&l| {
-                            let a: Vec<f64> = views
-                                .iter()
-                                .map(|w| design_point(w, v, l).map(|p| p.allowable_amplitude_mm))
-                                .collect::<Option<_>>()?;
-                            Some((l, a[0], a[1], a[2]))
-                        })
-                        .collect();
-                    (format!("{v} km/h"), pts)
-                })
-                .collect();
+            let bands: Vec<charts::Band> = per_speed(&e.grid, |v, l| {
+                let a: Vec<f64> = views
+                    .iter()
+                    .map(|w| design_point(w, v, l).map(|p| p.allowable_amplitude_mm))
+                    .collect::<Option<_>>()?;
+                Some((l, a[0], a[1], a[2]))
+            });
             charts_queue.push(
                 charts::band_chart(
                     &format!("A* over {k} rail samples: worst to median — {}", std_pack.name),
@@ -688,4 +662,13 @@ fn flush_if_needed(page: Page, pages: &mut Vec<Page>, title: &str, need: f64) ->
 
 fn verdict(pass: bool) -> String {
     if pass { "PASS" } else { "FAIL" }.to_string()
+}
+
+/// Per speed of the grid (labelled `V km/h`), the values `f(speed, λ)` over its wavelengths,
+/// in the grid's order (λ where `f` gives none are left out).
+fn per_speed<T>(grid: &EnvelopeConfig, f: impl Fn(f64, f64) -> Option<T>) -> Vec<(String, Vec<T>)> {
+    grid.speeds_km_h
+        .iter()
+        .map(|&v| (format!("{v} km/h"), grid.wavelengths_m.iter().filter_map(|&l| f(v, l)).collect()))
+        .collect()
 }

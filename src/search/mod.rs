@@ -22,7 +22,7 @@ use crate::output::{kmh_to_m_s, kn, mm, mpa};
 use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, RunResult, Scenario};
 use march::{first_exceedance, MarchResult, MarchSettings, Probe, SearchStatus};
-use samples::{DesignStatistic, PointSamples, SampleSearch, SampleStatistic};
+use samples::{DesignStatistic, PointSamples, SampleSearch};
 
 /// The grid and the search bracket.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -817,8 +817,7 @@ pub fn search_point(
                 sample_search(cfg, &b, &governing, &monotone, j, cached, |a| judge(a, Some(j)))
             })
             .collect::<Result<Vec<_>, SimError>>()?;
-        let worst = SampleStatistic { allowable_amplitude_mm: b.lo, status: b.status, governing: governing.clone() };
-        Some(PointSamples::new(per_sample, worst, cfg.quantile, made.get() - joint_made))
+        Some(PointSamples::new(per_sample, cfg.quantile, made.get() - joint_made))
     } else {
         None
     };

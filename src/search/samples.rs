@@ -96,8 +96,6 @@ pub struct PointSamples {
     /// Single-sample simulations made by the per-sample searches beyond those the joint
     /// search had already made (shared runs are counted once, in `runs` of the point).
     pub sample_runs: u32,
-    /// The worst sample: the joint search (the point's own A*, status and governing criterion).
-    pub worst: SampleStatistic,
     /// The median of the per-sample A*.
     pub median: SampleStatistic,
     /// The q-quantile of the per-sample A*.
@@ -105,18 +103,18 @@ pub struct PointSamples {
 }
 
 impl PointSamples {
-    /// The statistic `d`.
-    pub fn get(&self, d: DesignStatistic) -> &SampleStatistic {
+    /// The statistic `d`; `None` for the worst, which is the point's own A*, status and
+    /// governing criterion (the joint search).
+    pub fn get(&self, d: DesignStatistic) -> Option<&SampleStatistic> {
         match d {
-            DesignStatistic::Worst => &self.worst,
-            DesignStatistic::Median => &self.median,
-            DesignStatistic::Quantile => &self.quantile_value,
+            DesignStatistic::Worst => None,
+            DesignStatistic::Median => Some(&self.median),
+            DesignStatistic::Quantile => Some(&self.quantile_value),
         }
     }
 
-    /// The statistics of the per-sample searches `per_sample` (at least one) and of the joint
-    /// search `worst`.
-    pub fn new(per_sample: Vec<SampleSearch>, worst: SampleStatistic, q: f64, sample_runs: u32) -> Self {
+    /// The statistics of the per-sample searches `per_sample` (at least one).
+    pub fn new(per_sample: Vec<SampleSearch>, q: f64, sample_runs: u32) -> Self {
         Self {
             count: per_sample.len(),
             quantile: q,
@@ -124,7 +122,6 @@ impl PointSamples {
             quantile_value: order_statistic(&per_sample, q),
             per_sample,
             sample_runs,
-            worst,
         }
     }
 }
@@ -170,8 +167,7 @@ pub fn statistic_view(d: DesignStatistic, points: &[PointResult]) -> Vec<PointRe
         .iter()
         .map(|p| {
             let mut q = p.clone();
-            if let (Some(s), true) = (&p.samples, d != DesignStatistic::Worst) {
-                let st = s.get(d);
+            if let Some(st) = p.samples.as_ref().and_then(|s| s.get(d)) {
                 q.allowable_amplitude_mm = st.allowable_amplitude_mm;
                 q.bracket_lo_mm = st.allowable_amplitude_mm;
                 q.bracket_hi_mm = st.allowable_amplitude_mm;

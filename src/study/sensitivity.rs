@@ -182,13 +182,8 @@ fn variant_track(base: &TrackParams, path: &str, value: f64) -> Result<TrackPara
 /// The variants: the default, then every parameter at its non-default values.
 pub fn variants(model: &Model) -> Result<Vec<(String, f64, TrackParams)>, ParamError> {
     let mut v = vec![("default".to_string(), f64::NAN, model.track.clone())];
-    let base = toml::Value::try_from(&model.track).map_err(|e| ParamError::new("track", e.to_string()))?;
     for p in &PARAMETERS {
-        let mut here = &base;
-        for k in p.path.split('.').skip(1) {
-            here = &here[k];
-        }
-        let default = here.as_float().or(here.as_integer().map(|i| i as f64)).unwrap_or(f64::NAN);
+        let default = default_value(p, &model.track);
         for &x in p.values.iter().filter(|&&x| x != default) {
             v.push((p.path.to_string(), x, variant_track(&model.track, p.path, x)?));
         }
@@ -461,13 +456,17 @@ pub fn render(model: &Model, rows: &[Row]) -> Result<Rendered, ChartError> {
 
 /// The default value of a parameter, as displayed.
 fn display_default(p: &Parameter, track: &TrackParams) -> String {
+    display(p.path, default_value(p, track))
+}
+
+/// The value of a parameter in `track` (SI; NaN if its path does not lead to a number).
+fn default_value(p: &Parameter, track: &TrackParams) -> f64 {
     let v = toml::Value::try_from(track).ok();
     let mut here = v.as_ref();
     for k in p.path.split('.').skip(1) {
         here = here.and_then(|h| h.get(k));
     }
-    let x = here.and_then(|h| h.as_float().or(h.as_integer().map(|i| i as f64))).unwrap_or(f64::NAN);
-    display(p.path, x)
+    here.and_then(|h| h.as_float().or(h.as_integer().map(|i| i as f64))).unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]
@@ -495,6 +494,8 @@ mod tests {
             m.layout.base_start_m[m.layout.settlement_section]
         };
         let (d, v) = (start(&model.track), start(&s.2));
-        assert!(v >= d - 1e-9 && v < d + 5.1, "settled section at {v} m, default {d} m");
+        // ... and less than one (one-slab) base section later.
+        let pitch = model.track.slab.length_m + model.track.slab.gap_m;
+        assert!(v >= d - 1e-9 && v < d + pitch, "settled section at {v} m, default {d} m");
     }
 }
