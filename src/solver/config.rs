@@ -39,6 +39,18 @@ pub enum Discretisation {
     Modal,
 }
 
+/// How the finite-element slabs and bases carry their mass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeMass {
+    /// Diagonal (HRZ): m h/2 at each end of an element, rotary m h³/78 (default).
+    Lumped,
+    /// The consistent mass of the Hermite cubic (m h/420 × [156, 22h, 54, −13h; …]): the
+    /// kinetic energy of the same shape functions as the stiffness, so a slab's local
+    /// dynamics near its ends converge with fewer elements.
+    Consistent,
+}
+
 /// Solver parameters. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -50,6 +62,8 @@ pub struct SolverParams {
     /// Finite elements per interval between two spring nodes (default 1: the element is then
     /// exact for the static response to the spring forces; 2 halves every element).
     pub fe_subdivisions: usize,
+    /// Finite-element mass matrix: `lumped` (default) or `consistent`.
+    pub fe_mass: FeMass,
     /// Finite-element solver: a step in which a CA mortar spring opens or closes is redone in
     /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 1.
     pub ca_substeps: usize,
@@ -101,6 +115,7 @@ impl Default for SolverParams {
         Self {
             discretisation: Discretisation::Modal,
             fe_subdivisions: 1,
+            fe_mass: FeMass::Lumped,
             ca_substeps: 1,
             rail_modes_per_bay: 2,
             slab_modes: 8,

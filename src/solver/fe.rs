@@ -167,6 +167,20 @@ pub fn beam_stiffness(ei: f64, h: f64) -> [[f64; 4]; 4] {
     ]
 }
 
+/// Consistent mass of a Hermite beam element of length h and mass per length m (dofs w1, θ1,
+/// w2, θ2): m h/420 × [156, 22h, 54, −13h; 22h, 4h², 13h, −3h²; 54, 13h, 156, −22h;
+/// −13h, −3h², −22h, 4h²] (Przemieniecki, *Theory of Matrix Structural Analysis*, eq. 11.30).
+pub fn beam_consistent_mass(m: f64, h: f64) -> [[f64; 4]; 4] {
+    let c = m * h / 420.0;
+    let h2 = h * h;
+    [
+        [156.0 * c, 22.0 * h * c, 54.0 * c, -13.0 * h * c],
+        [22.0 * h * c, 4.0 * h2 * c, 13.0 * h * c, -3.0 * h2 * c],
+        [54.0 * c, 13.0 * h * c, 156.0 * c, -22.0 * h * c],
+        [-13.0 * h * c, -3.0 * h2 * c, -22.0 * h * c, 4.0 * h2 * c],
+    ]
+}
+
 /// Spring points closer than this (m) share a finite-element node, placed at the first of
 /// them: the spring then acts at most this far from its nominal position (1 % of the 0.31 m
 /// spring spacing).
@@ -193,6 +207,8 @@ pub struct SectionMesh {
     pub k_beam: Band,
     /// Lumped mass per dof (kg, kg·m²).
     pub mass: Vec<f64>,
+    /// Consistent mass matrix (same band as `k_beam`), unfactored.
+    pub m_consistent: Band,
     /// Consistent self-weight load per unit gravity (kg·m/s² per m/s²: multiply by g).
     pub weight: Vec<f64>,
     /// Translational dof of each fastener of the section, slab by slab.
@@ -284,6 +300,7 @@ impl SectionMesh {
         }
         let mut k_beam = Band::zeros(n, w);
         let mut mass = vec![0.0; n];
+        let mut m_consistent = Band::zeros(n, w);
         let mut weight = vec![0.0; n];
         for (bi, b) in bodies.iter().enumerate() {
             for (e, xs) in gidx[bi].windows(2).zip(body_nodes[bi].windows(2)) {
@@ -296,6 +313,12 @@ impl SectionMesh {
                     }
                 }
                 let m = b.mass_per_length_kg_per_m;
+                let me = beam_consistent_mass(m, h);
+                for r in 0..4 {
+                    for c in 0..=r {
+                        m_consistent.add(d[r], d[c], me[r][c]);
+                    }
+                }
                 for (end, &node) in e.iter().enumerate() {
                     mass[2 * node] += m * h / 2.0;
                     mass[2 * node + 1] += m * h * h * h / 78.0;
@@ -325,7 +348,7 @@ impl SectionMesh {
         }
         let sg_dof = layout.sg_local_m.iter().map(|&x| find(spb, x)).collect();
         let nodes = nodes.iter().map(|&(x, b, _)| (x, b)).collect();
-        Self { n, w, k_beam, mass, weight, fastener_dof, ca_dofs, sg_dof, nodes }
+        Self { n, w, k_beam, mass, m_consistent, weight, fastener_dof, ca_dofs, sg_dof, nodes }
     }
 }
 
@@ -484,6 +507,60 @@ mod tests {
         k.solve(&mut f);
         let want = p * l.powi(3) / (48.0 * ei);
         assert!((f[2 * (ne / 2)] - want).abs() < 1e-9 * want, "{} vs {want}", f[2 * (ne / 2)]);
+    }
+
+    /// Lowest flexural frequency of a free–free beam from the element matrices: the consistent
+    /// mass is a Rayleigh–Ritz discretisation, so it lies above the closed form
+    /// ω₁ = (4.730041)² √(EI / (m L⁴)) (Timoshenko, *Vibration Problems in Engineering*, free–free
+    /// beam, β₁L = 4.730041) and converges to it; the lumped (HRZ) mass lies below.
+    #[test]
+    fn consistent_mass_gives_the_free_free_frequency_from_above() {
+        let (ei, m, l): (f64, f64, f64) = (2.47e7, 570.0, 4.96);
+        let exact = 4.730041f64.powi(2) * (ei / (m * l.powi(4))).sqrt();
+        let omega1 = |ne: usize, consistent: bool| -> f64 {
+            let h = l / ne as f64;
+            let n = 2 * (ne + 1);
+            let mut kd = nalgebra::DMatrix::<f64>::zeros(n, n);
+            let mut md = nalgebra::DMatrix::<f64>::zeros(n, n);
+            for e in 0..ne {
+                let ke = beam_stiffness(ei, h);
+                let me = beam_consistent_mass(m, h);
+                for r in 0..4 {
+                    for c in 0..4 {
+                        kd[(2 * e + r, 2 * e + c)] += ke[r][c];
+                        if consistent {
+                            md[(2 * e + r, 2 * e + c)] += me[r][c];
+                        }
+                    }
+                }
+                if !consistent {
+                    for node in [e, e + 1] {
+                        md[(2 * node, 2 * node)] += m * h / 2.0;
+                        md[(2 * node + 1, 2 * node + 1)] += m * h * h * h / 78.0;
+                    }
+                }
+            }
+            let lm = md.cholesky().unwrap().l();
+            let li = lm.clone().try_inverse().unwrap();
+            let a = &li * kd * li.transpose();
+            let mut ev: Vec<f64> = a.symmetric_eigenvalues().iter().cloned().collect();
+            ev.sort_by(f64::total_cmp);
+            // Two rigid-body modes (≈ 0), then the first flexural mode.
+            assert!(ev[1].abs() < 1e-6 * ev[2], "rigid modes {ev:?}");
+            ev[2].sqrt()
+        };
+        for ne in [2, 4, 8] {
+            let c = omega1(ne, true);
+            assert!(c > exact * (1.0 - 1e-9), "{ne} elements: {c} below the exact {exact}");
+        }
+        let c8 = omega1(8, true);
+        assert!((c8 - exact).abs() < 1e-4 * exact, "consistent, 8 elements: {c8} vs {exact}");
+        assert!(omega1(2, true) - exact > omega1(8, true) - exact, "no convergence");
+        assert!(omega1(8, false) < exact, "lumped mass should lie below the exact frequency");
+        // Total translational mass: 1ᵀ M 1 over the w dofs = m L.
+        let me = beam_consistent_mass(m, l);
+        let tm = me[0][0] + me[0][2] + me[2][0] + me[2][2];
+        assert!((tm - m * l).abs() < 1e-9 * m * l);
     }
 
     #[test]

@@ -29,6 +29,7 @@
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
+use super::config::FeMass;
 use super::fe::{Band, FeData, SectionStatic};
 use super::railfft::RailDftBuffers;
 use super::stability::omega_crit_predictor;
@@ -48,6 +49,7 @@ pub fn explicit_limit(model: &Model, fe: &FeData) -> (f64, f64) {
     // Flexibility of the masses seen by the fastener forces: Y Yᵀ (unit modal masses) plus
     // the slab node masses.
     let y = &model.rail_fast;
+    let inv_mass = fastener_inverse_mass(model, fe);
     let mut flex = DMatrix::<f64>::zeros(nf, nf);
     for i in 0..nf {
         for j in 0..=i {
@@ -55,12 +57,34 @@ pub fn explicit_limit(model: &Model, fe: &FeData) -> (f64, f64) {
             flex[(i, j)] = s;
             flex[(j, i)] = s;
         }
-        flex[(i, i)] += 1.0 / fe.mesh.mass[fe.mesh.fastener_dof[i % per]];
+        flex[(i, i)] += inv_mass[i % per];
     }
     let lam = flex.symmetric_eigenvalues().iter().cloned().fold(0.0, f64::max);
     let omega = (model.kp * lam).sqrt();
     let xi = model.cp * lam / (2.0 * omega);
     (omega, omega_crit_predictor(xi) / omega)
+}
+
+/// (M⁻¹)_dd at the fastener dofs of a section: 1/m of the lumped node, or the diagonal of the
+/// inverse consistent mass matrix (larger: a consistent mass resists a point force less).
+fn fastener_inverse_mass(model: &Model, fe: &FeData) -> Vec<f64> {
+    let mesh = &fe.mesh;
+    match model.solver.fe_mass {
+        FeMass::Lumped => mesh.fastener_dof.iter().map(|&d| 1.0 / mesh.mass[d]).collect(),
+        FeMass::Consistent => {
+            let mut m = mesh.m_consistent.clone();
+            m.factor().expect("the consistent mass matrix is positive definite");
+            mesh.fastener_dof
+                .iter()
+                .map(|&d| {
+                    let mut e = vec![0.0; mesh.n];
+                    e[d] = 1.0;
+                    m.solve(&mut e);
+                    e[d]
+                })
+                .collect()
+        }
+    }
 }
 
 /// Which loads and springs a scenario has.
@@ -176,6 +200,11 @@ pub struct FeTrack<'m> {
     tmp_q: Vec<f64>,
     tmp_qv: Vec<f64>,
     rhs: Vec<f64>,
+    /// The step's right-hand side before the spring dampers and fastener forces.
+    rhs0: Vec<f64>,
+    /// Scratch: a4 u + a2 v + a of a section.
+    mtmp: Vec<f64>,
+    consistent: bool,
     d_old: Vec<f64>,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
@@ -294,6 +323,9 @@ impl<'m> FeTrack<'m> {
             tmp_q: vec![0.0; nm],
             tmp_qv: vec![0.0; nm],
             rhs: vec![0.0; nd],
+            rhs0: vec![0.0; nd],
+            mtmp: vec![0.0; nd],
+            consistent: model.solver.fe_mass == FeMass::Consistent,
             d_old: vec![0.0; nd],
             unsettled_steps: 0,
             ca_flips: 0,
@@ -370,8 +402,14 @@ impl<'m> FeTrack<'m> {
         let mesh = &self.fe.mesh;
         let mut k = mesh.k_beam.clone();
         if mass_fac != 0.0 {
-            for (i, mi) in mesh.mass.iter().enumerate() {
-                k.add(i, i, mass_fac * mi);
+            if self.consistent {
+                for (kk, mm) in k.a.iter_mut().zip(&mesh.m_consistent.a) {
+                    *kk += mass_fac * mm;
+                }
+            } else {
+                for (i, mi) in mesh.mass.iter().enumerate() {
+                    k.add(i, i, mass_fac * mi);
+                }
             }
         }
         let nca = mesh.ca_dofs.len();
@@ -1128,14 +1166,28 @@ impl<'m> FeTrack<'m> {
         let nsg = mesh.sg_dof.len();
         let o = s * nd;
         self.d_old.copy_from_slice(&self.u[o..o + nd]);
+        {
+            // Weight and inertia of the Newmark predictor: g w + M (a4 u + a2 v + a).
+            let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
+            let r0 = &mut self.rhs0;
+            if self.consistent {
+                for i in 0..nd {
+                    self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
+                    r0[i] = self.sw * g * mesh.weight[i];
+                }
+                mesh.m_consistent.mul_add(&self.mtmp, r0);
+            } else {
+                for i in 0..nd {
+                    r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
+                }
+            }
+        }
         for _iter in 0..10 {
             self.ensure_keff(s);
             let c = self.cur;
             let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
             let r = &mut self.rhs;
-            for i in 0..nd {
-                r[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
-            }
+            r.copy_from_slice(&self.rhs0);
             for j in 0..per {
                 r[mesh.fastener_dof[j]] += self.f_f[s * per + j];
             }
