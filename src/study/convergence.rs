@@ -21,6 +21,12 @@ pub const TOL_TRACK: f64 = 0.02;
 /// Acceptance: base–subgrade gap within 0.05 mm.
 pub const TOL_GAP_MM: f64 = 0.05;
 
+/// Amplitude change (mm) of the conditioning check: each case is also run with the default
+/// discretisation at A ± this. It is 0.1 % of a 20 mm trough and far below what a levelling
+/// survey resolves (tenths of a millimetre), so a metric that moves by more than its
+/// tolerance under it is not determined to that tolerance by the input at that row.
+pub const CONDITIONING_DELTA_MM: f64 = 0.02;
+
 /// One case of the study.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Case {
@@ -81,26 +87,62 @@ pub struct Row {
     pub default: Metrics,
     /// Metrics with the refined discretisation.
     pub refined: Metrics,
+    /// Metrics with the default discretisation at A − δ and A + δ
+    /// ([`CONDITIONING_DELTA_MM`]).
+    pub perturbed: [Metrics; 2],
+}
+
+fn metric_values(m: &Metrics) -> [f64; 9] {
+    [
+        m.car_body_accel_centre_m_s2,
+        m.car_body_accel_bogie_m_s2,
+        m.wheel_load_reduction,
+        m.wheel_force_max_kn,
+        m.wheel_force_min_kn,
+        m.fastener_compression_max_kn,
+        m.fastener_tension_max_kn,
+        m.ca_pressure_max_mpa,
+        m.base_gap_max_mm,
+    ]
+}
+
+fn tolerance(i: usize) -> f64 {
+    match METRICS[i].2 {
+        Tolerance::Relative(t) | Tolerance::Absolute(t) => t,
+    }
 }
 
 impl Row {
     /// The metric values in the order of [`METRICS`]: (default, refined).
     pub fn values(&self) -> [(f64, f64); 9] {
-        let f = |m: &Metrics| {
-            [
-                m.car_body_accel_centre_m_s2,
-                m.car_body_accel_bogie_m_s2,
-                m.wheel_load_reduction,
-                m.wheel_force_max_kn,
-                m.wheel_force_min_kn,
-                m.fastener_compression_max_kn,
-                m.fastener_tension_max_kn,
-                m.ca_pressure_max_mpa,
-                m.base_gap_max_mm,
-            ]
-        };
-        let (a, b) = (f(&self.default), f(&self.refined));
+        let (a, b) = (metric_values(&self.default), metric_values(&self.refined));
         std::array::from_fn(|i| (a[i], b[i]))
+    }
+
+    /// How far each metric of the default discretisation moves when the amplitude changes by
+    /// ±δ, in the measure of its tolerance (relative to the refined value, or absolute), as a
+    /// fraction of the tolerance: above 1, the metric is not determined to its tolerance by the
+    /// input at this row.
+    pub fn conditioning(&self) -> [f64; 9] {
+        let (a, r) = (metric_values(&self.default), metric_values(&self.refined));
+        let (lo, hi) = (metric_values(&self.perturbed[0]), metric_values(&self.perturbed[1]));
+        std::array::from_fn(|i| {
+            let d = (lo[i] - a[i]).abs().max((hi[i] - a[i]).abs());
+            let d = match METRICS[i].2 {
+                Tolerance::Relative(_) => d / r[i].abs().max(1e-12),
+                Tolerance::Absolute(_) => d,
+            };
+            d / tolerance(i)
+        })
+    }
+
+    /// A failing row every failing metric of which moves by more than its tolerance under
+    /// the ±δ amplitude change.
+    pub fn ill_conditioned(&self) -> bool {
+        let d = self.relative();
+        let c = self.conditioning();
+        let failing: Vec<usize> = (0..9).filter(|&i| d[i] > tolerance(i)).collect();
+        !failing.is_empty() && failing.iter().all(|&i| c[i] > 1.0)
     }
 
     /// Differences in the measure of each metric's tolerance (relative, or absolute in mm).
@@ -115,14 +157,7 @@ impl Row {
     /// Worst difference as a fraction of its tolerance (≤ 1: the row passes).
     pub fn worst_ratio(&self) -> (f64, usize) {
         let d = self.relative();
-        (0..9)
-            .map(|i| {
-                let t = match METRICS[i].2 {
-                    Tolerance::Relative(t) | Tolerance::Absolute(t) => t,
-                };
-                (d[i] / t, i)
-            })
-            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+        (0..9).map(|i| (d[i] / tolerance(i), i)).fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
     }
 }
 
@@ -139,19 +174,35 @@ pub fn fit(model: &Model, cases: &[Case]) -> Result<Model, SimError> {
 
 /// Run one case on a model.
 pub fn metrics(model: &Model, c: &Case) -> Result<Metrics, SimError> {
-    let s = trough_at_position(model, c.wavelength_m, c.position, c.amplitude_mm)?;
+    metrics_at(model, c, c.amplitude_mm)
+}
+
+/// Run one case on a model with another amplitude (mm).
+fn metrics_at(model: &Model, c: &Case, amplitude_mm: f64) -> Result<Metrics, SimError> {
+    let s = trough_at_position(model, c.wavelength_m, c.position, amplitude_mm)?;
     let r = simulate(model, &Scenario::new(c.speed_km_h / 3.6, s), &mut ())?;
     Ok(Metrics::of(&r))
 }
 
-/// The study: every case on `model` and on its refined version (in parallel; results in the
-/// order of `cases`, independent of the thread count).
+/// The study: every case on `model` and on its refined version, and on `model` at A ± δ
+/// (in parallel; results in the order of `cases`, independent of the thread count).
 pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
     let model = &fit(model, cases)?;
     let fine = crate::search::verify::refined_model(model)?;
     model.stability(true);
     fine.stability(true);
-    cases.par_iter().map(|c| Ok(Row { case: *c, default: metrics(model, c)?, refined: metrics(&fine, c)? })).collect()
+    let d = CONDITIONING_DELTA_MM;
+    cases
+        .par_iter()
+        .map(|c| {
+            Ok(Row {
+                case: *c,
+                default: metrics(model, c)?,
+                refined: metrics(&fine, c)?,
+                perturbed: [metrics_at(model, c, c.amplitude_mm - d)?, metrics_at(model, c, c.amplitude_mm + d)?],
+            })
+        })
+        .collect()
 }
 
 /// `study.csv` and the markdown of the rows (`model`: the default discretisation they were run
@@ -162,18 +213,22 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
     for (name, unit, _) in METRICS {
         header.extend([format!("{name}_default_{unit}"), format!("{name}_refined_{unit}")]);
     }
-    header.extend(["worst_metric", "worst_fraction_of_tolerance", "pass"].map(String::from));
+    header.extend(
+        ["worst_metric", "worst_fraction_of_tolerance", "pass", "worst_metric_amplitude_sensitivity", "ill_conditioned"]
+            .map(String::from),
+    );
     let mut csv = CsvText::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
     let _ = writeln!(
         md,
         "Every reported metric of the default discretisation against a refined one, at 2 speeds × 6 wavelengths × \
-         3 trough positions × 2 amplitudes (72 cases). Default: {:?}, rail modes per bay {}, finite elements per spring \
-         interval {}, time step {:.1e} s. Refined: rail modes per bay {}, elements per interval {}, time step {:.1e} s \
+         3 trough positions × 2 amplitudes (72 cases). Default: {:?} ({:?} mass), rail modes per bay {}, finite \
+         elements per spring interval {}, time step {:.1e} s. Refined: rail modes per bay {}, elements per interval {}, time step {:.1e} s \
          (every body at twice the resolution, half the step). Acceptance: car body accelerations, PD and wheel forces \
          within 1 %; fastener forces and CA pressure within 2 %; base gap within 0.05 mm. Values are the maxima of the \
          passage (wheel force min: the smallest).\n",
         model.solver.discretisation,
+        model.solver.fe_mass,
         model.solver.rail_modes_per_bay,
         model.solver.fe_subdivisions,
         model.solver.max_dt_s,
@@ -189,12 +244,13 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
         };
         let _ = write!(md, " {name} ({unit}; ≤ {t}) |");
     }
-    md.push_str(" worst |\n|---:|---:|---:|---:|");
+    md.push_str(" worst | its sensitivity to ±δ |\n|---:|---:|---:|---:|");
     for _ in METRICS {
         md.push_str("---:|");
     }
-    md.push_str("---|\n");
+    md.push_str("---|---:|\n");
     let mut fails = 0;
+    let mut ill = 0;
     let mut worst_rows: Vec<(f64, usize)> = Vec::new();
     for (ri, r) in rows.iter().enumerate() {
         let c = r.case;
@@ -220,18 +276,42 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
             let _ = d;
         }
-        fields.extend([METRICS[wi].0.to_string(), ratio.to_string(), pass.to_string()]);
+        let sens = r.conditioning()[wi];
+        let ill_row = r.ill_conditioned();
+        ill += usize::from(ill_row);
+        fields.extend([
+            METRICS[wi].0.to_string(),
+            ratio.to_string(),
+            pass.to_string(),
+            sens.to_string(),
+            ill_row.to_string(),
+        ]);
         csv.row(fields);
-        let _ = writeln!(md, " {} {:.2}{} |", METRICS[wi].0, ratio, if pass { "" } else { " **FAIL**" });
+        let _ = writeln!(
+            md,
+            " {} {:.2}{} | {:.2}{} |",
+            METRICS[wi].0,
+            ratio,
+            if pass { "" } else { " **FAIL**" },
+            sens,
+            if ill_row { " (ill-conditioned)" } else { "" }
+        );
     }
     worst_rows.sort_by(|a, b| b.0.total_cmp(&a.0));
     let _ = writeln!(
         md,
         "\nEach cell: the default value and (in brackets) its difference from the refined value. Worst: the metric \
-         closest to its tolerance, as a fraction of it (≤ 1 passes).\n\n**{} of {} rows within the acceptance.** \
-         The three worst rows: {}.\n",
+         closest to its tolerance, as a fraction of it (≤ 1 passes). Its sensitivity: how far that metric of the \
+         default discretisation moves when the trough depth changes by ±δ = {} mm, as a fraction of the same \
+         tolerance. A failing row is *ill-conditioned* when every metric that fails there moves by more than its \
+         tolerance under that change: the input does not determine those metrics to the tolerance, so no \
+         discretisation can be shown to agree to it.\n\n**{} of {} rows within the acceptance**; {} of the {} \
+         failing rows are ill-conditioned. The three worst rows: {}.\n",
+        CONDITIONING_DELTA_MM,
         rows.len() - fails,
         rows.len(),
+        ill,
+        fails,
         worst_rows
             .iter()
             .take(3)
@@ -246,4 +326,56 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             .join("; ")
     );
     Rendered { csv: csv.finish(), md, charts: Vec::new() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(pd: f64, pmin_kn: f64) -> Metrics {
+        Metrics {
+            car_body_accel_centre_m_s2: 0.5,
+            car_body_accel_bogie_m_s2: 1.5,
+            wheel_load_reduction: pd,
+            wheel_force_max_kn: 120.0,
+            wheel_force_min_kn: pmin_kn,
+            fastener_compression_max_kn: 50.0,
+            fastener_tension_max_kn: 20.0,
+            ca_pressure_max_mpa: 0.5,
+            base_gap_max_mm: 10.0,
+            fastener_compression_max_static_kn: 20.0,
+            fastener_tension_max_static_kn: 10.0,
+        }
+    }
+
+    fn row(default: Metrics, refined: Metrics, lo: Metrics, hi: Metrics) -> Row {
+        let case = Case { speed_km_h: 350.0, wavelength_m: 8.0, position: 6, amplitude_mm: 20.0 };
+        Row { case, default, refined, perturbed: [lo, hi] }
+    }
+
+    /// PD 2 % off the refined value fails; whether the row is ill-conditioned depends on how
+    /// far PD moves under the ±δ amplitude change, measured against the refined value.
+    #[test]
+    fn conditioning_is_measured_against_the_tolerance() {
+        let (d, r) = (metrics(0.510, 40.0), metrics(0.500, 40.0));
+        // PD moves by 0.004 (0.8 % of 0.5) at A − δ and 0.008 (1.6 %) at A + δ: 1.6 tolerances.
+        let noisy = row(d, r, metrics(0.506, 40.0), metrics(0.518, 40.0));
+        let (ratio, wi) = noisy.worst_ratio();
+        assert_eq!(METRICS[wi].0, "wheel_load_reduction");
+        assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+        assert!((noisy.conditioning()[2] - 1.6).abs() < 1e-9, "{}", noisy.conditioning()[2]);
+        assert!(noisy.ill_conditioned());
+        // The same failure with PD moving by 0.1 % only: a real discretisation error.
+        let smooth = row(d, r, metrics(0.5095, 40.0), metrics(0.5105, 40.0));
+        assert!(smooth.conditioning()[2] < 1.0);
+        assert!(!smooth.ill_conditioned());
+        // A passing row is never called ill-conditioned, however noisy.
+        let pass = row(r, r, metrics(0.49, 40.0), metrics(0.52, 40.0));
+        assert!(pass.worst_ratio().0 <= 1.0);
+        assert!(!pass.ill_conditioned());
+        // Two failing metrics, only one of them noisy: not ill-conditioned.
+        let mixed = row(metrics(0.510, 41.0), r, metrics(0.506, 41.0), metrics(0.518, 41.0));
+        assert!(mixed.relative()[4] > TOL_VEHICLE);
+        assert!(!mixed.ill_conditioned());
+    }
 }
