@@ -209,6 +209,9 @@ pub struct SectionMesh {
     pub mass: Vec<f64>,
     /// Consistent mass matrix (same band as `k_beam`), unfactored.
     pub m_consistent: Band,
+    /// The same as element matrices (dofs w1, θ1, w2, θ2 and the matrix), for the product
+    /// M x of the time step: the band is mostly zeros between interleaved bodies.
+    pub m_elements: Vec<([usize; 4], [[f64; 4]; 4])>,
     /// Consistent self-weight load per unit gravity (kg·m/s² per m/s²: multiply by g).
     pub weight: Vec<f64>,
     /// Translational dof of each fastener of the section, slab by slab.
@@ -301,6 +304,7 @@ impl SectionMesh {
         let mut k_beam = Band::zeros(n, w);
         let mut mass = vec![0.0; n];
         let mut m_consistent = Band::zeros(n, w);
+        let mut m_elements = Vec::new();
         let mut weight = vec![0.0; n];
         for (bi, b) in bodies.iter().enumerate() {
             for (e, xs) in gidx[bi].windows(2).zip(body_nodes[bi].windows(2)) {
@@ -319,6 +323,7 @@ impl SectionMesh {
                         m_consistent.add(d[r], d[c], me[r][c]);
                     }
                 }
+                m_elements.push((d, me));
                 for (end, &node) in e.iter().enumerate() {
                     mass[2 * node] += m * h / 2.0;
                     mass[2 * node + 1] += m * h * h * h / 78.0;
@@ -348,7 +353,20 @@ impl SectionMesh {
         }
         let sg_dof = layout.sg_local_m.iter().map(|&x| find(spb, x)).collect();
         let nodes = nodes.iter().map(|&(x, b, _)| (x, b)).collect();
-        Self { n, w, k_beam, mass, m_consistent, weight, fastener_dof, ca_dofs, sg_dof, nodes }
+        Self { n, w, k_beam, mass, m_consistent, m_elements, weight, fastener_dof, ca_dofs, sg_dof, nodes }
+    }
+}
+
+impl SectionMesh {
+    /// y += M x with the consistent mass matrix, element by element.
+    #[inline]
+    pub fn consistent_mass_mul_add(&self, x: &[f64], y: &mut [f64]) {
+        for (d, me) in &self.m_elements {
+            let xe = [x[d[0]], x[d[1]], x[d[2]], x[d[3]]];
+            for r in 0..4 {
+                y[d[r]] += me[r][0] * xe[0] + me[r][1] * xe[1] + me[r][2] * xe[2] + me[r][3] * xe[3];
+            }
+        }
     }
 }
 
@@ -561,6 +579,22 @@ mod tests {
         let me = beam_consistent_mass(m, l);
         let tm = me[0][0] + me[0][2] + me[2][0] + me[2][2];
         assert!((tm - m * l).abs() < 1e-9 * m * l);
+    }
+
+    /// The element-by-element product M x equals the assembled band's.
+    #[test]
+    fn consistent_mass_product_matches_the_band() {
+        let t = TrackParams::default();
+        let l = TrackLayout::new(&t).unwrap();
+        let m = SectionMesh::new(&l, 570.0, 2.47e7, 1125.0, 1.1e8, 2);
+        let x: Vec<f64> = (0..m.n).map(|i| ((i * 37 % 101) as f64 - 50.0) * 1e-3).collect();
+        let (mut a, mut b) = (vec![0.0; m.n], vec![0.0; m.n]);
+        m.m_consistent.mul_add(&x, &mut a);
+        m.consistent_mass_mul_add(&x, &mut b);
+        let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for i in 0..m.n {
+            assert!((a[i] - b[i]).abs() <= 1e-12 * scale, "{i}: {} vs {}", a[i], b[i]);
+        }
     }
 
     #[test]

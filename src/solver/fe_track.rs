@@ -1175,7 +1175,7 @@ impl<'m> FeTrack<'m> {
                     self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
                     r0[i] = self.sw * g * mesh.weight[i];
                 }
-                mesh.m_consistent.mul_add(&self.mtmp, r0);
+                mesh.consistent_mass_mul_add(&self.mtmp, r0);
             } else {
                 for i in 0..nd {
                     r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
