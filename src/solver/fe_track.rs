@@ -1067,23 +1067,40 @@ impl<'m> FeTrack<'m> {
         //    contact forces, and the 4 × 4 Newton iteration on the Hertz law.
         if self.cfg.vehicle {
             self.rail_shapes_at_wheels();
+            // One pass over the modes: the rail under each wheel without the contact forces
+            // (zr0) and the rail's compliance between the wheels over the step (cmat).
             let mut zr0 = [0.0; 4];
+            let mut c = [0.0; 10];
+            let (y0, rest) = self.yw.split_at(nm);
+            let (y1, rest) = rest.split_at(nm);
+            let (y2, y3) = rest.split_at(nm);
+            for k in 0..nm {
+                let y = [y0[k], y1[k], y2[k], y3[k]];
+                let zk = tq[k] + h4 * a0[k];
+                let w = self.rail_w[k];
+                let yw = [y[0] * w, y[1] * w, y[2] * w, y[3] * w];
+                zr0[0] += y[0] * zk;
+                zr0[1] += y[1] * zk;
+                zr0[2] += y[2] * zk;
+                zr0[3] += y[3] * zk;
+                c[0] += y[0] * yw[0];
+                c[1] += y[1] * yw[0];
+                c[2] += y[1] * yw[1];
+                c[3] += y[2] * yw[0];
+                c[4] += y[2] * yw[1];
+                c[5] += y[2] * yw[2];
+                c[6] += y[3] * yw[0];
+                c[7] += y[3] * yw[1];
+                c[8] += y[3] * yw[2];
+                c[9] += y[3] * yw[3];
+            }
             let mut cmat = [[0.0; 4]; 4];
+            let mut n = 0;
             for i in 0..4 {
-                let yi = &self.yw[i * nm..(i + 1) * nm];
-                let mut s = 0.0;
-                for k in 0..nm {
-                    s += yi[k] * (tq[k] + h4 * a0[k]);
-                }
-                zr0[i] = s;
                 for j in 0..=i {
-                    let yj = &self.yw[j * nm..(j + 1) * nm];
-                    let mut c = 0.0;
-                    for k in 0..nm {
-                        c += yi[k] * yj[k] * self.rail_w[k];
-                    }
-                    cmat[i][j] = h4 * c;
-                    cmat[j][i] = h4 * c;
+                    cmat[i][j] = h4 * c[n];
+                    cmat[j][i] = h4 * c[n];
+                    n += 1;
                 }
             }
             let xv = V10::from_column_slice(&self.xv);
@@ -1105,13 +1122,13 @@ impl<'m> FeTrack<'m> {
             for j in 0..4 {
                 self.p[j] = m.hertz.force_n(delta[j]);
             }
-            for j in 0..4 {
-                let pj = self.p[j];
-                if pj != 0.0 {
-                    let yj = &self.yw[j * nm..(j + 1) * nm];
-                    for k in 0..nm {
-                        a0[k] += pj * yj[k] * self.rail_w[k];
-                    }
+            {
+                let p = self.p;
+                let (y0, rest) = self.yw.split_at(nm);
+                let (y1, rest) = rest.split_at(nm);
+                let (y2, y3) = rest.split_at(nm);
+                for k in 0..nm {
+                    a0[k] += (p[0] * y0[k] + p[1] * y1[k] + p[2] * y2[k] + p[3] * y3[k]) * self.rail_w[k];
                 }
             }
             let mut ep = V10::zeros();
@@ -1132,10 +1149,18 @@ impl<'m> FeTrack<'m> {
         }
         self.qa = a0;
         if self.cfg.vehicle {
-            for j in 0..4 {
-                let yj = &self.yw[j * nm..(j + 1) * nm];
-                self.zrw[j] = yj.iter().zip(&self.q).map(|(a, b)| a * b).sum();
+            let (y0, rest) = self.yw.split_at(nm);
+            let (y1, rest) = rest.split_at(nm);
+            let (y2, y3) = rest.split_at(nm);
+            let mut z = [0.0; 4];
+            for k in 0..nm {
+                let qk = self.q[k];
+                z[0] += y0[k] * qk;
+                z[1] += y1[k] * qk;
+                z[2] += y2[k] * qk;
+                z[3] += y3[k] * qk;
             }
+            self.zrw = z;
         }
         self.tmp_q = tq;
         self.tmp_qv = tv;
