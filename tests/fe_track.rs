@@ -116,3 +116,34 @@ fn initial_wheel_loads_are_the_static_load() {
         assert!((p - p0).abs() < 0.01 * p0, "first-step wheel force {p} vs P0 {p0}");
     }
 }
+
+/// The finite-element candidate with consistent mass (`reports/studies/convergence-fe/
+/// solver.toml`: one element per spring interval, 4 rail modes per bay, 5e-5 s) against its
+/// refinement (every body at twice the resolution, half the step) at two short-wavelength
+/// joint rows of `slabsettle study convergence` — 350 km/h, 5 mm troughs at λ 8 m position 1
+/// and λ 10 m position 8 — where the lumped-mass candidate (2 elements per interval, 3 rail
+/// modes per bay) erred in PD by 1.8 and 1.7 times the tolerance (docs/convergence.md). Every
+/// metric must meet the study's acceptance.
+#[test]
+fn consistent_mass_candidate_converges_at_short_wavelength_joints() {
+    use slabsettle::study::convergence::{self, Case, Row};
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/studies/convergence-fe/solver.toml"))
+            .unwrap();
+    let solver: SolverParams = toml::from_str(&text).unwrap();
+    assert_eq!(solver.fe_mass, slabsettle::solver::config::FeMass::Consistent);
+    let model = Model::new(VehicleParams::default(), TrackParams::default(), solver).unwrap();
+    let fine = Model::new(VehicleParams::default(), TrackParams::default(), model.solver.refined()).unwrap();
+    let cases = [
+        Case { speed_km_h: 350.0, wavelength_m: 8.0, position: 1, amplitude_mm: 5.0 },
+        Case { speed_km_h: 350.0, wavelength_m: 10.0, position: 8, amplitude_mm: 5.0 },
+    ];
+    for c in cases {
+        let d = convergence::metrics(&model, &c).unwrap();
+        let r = convergence::metrics(&fine, &c).unwrap();
+        let row = Row { case: c, default: d, refined: r, perturbed: [d, d] };
+        let (ratio, worst) = row.worst_ratio();
+        println!("{c:?}: worst {} at {ratio:.3} of its tolerance", convergence::METRICS[worst].0);
+        assert!(ratio <= 1.0, "{c:?}: {} differs by {ratio:.2} × its tolerance", convergence::METRICS[worst].0);
+    }
+}

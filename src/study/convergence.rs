@@ -214,8 +214,14 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
         header.extend([format!("{name}_default_{unit}"), format!("{name}_refined_{unit}")]);
     }
     header.extend(
-        ["worst_metric", "worst_fraction_of_tolerance", "pass", "worst_metric_amplitude_sensitivity", "ill_conditioned"]
-            .map(String::from),
+        [
+            "worst_metric",
+            "worst_fraction_of_tolerance",
+            "pass",
+            "worst_metric_amplitude_sensitivity",
+            "ill_conditioned",
+        ]
+        .map(String::from),
     );
     let mut csv = CsvText::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
