@@ -1,9 +1,9 @@
 //! Benchmark of the reference run: 300 km/h, λ = 20 m, A = 20 mm, position 1, default model.
 //! `cargo bench --bench simulate`. Three measurements: the whole run (both static solves and
 //! the dynamic passage), the model setup with its stability limit (done once per envelope),
-//! and one time step; then the same run and set-up with the finite-element slabs and bases
-//! (3 rail modes per bay, 2 elements per spring interval, Δt 5e-5 s: the settings
-//! docs/convergence.md found converged at its most sensitive row).
+//! and one time step; then the same run and set-up with the finite-element candidate of
+//! docs/convergence.md (`reports/studies/convergence-fe/solver.toml`: consistent mass, one
+//! element per spring interval, 4 rail modes per bay, Δt 5e-5 s).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use slabsettle::model::{CosineTrough, Settlement};
@@ -13,13 +13,11 @@ use slabsettle::solver::integrator::{SecondOrderSystem, Zhai, ZhaiParams};
 use slabsettle::solver::{simulate, Config, Model, Scenario, SolverParams, System};
 
 fn fe_model() -> Model {
-    let s = SolverParams {
-        discretisation: Discretisation::FiniteElement,
-        rail_modes_per_bay: 3,
-        fe_subdivisions: 2,
-        max_dt_s: 5e-5,
-        ..SolverParams::default()
-    };
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/studies/convergence-fe/solver.toml"))
+            .expect("the finite-element candidate's solver file");
+    let s: SolverParams = toml::from_str(&text).expect("a valid solver file");
+    assert_eq!(s.discretisation, Discretisation::FiniteElement);
     Model::new(VehicleParams::default(), TrackParams::default(), s).unwrap()
 }
 
