@@ -1071,9 +1071,7 @@ impl<'m> FeTrack<'m> {
             // (zr0) and the rail's compliance between the wheels over the step (cmat).
             let mut zr0 = [0.0; 4];
             let mut c = [0.0; 10];
-            let (y0, rest) = self.yw.split_at(nm);
-            let (y1, rest) = rest.split_at(nm);
-            let (y2, y3) = rest.split_at(nm);
+            let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
             for k in 0..nm {
                 let y = [y0[k], y1[k], y2[k], y3[k]];
                 let zk = tq[k] + h4 * a0[k];
@@ -1124,9 +1122,7 @@ impl<'m> FeTrack<'m> {
             }
             {
                 let p = self.p;
-                let (y0, rest) = self.yw.split_at(nm);
-                let (y1, rest) = rest.split_at(nm);
-                let (y2, y3) = rest.split_at(nm);
+                let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
                 for k in 0..nm {
                     a0[k] += (p[0] * y0[k] + p[1] * y1[k] + p[2] * y2[k] + p[3] * y3[k]) * self.rail_w[k];
                 }
@@ -1149,9 +1145,7 @@ impl<'m> FeTrack<'m> {
         }
         self.qa = a0;
         if self.cfg.vehicle {
-            let (y0, rest) = self.yw.split_at(nm);
-            let (y1, rest) = rest.split_at(nm);
-            let (y2, y3) = rest.split_at(nm);
+            let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
             let mut z = [0.0; 4];
             for k in 0..nm {
                 let qk = self.q[k];
@@ -1288,6 +1282,11 @@ impl<'m> FeTrack<'m> {
         let (ac, ab) = (self.av[0], self.av[1]);
         (ac, [ac + lc * ab, ac - lc * ab])
     }
+}
+
+/// The four wheels' rows (n values each) of a wheel-major table.
+fn four_rows(y: &[f64], n: usize) -> [&[f64]; 4] {
+    [&y[..n], &y[n..2 * n], &y[2 * n..3 * n], &y[3 * n..4 * n]]
 }
 
 /// Solve δ = δ⁰ − S H(δ) for the four Hertz compressions (Newton, from `start`).

@@ -230,6 +230,9 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
     for (name, unit, _) in METRICS {
         header.extend([format!("{name}_default_{unit}"), format!("{name}_refined_{unit}")]);
     }
+    for (name, _, _) in METRICS {
+        header.push(format!("{name}_amplitude_sensitivity"));
+    }
     header.extend(
         [
             "worst_metric",
@@ -283,6 +286,7 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             c.amplitude_mm.to_string(),
         ];
         let _ = write!(md, "| {} | {} | {} | {} |", c.speed_km_h, c.wavelength_m, c.position, c.amplitude_mm);
+        let cond = r.conditioning();
         for i in 0..METRICS.len() {
             fields.extend([v[i].0.to_string(), v[i].1.to_string()]);
             let diff = match METRICS[i].2 {
@@ -292,7 +296,8 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
             let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
             let _ = d;
         }
-        let sens = r.conditioning()[wi];
+        fields.extend(cond.iter().map(|c| c.to_string()));
+        let sens = cond[wi];
         let ill_row = r.ill_conditioned();
         ill += usize::from(ill_row);
         fields.extend([
@@ -321,7 +326,8 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
          default discretisation moves when the trough depth changes by ±δ = {} mm, as a fraction of the same \
          tolerance. A failing row is *ill-conditioned* when every metric that fails there moves by more than its \
          tolerance under that change: the input does not determine those metrics to the tolerance, so no \
-         discretisation can be shown to agree to it.\n\n**{} of {} rows within the acceptance**; {} of the {} \
+         discretisation can be shown to agree to it (`study.csv` has the sensitivity of every metric, \
+         `*_amplitude_sensitivity`).\n\n**{} of {} rows within the acceptance**; {} of the {} \
          failing rows are ill-conditioned. The three worst rows: {}.\n",
         CONDITIONING_DELTA_MM,
         rows.len() - fails,
