@@ -8,8 +8,8 @@ use slabsettle::solver::config::Discretisation;
 use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, SolverParams, StepView};
 use std::ops::ControlFlow;
 
-/// The default model with finite-element slabs and bases (5e-5 s step, 3 rail modes per bay:
-/// the settings docs/convergence.md found necessary).
+/// The default model with finite-element slabs and bases (lumped mass, one element per spring
+/// interval, 5e-5 s step, 3 rail modes per bay): the laws below hold for any resolution.
 fn fe_model() -> Model {
     let s = SolverParams {
         discretisation: Discretisation::FiniteElement,
