@@ -122,8 +122,9 @@ fn initial_wheel_loads_are_the_static_load() {
 /// refinement (every body at twice the resolution, half the step) at two short-wavelength
 /// joint rows of `slabsettle study convergence` — 350 km/h, 5 mm troughs at λ 8 m position 1
 /// and λ 10 m position 8 — where the lumped-mass candidate (2 elements per interval, 3 rail
-/// modes per bay) erred in PD by 1.8 and 1.7 times the tolerance (docs/convergence.md). Every
-/// metric must meet the study's acceptance.
+/// modes per bay) erred in PD by 1.8 and 1.7 times the tolerance against the finest step
+/// (docs/convergence.md). Every metric must meet the study's acceptance against the
+/// refinement (on the default track, which both troughs fit).
 #[test]
 fn consistent_mass_candidate_converges_at_short_wavelength_joints() {
     use slabsettle::study::convergence::{self, Case, Row};

@@ -9,8 +9,9 @@
 //! represent. With a node at every spring the beam element is exact for the static response to
 //! the spring forces and the consistent self-weight load (the Hermite cubic is the exact
 //! solution of EI w'''' = 0 between loads), so the spring forces converge by construction.
-//! The mass is lumped (HRZ: m h/2 per end, rotary m h³/78), which keeps the mass matrix
-//! diagonal for the time-step loop.
+//! The mass is lumped (HRZ: m h/2 per end, rotary m h³/78, a diagonal matrix) or, with
+//! `solver.fe_mass = "consistent"`, the consistent mass of the same shape functions
+//! ([`beam_consistent_mass`]).
 //!
 //! Displacements are positive downward, rotations θ = dw/dx.
 

@@ -41,13 +41,14 @@ type M10 = SMatrix<f64, 10, 10>;
 type V10 = SVector<f64, 10>;
 
 /// Highest frequency (rad/s) of the explicit part (fastener springs on the rail modes and the
-/// lumped slab nodes) and the stability limit of the time step (s) with the fastener damping.
+/// slab nodes, with the diagonal of the slab's inverse mass at the fasteners) and the stability limit of the time step (s) with the fastener damping.
 pub fn explicit_limit(model: &Model, fe: &FeData) -> (f64, f64) {
     let nf = model.layout.n_fasteners();
     let nm = model.nm;
     let per = fe.mesh.fastener_dof.len();
     // Flexibility of the masses seen by the fastener forces: Y Yᵀ (unit modal masses) plus
-    // the slab node masses.
+    // (M⁻¹)_dd of the slab at each fastener (the coupling between fasteners through a
+    // consistent mass is below 1 % of the diagonal on the default slab).
     let y = &model.rail_fast;
     let inv_mass = fastener_inverse_mass(model, fe);
     let mut flex = DMatrix::<f64>::zeros(nf, nf);

@@ -137,7 +137,9 @@ impl Row {
     }
 
     /// A failing row every failing metric of which moves by more than its tolerance under
-    /// the ±δ amplitude change.
+    /// the ±δ amplitude change: the input does not determine those metrics to their
+    /// tolerance there. (It says how steep or rough the response is at this depth, not how
+    /// large the failure is: compare `conditioning` with `relative`.)
     pub fn ill_conditioned(&self) -> bool {
         let d = self.relative();
         let c = self.conditioning();
@@ -325,9 +327,9 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
          closest to its tolerance, as a fraction of it (≤ 1 passes). Its sensitivity: how far that metric of the \
          default discretisation moves when the trough depth changes by ±δ = {} mm, as a fraction of the same \
          tolerance. A failing row is *ill-conditioned* when every metric that fails there moves by more than its \
-         tolerance under that change: the input does not determine those metrics to the tolerance, so no \
-         discretisation can be shown to agree to it (`study.csv` has the sensitivity of every metric, \
-         `*_amplitude_sensitivity`).\n\n**{} of {} rows within the acceptance**; {} of the {} \
+         tolerance under that change: the input does not determine those metrics to the tolerance there. Compare \
+         the two numbers to see how much of a difference such a small change of depth makes by itself \
+         (`study.csv` has the sensitivity of every metric, `*_amplitude_sensitivity`).\n\n**{} of {} rows within the acceptance**; {} of the {} \
          failing rows are ill-conditioned. The three worst rows: {}.\n",
         CONDITIONING_DELTA_MM,
         rows.len() - fails,
