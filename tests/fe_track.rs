@@ -127,7 +127,7 @@ fn initial_wheel_loads_are_the_static_load() {
 /// refinement (on the default track, which both troughs fit).
 #[test]
 fn consistent_mass_candidate_converges_at_short_wavelength_joints() {
-    use slabsettle::study::convergence::{self, Case, Row};
+    use slabsettle::study::convergence::{self, Case};
     let text =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/studies/convergence-fe/solver.toml"))
             .unwrap();
@@ -142,8 +142,7 @@ fn consistent_mass_candidate_converges_at_short_wavelength_joints() {
     for c in cases {
         let d = convergence::metrics(&model, &c).unwrap();
         let r = convergence::metrics(&fine, &c).unwrap();
-        let row = Row { case: c, default: d, refined: r, perturbed: [d, d] };
-        let (ratio, worst) = row.worst_ratio();
+        let (ratio, worst) = convergence::worst_difference(&d, &r);
         println!("{c:?}: worst {} at {ratio:.3} of its tolerance", convergence::METRICS[worst].0);
         assert!(ratio <= 1.0, "{c:?}: {} differs by {ratio:.2} × its tolerance", convergence::METRICS[worst].0);
     }

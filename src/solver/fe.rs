@@ -208,10 +208,11 @@ pub struct SectionMesh {
     pub k_beam: Band,
     /// Lumped mass per dof (kg, kg·m²).
     pub mass: Vec<f64>,
-    /// Consistent mass matrix (same band as `k_beam`), unfactored.
+    /// Consistent mass matrix (same band as `k_beam`), unfactored: added to the effective
+    /// matrices when a section is refactorised.
     pub m_consistent: Band,
     /// The same as element matrices (dofs w1, θ1, w2, θ2 and the matrix), for the product
-    /// M x of the time step: the band is mostly zeros between interleaved bodies.
+    /// M x of every time step: the band is mostly zeros between interleaved bodies.
     pub m_elements: Vec<([usize; 4], [[f64; 4]; 4])>,
     /// Consistent self-weight load per unit gravity (kg·m/s² per m/s²: multiply by g).
     pub weight: Vec<f64>,
@@ -356,9 +357,7 @@ impl SectionMesh {
         let nodes = nodes.iter().map(|&(x, b, _)| (x, b)).collect();
         Self { n, w, k_beam, mass, m_consistent, m_elements, weight, fastener_dof, ca_dofs, sg_dof, nodes }
     }
-}
 
-impl SectionMesh {
     /// y += M x with the consistent mass matrix, element by element.
     #[inline]
     pub fn consistent_mass_mul_add(&self, x: &[f64], y: &mut [f64]) {

@@ -41,7 +41,8 @@ type M10 = SMatrix<f64, 10, 10>;
 type V10 = SVector<f64, 10>;
 
 /// Highest frequency (rad/s) of the explicit part (fastener springs on the rail modes and the
-/// slab nodes, with the diagonal of the slab's inverse mass at the fasteners) and the stability limit of the time step (s) with the fastener damping.
+/// slab nodes, with the diagonal of the slab's inverse mass at the fasteners) and the
+/// stability limit of the time step (s) with the fastener damping.
 pub fn explicit_limit(model: &Model, fe: &FeData) -> (f64, f64) {
     let nf = model.layout.n_fasteners();
     let nm = model.nm;
@@ -205,7 +206,6 @@ pub struct FeTrack<'m> {
     rhs0: Vec<f64>,
     /// Scratch: a4 u + a2 v + a of a section.
     mtmp: Vec<f64>,
-    consistent: bool,
     d_old: Vec<f64>,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
@@ -326,7 +326,6 @@ impl<'m> FeTrack<'m> {
             rhs: vec![0.0; nd],
             rhs0: vec![0.0; nd],
             mtmp: vec![0.0; nd],
-            consistent: model.solver.fe_mass == FeMass::Consistent,
             d_old: vec![0.0; nd],
             unsettled_steps: 0,
             ca_flips: 0,
@@ -403,7 +402,7 @@ impl<'m> FeTrack<'m> {
         let mesh = &self.fe.mesh;
         let mut k = mesh.k_beam.clone();
         if mass_fac != 0.0 {
-            if self.consistent {
+            if m.solver.fe_mass == FeMass::Consistent {
                 for (kk, mm) in k.a.iter_mut().zip(&mesh.m_consistent.a) {
                     *kk += mass_fac * mm;
                 }
@@ -1190,7 +1189,7 @@ impl<'m> FeTrack<'m> {
             // Weight and inertia of the Newmark predictor: g w + M (a4 u + a2 v + a).
             let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
             let r0 = &mut self.rhs0;
-            if self.consistent {
+            if m.solver.fe_mass == FeMass::Consistent {
                 for i in 0..nd {
                     self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
                     r0[i] = self.sw * g * mesh.weight[i];

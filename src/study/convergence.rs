@@ -149,18 +149,30 @@ impl Row {
 
     /// Differences in the measure of each metric's tolerance (relative, or absolute in mm).
     pub fn relative(&self) -> [f64; 9] {
-        let v = self.values();
-        std::array::from_fn(|i| match METRICS[i].2 {
-            Tolerance::Relative(_) => (v[i].0 - v[i].1).abs() / v[i].1.abs().max(1e-12),
-            Tolerance::Absolute(_) => (v[i].0 - v[i].1).abs(),
-        })
+        differences(&self.default, &self.refined)
     }
 
     /// Worst difference as a fraction of its tolerance (≤ 1: the row passes).
     pub fn worst_ratio(&self) -> (f64, usize) {
-        let d = self.relative();
-        (0..9).map(|i| (d[i] / tolerance(i), i)).fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+        worst_difference(&self.default, &self.refined)
     }
+}
+
+/// Differences of `default` from `refined` in the measure of each metric's tolerance
+/// (relative, or absolute in mm), in the order of [`METRICS`].
+pub fn differences(default: &Metrics, refined: &Metrics) -> [f64; 9] {
+    let (a, b) = (metric_values(default), metric_values(refined));
+    std::array::from_fn(|i| match METRICS[i].2 {
+        Tolerance::Relative(_) => (a[i] - b[i]).abs() / b[i].abs().max(1e-12),
+        Tolerance::Absolute(_) => (a[i] - b[i]).abs(),
+    })
+}
+
+/// The worst difference of `default` from `refined` as a fraction of its tolerance, and the
+/// metric's index in [`METRICS`] (≤ 1: the acceptance holds).
+pub fn worst_difference(default: &Metrics, refined: &Metrics) -> (f64, usize) {
+    let d = differences(default, refined);
+    (0..9).map(|i| (d[i] / tolerance(i), i)).fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
 }
 
 /// The model lengthened (by whole base sections at its end) so that every case's trough and
@@ -276,7 +288,6 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
     for (ri, r) in rows.iter().enumerate() {
         let c = r.case;
         let v = r.values();
-        let d = r.relative();
         let (ratio, wi) = r.worst_ratio();
         worst_rows.push((ratio, ri));
         let pass = ratio <= 1.0;
@@ -296,7 +307,6 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
                 Tolerance::Absolute(_) => format!("{:+.3}", v[i].0 - v[i].1),
             };
             let _ = write!(md, " {:.4} ({diff}) |", v[i].0);
-            let _ = d;
         }
         fields.extend(cond.iter().map(|c| c.to_string()));
         let sens = cond[wi];
