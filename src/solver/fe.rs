@@ -530,7 +530,8 @@ mod tests {
     /// Lowest flexural frequency of a free–free beam from the element matrices: the consistent
     /// mass is a Rayleigh–Ritz discretisation, so it lies above the closed form
     /// ω₁ = (4.730041)² √(EI / (m L⁴)) (Timoshenko, *Vibration Problems in Engineering*, free–free
-    /// beam, β₁L = 4.730041) and converges to it; the lumped (HRZ) mass lies below.
+    /// beam, β₁L = 4.730041) and converges to it at the rate of the theory; the lumped (HRZ)
+    /// mass lies below.
     #[test]
     fn consistent_mass_gives_the_free_free_frequency_from_above() {
         let (ei, m, l): (f64, f64, f64) = (2.47e7, 570.0, 4.96);
@@ -571,9 +572,11 @@ mod tests {
             let c = omega1(ne, true);
             assert!(c > exact * (1.0 - 1e-9), "{ne} elements: {c} below the exact {exact}");
         }
-        let c8 = omega1(8, true);
-        assert!((c8 - exact).abs() < 1e-4 * exact, "consistent, 8 elements: {c8} vs {exact}");
-        assert!(omega1(2, true) - exact > omega1(8, true) - exact, "no convergence");
+        // Cubic Hermite elements with their consistent mass converge in the eigenvalues as h⁴
+        // (Strang & Fix, *An Analysis of the Finite Element Method*, §6.3), the frequency too:
+        // halving the elements must cut the error at least 8-fold (order ≥ 3 asymptotically).
+        let (e4, e8) = (omega1(4, true) - exact, omega1(8, true) - exact);
+        assert!(e4 > 8.0 * e8, "error 4 elements {e4}, 8 elements {e8}: below third order");
         assert!(omega1(8, false) < exact, "lumped mass should lie below the exact frequency");
         // Total translational mass: 1ᵀ M 1 over the w dofs = m L.
         let me = beam_consistent_mass(m, l);
