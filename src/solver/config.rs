@@ -34,8 +34,11 @@ pub fn check_speed_km_h(field: &str, v: f64) -> Result<(), ParamError> {
 pub enum Discretisation {
     /// Beam finite elements with a node at every spring, Newmark time step with only the
     /// fasteners explicit (spring forces converge by construction; see docs/convergence.md).
+    /// Default.
     FiniteElement,
-    /// The paper's free–free modal expansion (eq. 3–6) with Zhai's explicit method (default).
+    /// The paper's free–free modal expansion (eq. 3–6) with Zhai's explicit method: the
+    /// paper's own method, kept for comparison; its spring forces converge slowly with the
+    /// number of modes (docs/convergence.md).
     Modal,
 }
 
@@ -43,11 +46,11 @@ pub enum Discretisation {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FeMass {
-    /// Diagonal (HRZ): m h/2 at each end of an element, rotary m h³/78 (default).
+    /// Diagonal (HRZ): m h/2 at each end of an element, rotary m h³/78.
     Lumped,
     /// The consistent mass of the Hermite cubic (m h/420 × [156, 22h, 54, −13h; …]): the
     /// kinetic energy of the same shape functions as the stiffness, so a slab's local
-    /// dynamics near its ends converge with fewer elements.
+    /// dynamics near its ends converge with fewer elements (default).
     Consistent,
 }
 
@@ -55,34 +58,38 @@ pub enum FeMass {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverParams {
-    /// Slab and base discretisation: `modal` (default: the paper's free–free modes,
-    /// `slab_modes`/`base_modes`, with Zhai's explicit integrator) or `finite_element` (beam
-    /// elements with a node at every spring and a Newmark step; see docs/convergence.md).
+    /// Slab and base discretisation: `finite_element` (default: beam elements with a node at
+    /// every spring and a Newmark step; see docs/convergence.md) or `modal` (the paper's
+    /// free–free modes, `slab_modes`/`base_modes`, with Zhai's explicit integrator).
     pub discretisation: Discretisation,
     /// Finite elements per interval between two spring nodes (default 1: the element is then
     /// exact for the static response to the spring forces; 2 halves every element).
     pub fe_subdivisions: usize,
-    /// Finite-element mass matrix: `lumped` (default) or `consistent`.
+    /// Finite-element mass matrix: `consistent` (default) or `lumped` (needs two elements per
+    /// interval and a smaller step for the same accuracy; docs/convergence.md).
     pub fe_mass: FeMass,
     /// Finite-element solver: a step in which a CA mortar spring opens or closes is redone in
     /// this many substeps (the slab–base contact rings near 700 Hz). 1 = never. Default 1.
     pub ca_substeps: usize,
-    /// Rail modes per fastener bay; NM = this × number of fasteners. Default 2 (384 modes on
-    /// the default track; docs/sources.md §10 case 3: one mode per bay errs by ~1.2 %).
+    /// Rail modes per fastener bay; NM = this × number of fasteners. Default 4 (768 modes on
+    /// the default track; docs/sources.md §10 case 3: one mode per bay errs by ~1.2 %; the
+    /// small PD at λ 30 m needs 4, docs/convergence.md).
     pub rail_modes_per_bay: usize,
-    /// Modes per track slab, including its 2 rigid modes (NS of eq. 3). Default 8.
+    /// Modal discretisation only: modes per track slab, including its 2 rigid modes (NS of
+    /// eq. 3). Default 8.
     pub slab_modes: usize,
-    /// Modes per concrete base section, including its 2 rigid modes (NB of eq. 4). Default 14.
+    /// Modal discretisation only: modes per concrete base section, including its 2 rigid
+    /// modes (NB of eq. 4). Default 14.
     pub base_modes: usize,
     /// Gravity g (m/s²). Default 9.81.
     pub gravity_m_s2: f64,
     /// Automatic time step = this × the damped stability limit (see `solver::stability`).
     /// Default 0.8: margin for the Hertz stiffness above the static wheel load.
     pub dt_safety_factor: f64,
-    /// Upper bound of the automatic time step (s). Default 1e-4 (the modal discretisation's
-    /// stability limit is lower, 5.8e-5 s). The finite-element solver needs 5e-5 s or less
-    /// for converged wheel forces over deep troughs (the mortar's contact events ring near
-    /// 700 Hz): set it with the discretisation (docs/convergence.md).
+    /// Upper bound of the automatic time step (s). Default 5e-5: the finite-element solver
+    /// needs it for converged wheel forces over deep troughs (the mortar's contact events ring
+    /// near 700 Hz; docs/convergence.md). The modal discretisation's own stability limit is
+    /// lower (5.8e-5 s × `dt_safety_factor`).
     pub max_dt_s: f64,
     /// Car-body centre position at t = 0 (m). Default 25.
     pub car_start_m: f64,
@@ -113,16 +120,16 @@ pub struct SolverParams {
 impl Default for SolverParams {
     fn default() -> Self {
         Self {
-            discretisation: Discretisation::Modal,
+            discretisation: Discretisation::FiniteElement,
             fe_subdivisions: 1,
-            fe_mass: FeMass::Lumped,
+            fe_mass: FeMass::Consistent,
             ca_substeps: 1,
-            rail_modes_per_bay: 2,
+            rail_modes_per_bay: 4,
             slab_modes: 8,
             base_modes: 14,
             gravity_m_s2: 9.81,
             dt_safety_factor: 0.8,
-            max_dt_s: 1e-4,
+            max_dt_s: 5e-5,
             car_start_m: 25.0,
             run_out_m: 12.0,
             end_rear_wheel_without_trough_m: 85.0,
