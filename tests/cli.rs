@@ -251,7 +251,8 @@ fn params_prints_loadable_toml() {
     assert!(
         all.contains("car_body_mass_kg = 21931.25")
             && all.contains("[ca_mortar]")
-            && all.contains("rail_modes_per_bay = 2")
+            && all.contains("rail_modes_per_bay = 4")
+            && all.contains("discretisation = \"finite_element\"")
     );
 }
 
@@ -342,7 +343,9 @@ fn static_non_convergence_exits_3() {
 /// wheelset the wheel on its Hertz spring is the highest mode, and a dipped joint at 350 km/h
 /// loads the contact well above the static load, where the Hertz spring (stiffness ∝ P^⅓)
 /// is stiffer than linearised: at 0.995 × the limit the explicit step diverges. The message
-/// says so and suggests a smaller step; nothing is written.
+/// says so and suggests a smaller step; nothing is written. With the paper's modal
+/// discretisation (Zhai's explicit step for every body): the finite-element default, whose
+/// limit is that of its explicit fasteners, ran this case to the end (measured 2026-12-15).
 #[test]
 fn numerical_blow_up_exits_3() {
     use slabsettle::model::{TrackParams, VehicleParams};
@@ -350,9 +353,13 @@ fn numerical_blow_up_exits_3() {
     let dir = tmp("blowup-3");
     let (vehicle, solver) = (dir.join("vehicle.toml"), dir.join("solver.toml"));
     std::fs::write(&vehicle, "wheelset_mass_kg = 20.0\n").unwrap();
-    std::fs::write(&solver, "rail_modes_per_bay = 1\n").unwrap();
+    std::fs::write(&solver, "discretisation = \"modal\"\nrail_modes_per_bay = 1\n").unwrap();
     let v = VehicleParams { wheelset_mass_kg: 20.0, ..VehicleParams::default() };
-    let s = SolverParams { rail_modes_per_bay: 1, ..SolverParams::default() };
+    let s = SolverParams {
+        discretisation: slabsettle::solver::config::Discretisation::Modal,
+        rail_modes_per_bay: 1,
+        ..SolverParams::default()
+    };
     let (_, limit) = Model::new(v, TrackParams::default(), s).unwrap().stability(true);
     let dt = format!("{:e}", 0.995 * limit);
     let out = dir.join("o");

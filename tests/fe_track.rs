@@ -1,23 +1,19 @@
-//! The finite-element track (`solver.discretisation = "finite_element"`, an option; the modal
-//! discretisation is the default) against physical laws and closed forms: equilibrium of the
-//! static state, a uniform settlement as a rigid shift, and the vehicle's statically determinate
-//! wheel loads.
+//! The finite-element track (`solver.discretisation = "finite_element"`, the default) against
+//! physical laws and closed forms: equilibrium of the static state, a uniform settlement as a
+//! rigid shift, and the vehicle's statically determinate wheel loads; and its convergence at
+//! short-wavelength joint rows against a refined discretisation.
 
 use slabsettle::model::{CosineTrough, Settlement, TrackParams, VehicleParams};
 use slabsettle::solver::config::Discretisation;
-use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, SolverParams, StepView};
+use slabsettle::solver::{simulate, Model, Observer, RunResult, Scenario, StepView};
 use std::ops::ControlFlow;
 
-/// The default model with finite-element slabs and bases (lumped mass, one element per spring
-/// interval, 5e-5 s step, 3 rail modes per bay): the laws below hold for any resolution.
+/// The default model (finite-element slabs and bases, consistent mass, one element per spring
+/// interval, 5e-5 s step, 4 rail modes per bay): the laws below hold for any resolution.
 fn fe_model() -> Model {
-    let s = SolverParams {
-        discretisation: Discretisation::FiniteElement,
-        rail_modes_per_bay: 3,
-        max_dt_s: 5e-5,
-        ..SolverParams::default()
-    };
-    Model::new(VehicleParams::default(), TrackParams::default(), s).unwrap()
+    let m = Model::default_model();
+    assert_eq!(m.solver.discretisation, Discretisation::FiniteElement);
+    m
 }
 
 fn run(model: &Model, s: Settlement, observer: &mut impl Observer) -> RunResult {
@@ -117,23 +113,18 @@ fn initial_wheel_loads_are_the_static_load() {
     }
 }
 
-/// The finite-element candidate with consistent mass (`reports/studies/convergence-fe/
-/// solver.toml`: one element per spring interval, 4 rail modes per bay, 5e-5 s) against its
-/// refinement (every body at twice the resolution, half the step) at two short-wavelength
-/// joint rows of `slabsettle study convergence` — 350 km/h, 5 mm troughs at λ 8 m position 1
-/// and λ 10 m position 8 — where the lumped-mass candidate (2 elements per interval, 3 rail
-/// modes per bay) erred in PD by 1.8 and 1.7 times the tolerance against the finest step
-/// (docs/convergence.md). Every metric must meet the study's acceptance against the
-/// refinement (on the default track, which both troughs fit).
+/// The default discretisation (consistent mass, one element per spring interval, 4 rail modes
+/// per bay, 5e-5 s) against its refinement (every body at twice the resolution, half the step)
+/// at two short-wavelength joint rows of `slabsettle study convergence` — 350 km/h, 5 mm
+/// troughs at λ 8 m position 1 and λ 10 m position 8 — where the former lumped-mass candidate
+/// (2 elements per interval, 3 rail modes per bay) erred in PD by 1.8 and 1.7 times the
+/// tolerance against the finest step (docs/convergence.md). Every metric must meet the study's
+/// acceptance against the refinement (on the default track, which both troughs fit).
 #[test]
-fn consistent_mass_candidate_converges_at_short_wavelength_joints() {
+fn default_discretisation_converges_at_short_wavelength_joints() {
     use slabsettle::study::convergence::{self, Case};
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/studies/convergence-fe/solver.toml"))
-            .unwrap();
-    let solver: SolverParams = toml::from_str(&text).unwrap();
-    assert_eq!(solver.fe_mass, slabsettle::solver::config::FeMass::Consistent);
-    let model = Model::new(VehicleParams::default(), TrackParams::default(), solver).unwrap();
+    let model = Model::default_model();
+    assert_eq!(model.solver.fe_mass, slabsettle::solver::config::FeMass::Consistent);
     let fine = Model::new(VehicleParams::default(), TrackParams::default(), model.solver.refined()).unwrap();
     let cases = [
         Case { speed_km_h: 350.0, wavelength_m: 8.0, position: 1, amplitude_mm: 5.0 },

@@ -464,12 +464,9 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let certificates = match &fine {
         Some(fine) => {
             status!(
-                "verify: re-simulating {} design values with the refined discretisation (rail/slab/base modes {}/{}/{}, time step ≤ {:e} s)",
+                "verify: re-simulating {} design values with the refined discretisation ({})",
                 design_points(&cfg, &points).len(),
-                fine.nm,
-                fine.ns,
-                fine.nb,
-                fine.solver.max_dt_s
+                fine.solver.describe()
             );
             Some(verify_design_values(fine, &standard, &cfg, &points)?)
         }

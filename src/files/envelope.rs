@@ -135,12 +135,14 @@ pub struct ModelInfo {
     pub base_sections_added: usize,
     /// Rail length (m).
     pub rail_length_m: f64,
+    /// The slabs' and bases' discretisation in words (`SolverParams::describe`).
+    pub discretisation: String,
     /// Rail modes NM.
     pub rail_modes: usize,
-    /// Modes per slab NS.
-    pub slab_modes: usize,
-    /// Modes per base section NB.
-    pub base_modes: usize,
+    /// Modes per slab NS (modal discretisation; null with finite elements).
+    pub slab_modes: Option<usize>,
+    /// Modes per base section NB (modal discretisation; null with finite elements).
+    pub base_modes: Option<usize>,
 }
 
 /// What `allowable_amplitude_mm` means, stated in every envelope.json.
@@ -268,9 +270,10 @@ impl<'a> EnvelopeJson<'a> {
             base_sections: model.layout.n_bases,
             base_sections_added: added,
             rail_length_m: model.layout.rail_length_m,
+            discretisation: model.solver.describe(),
             rail_modes: model.nm,
-            slab_modes: model.ns,
-            base_modes: model.nb,
+            slab_modes: model.body_modes().map(|m| m.0),
+            base_modes: model.body_modes().map(|m| m.1),
         };
         let runs = points.iter().map(|p| u64::from(p.runs)).sum();
         Self {
@@ -439,7 +442,7 @@ pub fn markdown(
          it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the margin of \
          any criterion shrinks, then steps of {} mm from the last pass through the first failing interval. A failure window narrower than the step can \
          be missed. The letter marks the criterion that fails just above A*. \
-         Model: {} base sections ({:.3} m of rail{}), rail/slab/base modes {}/{}/{}; trough positions 1–8 across base section {} \
+         Model: {} base sections ({:.3} m of rail{}), {}; trough positions 1–8 across base section {} \
          (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
         cfg.amp_min_mm,
         cfg.amp_min_mm,
@@ -448,9 +451,7 @@ pub fn markdown(
         model.layout.n_bases,
         model.layout.rail_length_m,
         if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },
-        model.nm,
-        model.ns,
-        model.nb,
+        model.solver.describe(),
         model.layout.settlement_section + 1,
         model.layout.base_start_m[model.layout.settlement_section],
     );

@@ -85,12 +85,16 @@ pub struct Summary {
     pub dt_s: f64,
     /// Stability limit 2/ω_max (s).
     pub dt_limit_s: f64,
-    /// Rail modes NM.
+    /// The slabs' and bases' discretisation in words (`SolverParams::describe`; "rigid track"
+    /// without a flexible track).
+    pub discretisation: String,
+    /// Rail modes NM (0 on a rigid track).
     pub rail_modes: usize,
-    /// Modes per slab NS.
-    pub slab_modes: usize,
-    /// Modes per base section NB.
-    pub base_modes: usize,
+    /// Modes per slab NS (modal discretisation; null with finite elements or a rigid track).
+    pub slab_modes: Option<usize>,
+    /// Modes per base section NB (modal discretisation; null with finite elements or a rigid
+    /// track).
+    pub base_modes: Option<usize>,
     /// Time steps computed.
     pub steps: u64,
     /// Simulated time (s).
@@ -158,9 +162,10 @@ impl Summary {
             static_residual_no_train_n: st.map(|s| s.residual_n),
             dt_s: r.dt_s,
             dt_limit_s: r.dt_limit_s,
+            discretisation: if flex { model.solver.describe() } else { "rigid track".to_string() },
             rail_modes: if flex { model.nm } else { 0 },
-            slab_modes: if flex { model.ns } else { 0 },
-            base_modes: if flex { model.nb } else { 0 },
+            slab_modes: model.body_modes().filter(|_| flex).map(|m| m.0),
+            base_modes: model.body_modes().filter(|_| flex).map(|m| m.1),
             steps: r.steps,
             duration_s: r.duration_s,
             car_start_m: r.car_path_m.0,

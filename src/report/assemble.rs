@@ -163,7 +163,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         &format!(
             "Track (one rail): rail EI {:.4e} N·m², {} kg/m; fasteners {:.0} MN/m, {:.0} kN·s/m every {} m; slabs {} m + {} m gap, {} × {} m, E {:.3e} Pa; \
              CA mortar {:.2e} N/m³, {:.1e} N·s/m³ (no tension); base sections of {} slabs, {} × {} m, E {:.3e} Pa; subgrade {:.2e} N/m³, {:.1e} N·s/m³ (no tension). \
-             Modes rail/slab/base {}/{}/{}. Sources: docs/sources.md (README, \"The model and its data\").",
+             Discretisation: {}. Sources: docs/sources.md (README, \"The model and its data\").",
             t.rail.youngs_modulus_pa * t.rail.second_moment_m4,
             t.rail.mass_per_length_kg_per_m,
             t.fastener.stiffness_n_per_m / 1e6,
@@ -182,9 +182,7 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
             t.base.youngs_modulus_pa,
             t.subgrade.stiffness_n_per_m3,
             t.subgrade.damping_n_s_per_m3,
-            model.nm,
-            model.ns,
-            model.nb
+            model.solver.describe()
         ),
     );
     if let Some(r) = rail_text(&inputs.rail) {

@@ -107,7 +107,8 @@ pub struct SolverParams {
     /// Base sections (with their slabs) wholly more than this far ahead of the leading wheel are
     /// not yet reached by the train and stay frozen in their static equilibrium, so the
     /// time-step work follows the moving part of the track (m). `inf` computes every body at
-    /// every step. Default 15 (changes the reference case's maxima by < 1e-6, see tests).
+    /// every step. Default 15 (changes the reference case's maxima by < 1e-4, CA pressure most:
+    /// 1.9e-5; see tests/convergence.rs).
     pub freeze_ahead_m: f64,
     /// Maxima are taken after this time (s), skipping the start-up transient. Default 0.05.
     pub settle_time_s: f64,
@@ -144,6 +145,28 @@ impl Default for SolverParams {
 }
 
 impl SolverParams {
+    /// The discretisation in words: the bodies' resolution and the time-step bound, as the
+    /// reports state it.
+    pub fn describe(&self) -> String {
+        let body = match self.discretisation {
+            Discretisation::Modal => {
+                format!("modal slabs and bases ({} and {} modes)", self.slab_modes, self.base_modes)
+            }
+            Discretisation::FiniteElement => format!(
+                "finite-element slabs and bases ({} element(s) per spring interval, {} mass)",
+                self.fe_subdivisions,
+                match self.fe_mass {
+                    FeMass::Lumped => "lumped",
+                    FeMass::Consistent => "consistent",
+                }
+            ),
+        };
+        format!(
+            "{body}, {} rail modes per fastener bay, time step at most {:.2e} s",
+            self.rail_modes_per_bay, self.max_dt_s
+        )
+    }
+
     /// The refined discretisation of a convergence check: twice the resolution of every body
     /// (rail modes per fastener bay ×2; finite-element subdivisions ×2, or slab and base modes
     /// ×2 up to 30) and half the time-step bound, within the validated ranges.

@@ -209,6 +209,12 @@ impl Model {
         self.nm + self.layout.n_slabs * self.ns + self.layout.n_bases * self.nb
     }
 
+    /// Modes per slab and per base section (NS, NB) when the slabs and bases are modal; `None`
+    /// with finite elements, which have no such modes.
+    pub fn body_modes(&self) -> Option<(usize, usize)> {
+        (self.fe.is_none()).then_some((self.ns, self.nb))
+    }
+
     /// Static wheel load P0 (N).
     pub fn static_wheel_load_n(&self) -> f64 {
         self.vehicle.static_wheel_load_n(self.solver.gravity_m_s2)

@@ -219,23 +219,6 @@ pub fn run(model: &Model, cases: &[Case]) -> Result<Vec<Row>, SimError> {
         .collect()
 }
 
-/// The discretisation in words: the bodies' resolution and the time-step bound.
-fn describe(s: &crate::solver::SolverParams) -> String {
-    use crate::solver::config::{Discretisation, FeMass};
-    let body = match s.discretisation {
-        Discretisation::Modal => format!("modal slabs and bases ({} and {} modes)", s.slab_modes, s.base_modes),
-        Discretisation::FiniteElement => format!(
-            "finite-element slabs and bases ({} element(s) per spring interval, {} mass)",
-            s.fe_subdivisions,
-            match s.fe_mass {
-                FeMass::Lumped => "lumped",
-                FeMass::Consistent => "consistent",
-            }
-        ),
-    };
-    format!("{body}, {} rail modes per fastener bay, time step at most {:.2e} s", s.rail_modes_per_bay, s.max_dt_s)
-}
-
 /// `study.csv` and the markdown of the rows (`model`: the default discretisation they were run
 /// with; no charts).
 pub fn render(model: &Model, rows: &[Row]) -> Rendered {
@@ -266,8 +249,8 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
          half the step). Acceptance: car body accelerations, PD and wheel forces within 1 %; fastener forces and CA \
          pressure within 2 %; base gap within 0.05 mm. Values are the maxima of the passage (wheel force min: the \
          smallest).\n",
-        describe(&model.solver),
-        describe(&fine),
+        model.solver.describe(),
+        fine.describe(),
     );
     md.push_str("| v (km/h) | λ (m) | pos | A (mm) |");
     for (name, unit, tol) in METRICS {

@@ -90,10 +90,10 @@ fn median_odd(mut v: Vec<f64>) -> f64 {
 /// The common head of a study's markdown: title and the model's modes.
 fn header(title: &str, model: &Model) -> String {
     format!(
-        "# Study: {title}\n\nModel: default half CRH380A on the default CRTS I track (README, \"The model and its data\"), rail/slab/base \
-         modes {}/{}/{}, self-weight included, one-sided CA mortar and subgrade. The paper's own parameter set is not fully published, so \
+        "# Study: {title}\n\nModel: default half CRH380A on the default CRTS I track (README, \"The model and its data\"), {}, \
+         self-weight included, one-sided CA mortar and subgrade. The paper's own parameter set is not fully published, so \
          numbers are compared for trend and order of magnitude; differences are discussed below each table.\n\n",
-        model.nm, model.ns, model.nb
+        model.solver.describe()
     )
 }
 
