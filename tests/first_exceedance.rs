@@ -22,35 +22,39 @@ fn passes(model: &Model, standard: &Standard, p: &PointResult, a_mm: f64) -> boo
     evaluate(standard, &r, p.speed_km_h, None).iter().all(|c| c.pass)
 }
 
-/// 350 km/h, λ 7 m, position 2: PD passes at 15 mm, fails from about 20 mm to 40 mm and passes
-/// again at 60 mm (issue table: 0.512, 0.600, 0.678, 0.603, 0.593). A bisection of [0, 60]
-/// reported "≥ 60 mm"; the first exceedance is at 20 mm, and the point's non-monotone shape
-/// is confirmed by simulating 30 mm (fails) and 60 mm (passes) directly.
+/// 250 km/h, λ 5 m, position 6: PD rises from 0.59 at 27.5 mm to 0.61 at 28.0 mm, falls to
+/// 0.50 at 30 mm and stays below its limit up to about 36 mm (0.56), then fails again (0.64 at
+/// 40 mm; `slabsettle simulate --speed 250 --wavelength 5 --position 6 --amplitude A`,
+/// 2026-12-15). A failure window about 0.7 mm wide below a long passing stretch: the former
+/// modal envelope's march stepped over its (then 0.4 mm) window and reported 36.13 mm. The
+/// first exceedance must lie below the window, and the point's non-monotone shape is
+/// confirmed by simulating 30 mm (passes) and 40 mm (fails) directly. (The case tested here
+/// before, 350 km/h λ 7 m position 2, fails all the way to 60 mm with the finite-element
+/// default: PD 0.63 there.)
 #[test]
 fn non_monotone_point_reports_the_first_exceedance() {
     // The model of the default envelope (extended by one base section for λ 30 m at
-    // position 8): A* here moves by ~0.3 mm with the model length, PD being on its limit.
+    // position 8), as the envelope runs it.
     let (model, _) = model_for_grid(&Model::default_model(), &EnvelopeConfig::default()).unwrap();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
     let cfg =
-        EnvelopeConfig { speeds_km_h: vec![350.0], wavelengths_m: vec![7.0], positions: vec![2], ..Default::default() };
+        EnvelopeConfig { speeds_km_h: vec![250.0], wavelengths_m: vec![5.0], positions: vec![6], ..Default::default() };
     let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
     eprintln!(
-        "350/7/2: A* = {} mm, first failure {} mm, {} runs, probes {:?}",
+        "250/5/6: A* = {} mm, first failure {} mm, {} runs, probes {:?}",
         p.allowable_amplitude_mm, p.bracket_hi_mm, p.runs, p.probes
     );
     assert_eq!(p.status, SearchStatus::Converged);
-    // PD reaches its limit at 20.0 mm (0.600 in the issue's table; the runs show pass and fail
-    // alternating within 0.1 mm there, and 20.000 mm itself fails), so A* lies below 20 mm —
-    // not the "≥ 60 mm" a bisection of [0, 60] reported — and the first failure found is
-    // within one tolerance above it.
-    assert!(p.allowable_amplitude_mm < 20.0, "{p:?}");
-    assert!(!passes(&model, &standard, &p, 20.0), "20.000 mm fails (the onset of the window)");
+    // The window lies at about 27.6–28.3 mm: A* below 28.5 mm, not the 36 mm of a march that
+    // steps over it; the first failure found is within one tolerance above A* and fails.
+    assert!(p.allowable_amplitude_mm < 28.5, "{p:?}");
     assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm * (1.0 + 1e-12));
+    assert!(!passes(&model, &standard, &p, p.bracket_hi_mm), "the first failure found fails when re-simulated");
+    assert!(passes(&model, &standard, &p, p.allowable_amplitude_mm), "A* passes when re-simulated");
     // Nothing above the first failure found (plus one step) was simulated.
     assert!(p.probes.iter().all(|&(a, _)| a <= p.bracket_hi_mm + cfg.max_step_mm), "{:?}", p.probes);
-    assert!(!passes(&model, &standard, &p, 30.0), "30 mm must fail (inside the failure window)");
-    assert!(passes(&model, &standard, &p, 60.0), "60 mm passes: the point is not monotone, which is the case tested");
+    assert!(passes(&model, &standard, &p, 30.0), "30 mm passes: the point is not monotone, which is the case tested");
+    assert!(!passes(&model, &standard, &p, 40.0), "40 mm fails (the second failure region)");
 }
 
 /// At the short-wavelength points where a sampled scan found failures below the bisected A*

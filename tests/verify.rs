@@ -1,7 +1,7 @@
 //! `slabsettle envelope --verify`: the design values re-simulated with the refined
 //! discretisation. The certificate is checked against independent `simulate` runs made with a
-//! solver file that spells the refined discretisation out (twice the rail modes per bay, twice
-//! the slab and base modes, half the time-step bound), judged against the china-hsr limits read
+//! solver file that spells the refined discretisation out (twice the rail modes per bay, two
+//! finite elements per spring interval instead of one, half the time-step bound), judged against the china-hsr limits read
 //! from the standard pack, not through the search's own trial code.
 
 use std::process::Command;
@@ -63,9 +63,14 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     assert_eq!(c["fail_amplitude_mm"], design["bracket_hi_mm"]);
 
     // Independent re-simulation with the refined discretisation written out by hand
-    // (defaults: rail modes per bay 2, slab modes 8, base modes 14, max_dt_s 1e-4).
+    // (defaults: finite elements with consistent mass, 1 element per spring interval, rail
+    // modes per bay 4, max_dt_s 5e-5).
     let solver = d.join("refined.toml");
-    std::fs::write(&solver, "rail_modes_per_bay = 4\nslab_modes = 16\nbase_modes = 28\nmax_dt_s = 5e-5\n").unwrap();
+    std::fs::write(
+        &solver,
+        "discretisation = \"finite_element\"\nfe_mass = \"consistent\"\nfe_subdivisions = 2\nrail_modes_per_bay = 8\nmax_dt_s = 2.5e-5\n",
+    )
+    .unwrap();
     let judge = |a: f64, name: &str| -> (bool, f64) {
         let dir = d.join(name);
         run(&[
