@@ -6,7 +6,9 @@
 //! ```
 //! Arguments: the envelope.json of a run with the default vehicle, track, solver and standard
 //! (checked against its provenance), the sample counts N (samples k·(amp_max − amp_min)/N,
-//! k = 1.., below A*), and the wavelengths to check. A sample at an amplitude the march already
+//! k = 1.., below A*), the wavelengths to check, and optionally `design`: only the design
+//! values' points (per speed and wavelength, the position with the smallest A*), so that a
+//! dense sampling stays affordable (`-- envelope.json 97 5,6,7,8,10 design`). A sample at an amplitude the march already
 //! probed reuses its verdict (runs are deterministic); every other sample is a new run of the
 //! same model (the default model extended for the grid, as the envelope did).
 
@@ -44,11 +46,25 @@ fn main() {
     let mut jobs = Vec::new();
     let mut reused = 0;
     let points = j["points"].as_array().unwrap();
-    let checked: Vec<&serde_json::Value> =
-        points.iter().filter(|p| ls.contains(&p["wavelength_m"].as_f64().unwrap())).collect();
+    let design_only = args.get(4).map(|s| s.as_str()) == Some("design");
+    let a_of = |p: &serde_json::Value| {
+        p["allowable_amplitude_mm"].as_f64().unwrap_or_else(|| p["bracket_lo_mm"].as_f64().unwrap())
+    };
+    let key = |p: &serde_json::Value| (p["speed_km_h"].as_f64().unwrap(), p["wavelength_m"].as_f64().unwrap());
+    let is_design = |p: &serde_json::Value| {
+        // The first position with the smallest A* of its speed and wavelength.
+        let same: Vec<&serde_json::Value> = points.iter().filter(|q| key(q) == key(p)).collect();
+        let min = same.iter().map(|q| a_of(q)).fold(f64::INFINITY, f64::min);
+        same.iter().find(|q| a_of(q) == min).map(|q| q["position"] == p["position"]).unwrap_or(false)
+    };
+    let checked: Vec<&serde_json::Value> = points
+        .iter()
+        .filter(|p| ls.contains(&p["wavelength_m"].as_f64().unwrap()))
+        .filter(|p| !design_only || is_design(p))
+        .collect();
     for p in &checked {
         // A* (null in the file where every amplitude passes: then the bracket maximum).
-        let a_star = p["allowable_amplitude_mm"].as_f64().unwrap_or_else(|| p["bracket_lo_mm"].as_f64().unwrap());
+        let a_star = a_of(p);
         let probes: Vec<(f64, bool)> =
             p["probes"].as_array().unwrap().iter().map(|q| (q[0].as_f64().unwrap(), q[1].as_bool().unwrap())).collect();
         for &n in &ns {

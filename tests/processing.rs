@@ -35,7 +35,7 @@ fn run(model: &Model, sc: &Scenario) -> (RunResult, VehicleHistory) {
 /// unsprung mass on the track, some 30–100 Hz) are both above 20 Hz, so EN 14363's 20 Hz
 /// low-pass removes nearly all of the dynamic increment Q − Q0 that the raw peak shows. The
 /// filtered peak must keep less than a quarter of the raw increment (measured: raw
-/// 177.3 kN, filtered 71.2 kN with Q0 = 68.75 kN, i.e. 2 % of the increment of 108.5 kN).
+/// 177.0 kN, filtered 71.2 kN with Q0 = 68.75 kN, i.e. 2 % of the increment of 108.3 kN).
 #[test]
 fn dipped_joint_with_and_without_the_20_hz_filter() {
     let model = Model::default_model();
@@ -108,7 +108,7 @@ fn the_watch_does_not_stop_on_a_processed_criterion() {
     let settle =
         |a_mm: f64| Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: a_mm / 1e3 });
     let lp = "filter = \"low_pass\"\ncutoff_hz = 20.0\norder = 4\nphase = \"zero_phase\"";
-    // At 20 mm, 300 km/h, λ 8 m: raw peak 127.5 kN, 20 Hz low-pass about 105 kN (measured).
+    // At 20 mm, 300 km/h, λ 8 m: raw peak 127.2 kN, 20 Hz low-pass about 106 kN (measured).
     let processed = pack(&criterion("q", "wheel_force_max", 115.0, "kN", lp));
     let raw = pack(&criterion("q", "wheel_force_max", 115.0, "kN", ""));
     let t = trial(&model, &processed, 300.0, settle(20.0), 20.0, &[]).unwrap();
