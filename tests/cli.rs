@@ -78,6 +78,13 @@ fn simulate_writes_all_outputs() {
         assert!(summary[key].is_number(), "summary.json key {key}: {:?}", summary[key]);
     }
     assert!(summary["static_residual_n"].as_f64().unwrap() < 1e-3);
+    // The discretisation is stated in words, and the modal mode counts are null for the
+    // default finite-element slabs and bases (they have no modes); the rail's are given.
+    let d = summary["discretisation"].as_str().unwrap();
+    assert!(d.starts_with("finite-element slabs and bases") && d.contains("4 rail modes per fastener bay"), "{d}");
+    assert!(stdout.contains(d), "the terminal states it too: {stdout}");
+    assert!(summary["slab_modes"].is_null() && summary["base_modes"].is_null());
+    assert_eq!(summary["rail_modes"].as_u64(), Some(4 * 192));
     let wf = summary["wheel_force_max_kn"].as_f64().unwrap();
     assert!(wf > 68.0 && wf < 250.0, "{wf}");
     let fast = std::fs::read_to_string(out.join("static_fasteners.csv")).unwrap();
@@ -101,6 +108,40 @@ fn rigid_track_has_no_track_outputs() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["fastener_compression_max_kn"].is_null());
     assert!(!out.join("static_fasteners.csv").exists());
+    assert_eq!(summary["discretisation"], "rigid track");
+    assert_eq!(summary["rail_modes"].as_u64(), Some(0));
+    assert!(summary["slab_modes"].is_null());
+}
+
+/// With the paper's modal discretisation the summary gives its mode counts and says so.
+#[test]
+fn modal_discretisation_is_stated_with_its_modes() {
+    let d = tmp("modal-summary");
+    let solver = d.join("solver.toml");
+    std::fs::write(&solver, "discretisation = \"modal\"\nrail_modes_per_bay = 1\nslab_modes = 4\nbase_modes = 6\n")
+        .unwrap();
+    let out = d.join("o");
+    let r = run(&[
+        "simulate",
+        "--solver",
+        solver.to_str().unwrap(),
+        "--wavelength",
+        "20",
+        "--amplitude",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let text = summary["discretisation"].as_str().unwrap();
+    assert!(
+        text.starts_with("modal slabs and bases (4 and 6 modes)") && text.contains("1 rail modes per fastener bay"),
+        "{text}"
+    );
+    assert_eq!((summary["slab_modes"].as_u64(), summary["base_modes"].as_u64()), (Some(4), Some(6)));
+    assert_eq!(summary["rail_modes"].as_u64(), Some(192));
 }
 
 /// `simulate` writes its files as one set: the stale files of an earlier run's set (here the
@@ -212,7 +253,8 @@ fn trough_outside_the_model_is_rejected() {
 
 #[test]
 fn time_step_above_the_stability_limit_is_refused() {
-    // The limit the library computes (damped, min over modes of Ω_crit(ξ)/ω) is the one stated.
+    // The limit the library computes (damped: with the finite-element default, that of its
+    // explicit fasteners) is the one stated.
     let (omega_max, limit) = slabsettle::solver::Model::default_model().stability(true);
     assert!(limit < 2.0 / omega_max, "damping lowers the limit below 2/ω_max");
     assert_bad_input(&["simulate", "--dt", "1e-3"], &format!("above the stability limit {limit:.3e} s"));

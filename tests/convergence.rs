@@ -32,7 +32,7 @@ fn compare(label: &str, a: &Maxima, b: &Maxima, p0: f64) {
 }
 
 #[test]
-fn reference_case_converges_in_time_step_and_modes() {
+fn reference_case_converges_in_time_step_and_resolution() {
     let base = Model::default_model();
     let r0 = case(&base, None);
     let p0 = base.static_wheel_load_n();

@@ -45,9 +45,10 @@ fn non_monotone_point_reports_the_first_exceedance() {
         p.allowable_amplitude_mm, p.bracket_hi_mm, p.runs, p.probes
     );
     assert_eq!(p.status, SearchStatus::Converged);
-    // The window lies at about 27.6–28.3 mm: A* below 28.5 mm, not the 36 mm of a march that
-    // steps over it; the first failure found is within one tolerance above A* and fails.
-    assert!(p.allowable_amplitude_mm < 28.5, "{p:?}");
+    // The window lies at about 27.6–28.3 mm: the first failure found lies in it (below
+    // 28.5 mm, where PD is 0.578 again), not at the 36 mm of a march that steps over the
+    // window; it is within one tolerance above A* and fails.
+    assert!(p.bracket_hi_mm < 28.5, "{p:?}");
     assert!(p.bracket_hi_mm - p.bracket_lo_mm <= cfg.tol_mm * (1.0 + 1e-12));
     assert!(!passes(&model, &standard, &p, p.bracket_hi_mm), "the first failure found fails when re-simulated");
     assert!(passes(&model, &standard, &p, p.allowable_amplitude_mm), "A* passes when re-simulated");
@@ -61,7 +62,9 @@ fn non_monotone_point_reports_the_first_exceedance() {
 /// (350/5/7, 300/10/4, 300/8/4, 200/5/6), and where the march once stepped over a failure
 /// window narrower than its step (300/8/8: window 17.7–18.4 mm; 350/10/4: a failure at 6.2 mm
 /// between passes at 5.2 and 7.8 mm; 350/10/1: a window at 6.5–7.8 mm that a 2.5 mm step with
-/// the per-criterion bound stepped over), every amplitude sampled below the new A* passes. The
+/// the per-criterion bound stepped over — all measured with the modal discretisation, the
+/// default until 2026-12-15; the points stay the hard ones to check, whatever the model), every
+/// amplitude sampled below the new A* passes. The
 /// samples lie between the march's own probes (odd multiples of 0.625 mm, off its 1.25 mm grid), so
 /// they are independent of the search.
 #[test]

@@ -59,7 +59,8 @@ fn self_weight_fastener_forces_and_weight_balance() {
     let g = 9.81;
     let slabs = g * model.slab.mass_per_length_kg_per_m * l.slab_length_m * l.n_slabs as f64;
     let bases = g * model.base.mass_per_length_kg_per_m * l.base_length_m * l.n_bases as f64;
-    // Exact equilibrium of the free–free bodies (translation modes).
+    // Exact equilibrium of each body (the slabs and bases carry their weight and the springs'
+    // forces, whatever their discretisation).
     assert!((ca - (slabs + fast)).abs() < 1e-6 * ca, "slabs: ΣCA {ca} vs slab weight + Σfasteners {}", slabs + fast);
     assert!((sg - (bases + ca)).abs() < 1e-6 * sg, "bases: Σsubgrade {sg} vs base weight + ΣCA {}", bases + ca);
     // Whole track: all but the share of the rail weight taken by the two rail-end supports,

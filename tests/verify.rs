@@ -51,6 +51,10 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     assert!(stdout.contains("verify: "), "{stdout}");
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("envelope.json")).unwrap()).unwrap();
     let points = json["points"].as_array().unwrap();
+    // The model block states the discretisation; finite elements have no slab or base modes.
+    let m = &json["model"];
+    assert!(m["discretisation"].as_str().unwrap().starts_with("finite-element slabs and bases"), "{m}");
+    assert!(m["slab_modes"].is_null() && m["base_modes"].is_null(), "{m}");
     let certs = json["verification"]["design_values"].as_array().unwrap();
     assert_eq!(certs.len(), 1, "one speed × one wavelength: one design value");
     let c = &certs[0];

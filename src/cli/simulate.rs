@@ -242,13 +242,13 @@ fn print_summary(s: &Summary) {
     };
     println!("slabsettle simulate — {} km/h, settlement: {settle}", s.speed_km_h);
     println!(
-        "model: {}{}; dt = {:.3e} s (limit {:.3e} s), {} steps; {}",
+        "model: {}{}; dt = {:.3e} s (limit {:.3e} s), {} steps{}",
         if s.rigid_track { "rigid track" } else { "flexible CRTS I track" },
         if s.self_weight { ", with self-weight" } else { ", without self-weight" },
         s.dt_s,
         s.dt_limit_s,
         s.steps,
-        s.discretisation
+        if s.rigid_track { String::new() } else { format!("; {}", s.discretisation) }
     );
     println!();
     println!("{:<52} {:>14}", "quantity", "value");

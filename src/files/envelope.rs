@@ -135,7 +135,8 @@ pub struct ModelInfo {
     pub base_sections_added: usize,
     /// Rail length (m).
     pub rail_length_m: f64,
-    /// The slabs' and bases' discretisation in words (`SolverParams::describe`).
+    /// The discretisation in words (`SolverParams::describe`: slabs and bases, rail modes per
+    /// fastener bay, time-step bound).
     pub discretisation: String,
     /// Rail modes NM.
     pub rail_modes: usize,

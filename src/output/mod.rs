@@ -85,8 +85,8 @@ pub struct Summary {
     pub dt_s: f64,
     /// Stability limit 2/ω_max (s).
     pub dt_limit_s: f64,
-    /// The slabs' and bases' discretisation in words (`SolverParams::describe`; "rigid track"
-    /// without a flexible track).
+    /// The discretisation in words (`SolverParams::describe`: slabs and bases, rail modes per
+    /// fastener bay, time-step bound; "rigid track" without a flexible track).
     pub discretisation: String,
     /// Rail modes NM (0 on a rigid track).
     pub rail_modes: usize,

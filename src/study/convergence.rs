@@ -244,11 +244,16 @@ pub fn render(model: &Model, rows: &[Row]) -> Rendered {
     let mut md = String::from("# Study: convergence where the envelope is decided\n\n");
     let _ = writeln!(
         md,
-        "Every reported metric of the default discretisation against a refined one, at 2 speeds × 6 wavelengths × \
-         3 trough positions × 2 amplitudes (72 cases). Default: {}. Refined: {} (every body at twice the resolution, \
+        "Every reported metric of {} against a refined one, at 2 speeds × 6 wavelengths × \
+         3 trough positions × 2 amplitudes (72 cases). Tested: {}. Refined: {} (every body at twice the resolution, \
          half the step). Acceptance: car body accelerations, PD and wheel forces within 1 %; fastener forces and CA \
          pressure within 2 %; base gap within 0.05 mm. Values are the maxima of the passage (wheel force min: the \
          smallest).\n",
+        if model.solver == crate::solver::SolverParams::default() {
+            "the default discretisation"
+        } else {
+            "the discretisation of the solver file (not the default)"
+        },
         model.solver.describe(),
         fine.describe(),
     );

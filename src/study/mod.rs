@@ -87,7 +87,7 @@ fn median_odd(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// The common head of a study's markdown: title and the model's modes.
+/// The common head of a study's markdown: title and the model's discretisation.
 fn header(title: &str, model: &Model) -> String {
     format!(
         "# Study: {title}\n\nModel: default half CRH380A on the default CRTS I track (README, \"The model and its data\"), {}, \
