@@ -74,6 +74,16 @@ pub struct EnvelopeArgs {
     /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub check_monotone: usize,
+    /// Near-limit scan step (mm; 0 = off, at most --tol): every interval between two passing
+    /// probes below A* at either end of which a criterion is within --scan-margin of its limit
+    /// is sampled every MM; a failing sample lowers A* below it and flags the point
+    /// non-monotone (a criterion jagged near its limit can exceed it on windows narrower than
+    /// the march step).
+    #[arg(long, default_value_t = 0.05, value_name = "MM", allow_hyphen_values = true)]
+    pub scan_step: f64,
+    /// Relative margin (0-1) below which a probe is near its limit, for --scan-step.
+    #[arg(long, default_value_t = 0.03, value_name = "FRACTION", allow_hyphen_values = true)]
+    pub scan_margin: f64,
     /// With --irregularity and --seeds K >= 2: the quantile q (0-1) of the per-sample A*
     /// reported beside the worst and the median. Default 0.05: the A* that 95 % of rail
     /// samples tolerate.
@@ -341,6 +351,8 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
         tol_mm: a.tol,
         max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
+        scan_step_mm: a.scan_step,
+        scan_margin: a.scan_margin,
         quantile: a.quantile.unwrap_or(EnvelopeConfig::default().quantile),
         design: a.design.statistic(),
         rail_profiles: Vec::new(),

@@ -137,7 +137,7 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
     let num = |x: Option<f64>| x.map(|x| x.to_string());
     let positions = e.positions.as_ref().map(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
     // Each `[envelope]` key, its envelope flag and its value (when given).
-    let grid: [(&str, &str, Option<String>); 7] = [
+    let grid: [(&str, &str, Option<String>); 9] = [
         ("speeds_km_h", "--speeds", e.speeds_km_h.as_deref().map(list)),
         ("wavelengths_m", "--wavelengths", e.wavelengths_m.as_deref().map(list)),
         ("positions", "--positions", positions),
@@ -145,6 +145,8 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
         ("amp_max_mm", "--amp-max", num(e.amp_max_mm)),
         ("tol_mm", "--tol", num(e.tol_mm)),
         ("max_step_mm", "--max-step", num(e.max_step_mm)),
+        ("scan_step_mm", "--scan-step", num(e.scan_step_mm)),
+        ("scan_margin", "--scan-margin", num(e.scan_margin)),
     ];
     let grid_flags: Vec<String> =
         grid.iter().filter_map(|(_, flag, v)| v.as_ref().map(|v| [flag.to_string(), v.clone()])).flatten().collect();

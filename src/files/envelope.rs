@@ -45,9 +45,14 @@ pub struct EnvelopeRow<'a> {
     pub min_step_mm: f64,
     /// Trough start x0 (m).
     pub trough_start_m: f64,
-    /// `--check-monotone`: true when the samples pass up to a failure and fail from there on,
-    /// false when a sample passes again above a failing one; empty when not checked.
+    /// false when the point is known not to be monotone in the amplitude (a `--check-monotone`
+    /// sample passes above a failing one, or the near-limit scan found a failure below a pass);
+    /// true when `--check-monotone` samples pass up to a failure and fail from there on; empty
+    /// otherwise.
     pub monotone: Option<bool>,
+    /// The failing amplitude (mm) that the near-limit scan found below the march's A* (which it
+    /// lowered); empty when it found none.
+    pub scan_window_mm: Option<f64>,
     /// `--verify` on a design row: "agrees" / "DISAGREES" (the refined discretisation at A*
     /// and A* + tol); empty on the other rows and without `--verify`.
     pub verified: &'a str,
@@ -152,7 +157,9 @@ pub const DEFINITION: &str =
 amplitude from grid.amp_min_mm up to A* keeps every criterion within its limit (the response is not monotone in the \
 amplitude; a larger amplitude that passes again does not count). Found by a march upward from amp_min_mm in steps of \
 at most grid.max_step_mm (shorter where a criterion's margin is small and falling), then steps of grid.tol_mm from the last \
-pass through the first failing interval; a failure window narrower than the step taken can be missed (docs/envelope.md). \
+pass through the first failing interval; then every interval between passes below A* at either end of which a criterion \
+is within grid.scan_margin of its limit is sampled every grid.scan_step_mm, a failing sample lowering A* below it \
+(scan_window_mm). A failure window narrower than the step taken there can be missed (docs/envelope.md). \
 In points[], allowable_amplitude_mm is null unless status is converged: passes_at_max gives allowable_at_least_mm (every \
 amplitude of the bracket passes), fails_at_min gives fails_at_min_mm (the bracket minimum fails).";
 
@@ -221,6 +228,7 @@ impl<'a> EnvelopeRow<'a> {
             min_step_mm: p.min_step_mm,
             trough_start_m: p.trough_start_m,
             monotone: p.monotone,
+            scan_window_mm: p.scan_window_mm,
             verified,
             car_body_accel_centre_m_s2: m.map(|m| m.car_body_accel_centre_m_s2),
             car_body_accel_bogie_m_s2: m.map(|m| m.car_body_accel_bogie_m_s2),
@@ -441,14 +449,24 @@ pub fn markdown(
         "\nA* is the **first exceedance**: the largest amplitude A of a cosine trough such that every amplitude in [{}, A*] \
          keeps every criterion within its limit (the response is not monotone in A, so a larger amplitude may pass again; \
          it does not count). Search: march upward from {} mm in steps of at most {} mm, shortened as the margin of \
-         any criterion shrinks, then steps of {} mm from the last pass through the first failing interval. A failure window narrower than the step can \
-         be missed. The letter marks the criterion that fails just above A*. \
+         any criterion shrinks, then steps of {} mm from the last pass through the first failing interval; {}. A failure \
+         window narrower than the step taken can be missed. The letter marks the criterion that fails just above A*. \
          Model: {} base sections ({:.3} m of rail{}), {}; trough positions 1–8 across base section {} \
          (position 1 = trough starts at its start x = {:.3} m, 8 = at its end).\n",
         cfg.amp_min_mm,
         cfg.amp_min_mm,
         cfg.max_step_mm,
         cfg.tol_mm,
+        if cfg.scan_step_mm > 0.0 {
+            format!(
+                "every interval between passes below A* where a criterion is within {} % of its limit is then sampled \
+                 every {} mm (near-limit scan; a failure found lowers A* and marks the point non-monotone)",
+                cfg.scan_margin * 100.0,
+                cfg.scan_step_mm
+            )
+        } else {
+            "no near-limit scan (--scan-step 0)".to_string()
+        },
         model.layout.n_bases,
         model.layout.rail_length_m,
         if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },
@@ -676,6 +694,8 @@ mod tests {
             processed_at_allowable: vec![],
             monotone_samples: vec![],
             monotone: Some(false),
+            scan_runs: 0,
+            scan_window_mm: None,
             samples: None,
         }
     }

@@ -231,6 +231,72 @@ fn margin_step(safety: f64, da: f64, before: &[f64], now: &[f64]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The worst (smallest) finite relative margin of a probe; infinite when none is known.
+pub fn worst_margin(margins: &[f64]) -> f64 {
+    margins.iter().copied().filter(|m| m.is_finite()).fold(f64::INFINITY, f64::min)
+}
+
+/// The near-limit scan of a finished search `b` (`EnvelopeConfig::scan_step_mm`).
+///
+/// The march's margin bound predicts the distance to failure from the margins' rates; a
+/// criterion that is jagged in the amplitude close to its limit defeats it: at 250 km/h,
+/// λ 10 m, position 6 the PD rises from 0.478 at 13.33 mm to 0.59 at 14.50 mm, where both
+/// probes pass, but exceeds its limit 0.6 on two windows about 0.04 mm wide between (0.6019 at
+/// 14.10 mm, 0.5910 at 14.16 mm, 0.6016 at 14.20 mm). Such windows lie where a criterion is
+/// close to its limit. So every interval between two consecutive passing probes at or below
+/// A* (`passes`: amplitude, worst margin, payload, in any order) at either end of which the
+/// worst margin is below `margin` is sampled every `step`, from the lower end upward. The
+/// first failing sample ends the scan: A* becomes the pass below it (within `step`) and the
+/// search is `Converged` there.
+///
+/// Returns the runs made and the failing amplitude, if any. A window narrower than `step`, or
+/// one between two probes that are both further than `margin` from every limit, can still be
+/// missed.
+pub fn near_limit_scan<T: Clone, E>(
+    step: f64,
+    margin: f64,
+    passes: &[(f64, f64, T)],
+    b: &mut MarchResult<T>,
+    mut eval: impl FnMut(f64) -> Result<Probe<T>, E>,
+) -> Result<(u32, Option<f64>), E> {
+    if step <= 0.0 || b.status == SearchStatus::FailsAtMin {
+        return Ok((0, None));
+    }
+    let mut pts: Vec<&(f64, f64, T)> = passes.iter().filter(|p| p.0 <= b.lo).collect();
+    pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+    pts.dedup_by(|x, y| x.0 == y.0);
+    let mut runs = 0;
+    for w in pts.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        if !(p.1 < margin || q.1 < margin) {
+            continue;
+        }
+        let (mut last_a, mut last) = (p.0, p.2.clone());
+        for k in 1.. {
+            let a = p.0 + f64::from(k) * step;
+            // Stop short of the upper probe (known to pass), whatever the rounding.
+            if a >= q.0 - 1e-9 * step {
+                break;
+            }
+            runs += 1;
+            let t = eval(a)?;
+            b.probes.push((a, t.pass));
+            if !t.pass {
+                b.evaluations += runs;
+                b.status = SearchStatus::Converged;
+                b.lo = last_a;
+                b.at_lo = Some(last);
+                b.hi = a;
+                b.at_hi = Some(t.payload);
+                return Ok((runs, Some(a)));
+            }
+            (last_a, last) = (a, t.payload);
+        }
+    }
+    b.evaluations += runs;
+    Ok((runs, None))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -376,5 +442,43 @@ mod tests {
         let r = first_exceedance(&settings(1.0, 2.0), Some(k), |a| probe(a / 10.0)).unwrap();
         assert_eq!(r.probes[0], (0.0, true));
         assert_eq!(r.evaluations as usize, r.probes.len() - 1);
+    }
+
+    /// The 250 km/h, λ 10 m, position 6 shape: the criterion climbs from margin 0.2 at 13.33
+    /// to 0.0175 at 14.5, both passes, with a failure window [14.09, 14.13] between that the
+    /// march steps over; the scan of that interval finds it and A* becomes the sample below.
+    #[test]
+    fn the_scan_finds_a_narrow_window_near_the_limit() {
+        let v = |a: f64| {
+            if (14.09..=14.13).contains(&a) {
+                1.003
+            } else if a < 14.5 {
+                0.8 + 0.18 * (a - 13.33).max(0.0)
+            } else {
+                0.98
+            }
+        };
+        let passes = vec![(0.0, 0.5, ()), (13.33, 0.2, ()), (14.5, 1.0 - v(14.5), ()), (15.0, 0.02, ())];
+        let mut b = MarchResult {
+            status: SearchStatus::Converged,
+            lo: 15.0,
+            hi: 15.25,
+            evaluations: 4,
+            at_lo: Some(()),
+            at_hi: Some(()),
+            probes: vec![],
+            min_step: 0.25,
+        };
+        let (runs, fail) = near_limit_scan(0.02, 0.03, &passes, &mut b, |a| probe(v(a))).unwrap();
+        let fail = fail.expect("the window is found");
+        assert!((14.09..=14.13).contains(&fail), "{fail}");
+        assert!(b.lo < 14.09 && b.lo >= fail - 0.02 - 1e-12 && b.hi == fail, "{b:?}");
+        assert_eq!(b.evaluations, 4 + runs);
+        // The comfortable interval [0, 13.33] (margins 0.5 and 0.2) is not scanned.
+        assert!(b.probes.iter().all(|&(a, _)| a > 13.33), "{:?}", b.probes);
+        // Off, or with a margin threshold below every probe's: nothing is run.
+        let mut c = b.clone();
+        assert_eq!(near_limit_scan(0.0, 0.03, &passes, &mut c, |a| probe(v(a))).unwrap(), (0, None));
+        assert_eq!(near_limit_scan(0.02, 0.01, &passes[..3], &mut c, |a| probe(v(a))).unwrap(), (0, None));
     }
 }

@@ -51,6 +51,18 @@ pub struct EnvelopeConfig {
     /// Also sample this many equally spaced amplitudes per point (0 = off): a sample below A*
     /// that fails lowers A* to the first failure and is flagged.
     pub check_monotone: usize,
+    /// Near-limit scan ([`near_limit_scan`]): every interval between two consecutive passing
+    /// probes below A* at either end of which some criterion's relative margin is below
+    /// `scan_margin` is sampled every `scan_step_mm`; a failing sample lowers A* to the
+    /// first exceedance below it and flags the point non-monotone. Default 0.05 mm (a fifth of
+    /// the default tolerance); 0 = off. At most `tol_mm`.
+    #[serde(default = "default_scan_step")]
+    pub scan_step_mm: f64,
+    /// Relative margin (0–1) below which a passing probe is near its limit (see
+    /// `scan_step_mm`). Default 0.03: three times the 1 % to which the default discretisation
+    /// reproduces the refined one's car body accelerations, PD and wheel forces.
+    #[serde(default = "default_scan_margin")]
+    pub scan_margin: f64,
     /// With K ≥ 2 rail irregularity samples: the quantile q (0–1) of the per-sample A*
     /// reported beside the worst and the median ([`samples`]). Default 0.05: the amplitude
     /// that 95 % of rail realisations tolerate.
@@ -92,6 +104,8 @@ impl Default for EnvelopeConfig {
             max_step_mm: default_max_step(),
             margin_safety: default_margin_safety(),
             check_monotone: 0,
+            scan_step_mm: default_scan_step(),
+            scan_margin: default_scan_margin(),
             quantile: default_quantile(),
             design: DesignStatistic::Worst,
             rail_profiles: Vec::new(),
@@ -109,6 +123,9 @@ pub const MIN_TOL_MM: f64 = 0.001;
 pub const MAX_MARCH_STEPS: f64 = 10_000.0;
 /// Most monotonicity samples per point (`--check-monotone`).
 pub const MAX_MONOTONE_SAMPLES: usize = 1000;
+/// Most near-limit scan samples per point that `--scan-step` may imply ((amp-max − amp-min) /
+/// scan-step).
+pub const MAX_SCAN_SAMPLES: f64 = 20_000.0;
 
 fn default_max_step() -> f64 {
     1.25
@@ -116,6 +133,14 @@ fn default_max_step() -> f64 {
 
 fn default_margin_safety() -> f64 {
     0.5
+}
+
+fn default_scan_step() -> f64 {
+    0.05
+}
+
+fn default_scan_margin() -> f64 {
+    0.03
 }
 
 impl EnvelopeConfig {
@@ -211,6 +236,39 @@ impl EnvelopeConfig {
                      use a step of at least {} mm",
                     self.max_step_mm,
                     (self.amp_max_mm - self.amp_min_mm) / MAX_MARCH_STEPS
+                ),
+            ));
+        }
+        if !(self.scan_step_mm == 0.0
+            || (self.scan_step_mm.is_finite() && self.scan_step_mm >= MIN_TOL_MM && self.scan_step_mm <= self.tol_mm))
+        {
+            return Err(ParamError::new(
+                "--scan-step",
+                format!(
+                    "must be 0 (off) or between {MIN_TOL_MM} mm and the tolerance --tol = {} mm, got {} mm",
+                    self.tol_mm,
+                    crate::error::show(self.scan_step_mm)
+                ),
+            ));
+        }
+        let scan = (self.amp_max_mm - self.amp_min_mm) / self.scan_step_mm;
+        if self.scan_step_mm > 0.0 && scan > MAX_SCAN_SAMPLES {
+            return Err(ParamError::new(
+                "--scan-step",
+                format!(
+                    "a {} mm scan step could need {scan:.0} runs per point, more than the limit of {MAX_SCAN_SAMPLES}: \
+                     use a step of at least {} mm",
+                    self.scan_step_mm,
+                    (self.amp_max_mm - self.amp_min_mm) / MAX_SCAN_SAMPLES
+                ),
+            ));
+        }
+        if !(self.scan_margin.is_finite() && (0.0..=1.0).contains(&self.scan_margin)) {
+            return Err(ParamError::new(
+                "--scan-margin",
+                format!(
+                    "must be a fraction in [0, 1] (0.03: within 3 % of a limit), got {}",
+                    crate::error::show(self.scan_margin)
                 ),
             ));
         }
@@ -419,6 +477,13 @@ pub struct PointResult {
     /// the amplitude here; A* is still the first exceedance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub monotone: Option<bool>,
+    /// Runs of the near-limit scan ([`march::near_limit_scan`]; included in `runs`).
+    #[serde(default)]
+    pub scan_runs: u32,
+    /// The failing amplitude (mm) that the near-limit scan found below the march's A*, which
+    /// it lowered (the point is then flagged non-monotone); `None` when it found none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scan_window_mm: Option<f64>,
     /// With K ≥ 2 rail irregularity samples: A* of every sample searched on its own, and the
     /// worst, median and quantile ([`samples`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -746,9 +811,21 @@ pub fn search_point(
         };
         Ok(Probe { pass: t.pass, margins: t.margins.clone(), payload: t })
     };
-    let eval = |a: f64| judge(a, None);
+    // Every passing trial of the joint search (amplitude, worst margin, trial), for the
+    // near-limit scan.
+    let passes: RefCell<Vec<(f64, f64, Trial)>> = RefCell::new(Vec::new());
+    let eval = |a: f64| {
+        let p = judge(a, None)?;
+        if p.pass {
+            passes.borrow_mut().push((a, march::worst_margin(&p.margins), p.payload.clone()));
+        }
+        Ok::<_, SimError>(p)
+    };
     let known =
         baseline.map(|b| Probe { pass: b.trial.pass, margins: b.trial.margins.clone(), payload: b.trial.clone() });
+    if let Some(k) = known.as_ref().filter(|k| k.pass) {
+        passes.borrow_mut().push((cfg.amp_min_mm, march::worst_margin(&k.margins), k.payload.clone()));
+    }
     let mut b = first_exceedance(&cfg.march(), known, eval)?;
     let mut runs = b.evaluations + u32::from(baseline.is_some());
     let mut monotone_samples = Vec::new();
@@ -791,6 +868,13 @@ pub fn search_point(
             b = b2;
             b.probes = probes;
         }
+    }
+    let seen = passes.borrow().clone();
+    let (scan_runs, scan_window_mm) =
+        march::near_limit_scan(cfg.scan_step_mm, cfg.scan_margin, &seen, &mut b, |a| judge(a, None))?;
+    runs += scan_runs;
+    if scan_window_mm.is_some() {
+        monotone = Some(false);
     }
     let (governing, at) = governing_of(&b);
     let at_allowable = at.and_then(|t| t.metrics);
@@ -840,6 +924,8 @@ pub fn search_point(
         processed_at_allowable,
         monotone_samples,
         monotone,
+        scan_runs,
+        scan_window_mm,
         samples,
     })
 }

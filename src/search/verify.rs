@@ -142,6 +142,8 @@ mod tests {
             processed_at_allowable: vec![],
             monotone_samples: vec![],
             monotone: None,
+            scan_runs: 0,
+            scan_window_mm: None,
             samples: None,
         }
     }

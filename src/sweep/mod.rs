@@ -61,6 +61,10 @@ pub struct EnvelopeSettings {
     pub tol_mm: Option<f64>,
     /// Longest march step (mm). Default 1.25 (or tol_mm if larger).
     pub max_step_mm: Option<f64>,
+    /// Near-limit scan step (mm; 0 = off). Default 0.05.
+    pub scan_step_mm: Option<f64>,
+    /// Relative margin below which a probe is near its limit, for the scan. Default 0.03.
+    pub scan_margin: Option<f64>,
     /// Base vehicle parameter file (relative to the campaign). Default: the built-in vehicle.
     pub vehicle: Option<String>,
     /// Base track parameter file. Default: the built-in track.
