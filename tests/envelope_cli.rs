@@ -372,9 +372,19 @@ fn journal_is_guarded_and_checked() {
 #[test]
 fn refused_envelope_leaves_no_journal() {
     let d = tmp("refused");
-    for flags in
-        [&["--speeds", "1e9"][..], &["--tol", "1e-300"], &["--check-monotone", "1000000"], &["--wavelengths", "1000"]]
-    {
+    for flags in [
+        &["--speeds", "1e9"][..],
+        &["--tol", "1e-300"],
+        &["--check-monotone", "1000000"],
+        &["--wavelengths", "1000"],
+        // The near-limit scan: a step above the tolerance, one that would mean unbounded work
+        // (60 mm / 0.001 mm = 60 000 runs per point), a negative step, and a margin outside [0, 1].
+        &["--scan-step", "0.3"],
+        &["--scan-step", "0.001"],
+        &["--scan-step", "-0.05"],
+        &["--scan-margin", "1.5"],
+        &["--scan-margin", "NaN"],
+    ] {
         let out = d.join("o");
         let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
             .arg("envelope")

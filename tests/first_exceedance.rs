@@ -95,3 +95,37 @@ fn no_sample_below_the_allowable_amplitude_fails() {
         }
     }
 }
+
+/// 250 km/h, λ 10 m, position 6: the PD is jagged close to its limit 0.6: 0.5800 at 14.00 mm,
+/// 0.6019 at 14.10, 0.5964 at 14.14, 0.5910 at 14.16, 0.6016 at 14.20, 0.5995 at 14.24 and
+/// 0.5895 at 14.50 mm (`slabsettle simulate --speed 250 --wavelength 10 --position 6
+/// --amplitude A`, 2026-12-15; the refined discretisation gives 0.6011 at 14.10 mm). Two
+/// failure windows about 0.04 mm wide, which the march steps over (passes at 13.33 and
+/// 14.50 mm) to report 15.72 mm; the near-limit scan of that interval (14.50 mm is within 3 %
+/// of the limit) must find them. Reference: the direct simulation at 14.10 mm, which fails.
+#[test]
+fn the_near_limit_scan_finds_a_window_the_march_steps_over() {
+    let (model, _) = model_for_grid(&Model::default_model(), &EnvelopeConfig::default()).unwrap();
+    let standard = Standard::builtin("china-hsr").unwrap().unwrap();
+    let cfg = EnvelopeConfig {
+        speeds_km_h: vec![250.0],
+        wavelengths_m: vec![10.0],
+        positions: vec![6],
+        ..Default::default()
+    };
+    let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
+    eprintln!(
+        "250/10/6: A* = {} mm, window {:?}, {} runs ({} scan)",
+        p.allowable_amplitude_mm, p.scan_window_mm, p.runs, p.scan_runs
+    );
+    assert!(!passes(&model, &standard, &p, 14.10), "the reference failure at 14.10 mm");
+    assert!(p.allowable_amplitude_mm < 14.10, "A* must lie below the failure at 14.10 mm: {p:?}");
+    let w = p.scan_window_mm.expect("the scan found the window");
+    assert!((14.0..=14.25).contains(&w) && p.bracket_hi_mm == w, "{p:?}");
+    assert_eq!(p.monotone, Some(false));
+    assert!(passes(&model, &standard, &p, p.allowable_amplitude_mm), "A* passes when re-simulated");
+    // Without the scan the march reports a value above the window: the hazard is real.
+    let off = EnvelopeConfig { scan_step_mm: 0.0, ..cfg.clone() };
+    let q = run_envelope(&model, &standard, &off, Vec::new(), &|_| {}).unwrap().remove(0);
+    assert!(q.allowable_amplitude_mm > 14.5 && q.scan_runs == 0, "{q:?}");
+}
