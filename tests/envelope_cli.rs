@@ -231,6 +231,10 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
         "30",
         "--tol",
         "3",
+        // No near-limit scan: its intervals follow each search's own margins, which differ
+        // between the joint search and a sample alone (see below).
+        "--scan-step",
+        "0",
         "--irregularity",
         "china-ballastless",
     ];

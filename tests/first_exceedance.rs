@@ -3,6 +3,7 @@
 //!
 //! Reference: direct simulation of the same cases, at amplitudes the search did not visit.
 
+use rayon::prelude::*;
 use slabsettle::criteria::{evaluate, Standard};
 use slabsettle::model::{CosineTrough, Settlement};
 use slabsettle::search::march::SearchStatus;
@@ -71,7 +72,8 @@ fn non_monotone_point_reports_the_first_exceedance() {
 fn no_sample_below_the_allowable_amplitude_fails() {
     let model = Model::default_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
-    for (v, l, pos) in [
+    // The cases in parallel (each is sequential; the result does not depend on the order).
+    let cases = [
         (350.0, 5.0, 7),
         (300.0, 10.0, 4),
         (300.0, 8.0, 4),
@@ -79,7 +81,8 @@ fn no_sample_below_the_allowable_amplitude_fails() {
         (300.0, 8.0, 8),
         (350.0, 10.0, 4),
         (350.0, 10.0, 1),
-    ] {
+    ];
+    cases.par_iter().for_each(|&(v, l, pos)| {
         let cfg =
             EnvelopeConfig { speeds_km_h: vec![v], wavelengths_m: vec![l], positions: vec![pos], ..Default::default() };
         let p = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap().remove(0);
@@ -93,7 +96,7 @@ fn no_sample_below_the_allowable_amplitude_fails() {
             );
             a += 1.25;
         }
-    }
+    });
 }
 
 /// 250 km/h, λ 10 m, position 6: the PD is jagged close to its limit 0.6: 0.5800 at 14.00 mm,

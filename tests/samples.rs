@@ -13,7 +13,7 @@ use common::tmp;
 use slabsettle::criteria::Standard;
 use slabsettle::model::irregularity::Spectrum;
 use slabsettle::model::RailProfile;
-use slabsettle::search::march::{first_exceedance, Probe, SearchStatus};
+use slabsettle::search::march::{first_exceedance, near_limit_scan, worst_margin, Probe, SearchStatus};
 use slabsettle::search::samples::DesignStatistic;
 use slabsettle::search::{model_for_grid, run_envelope, trial, trough_at_position, EnvelopeConfig};
 use slabsettle::solver::Model;
@@ -54,7 +54,9 @@ fn per_sample_values_are_first_exceedances_and_the_worst_is_the_joint_search() {
         assert_eq!(s.count, 2);
         // The worst is the joint search made from scratch with plain trials (no shared runs,
         // every sample run at every amplitude): the worst-sample envelope before statistics.
-        let joint = first_exceedance(&cfg.march(), None, |a| {
+        // Then the near-limit scan of its passes, as the envelope does.
+        let passes = std::cell::RefCell::new(Vec::new());
+        let plain = |a: f64| {
             let t = trial(
                 &model,
                 &standard,
@@ -63,9 +65,14 @@ fn per_sample_values_are_first_exceedances_and_the_worst_is_the_joint_search() {
                 a,
                 &cfg.rail_profiles,
             )?;
-            Ok::<_, slabsettle::error::SimError>(Probe { pass: t.pass, margins: t.margins.clone(), payload: t })
-        })
-        .unwrap();
+            if t.pass {
+                passes.borrow_mut().push((a, worst_margin(&t.margins), ()));
+            }
+            Ok::<_, slabsettle::error::SimError>(Probe { pass: t.pass, margins: t.margins.clone(), payload: () })
+        };
+        let mut joint = first_exceedance(&cfg.march(), None, plain).unwrap();
+        let seen = passes.borrow().clone();
+        near_limit_scan(cfg.scan_step_mm, cfg.scan_margin, &seen, &mut joint, plain).unwrap();
         assert_eq!((p.status, p.allowable_amplitude_mm, p.bracket_hi_mm), (joint.status, joint.lo, joint.hi));
         assert_eq!(p.probes, joint.probes, "the joint search's probes");
         // Each sample alone, re-simulated: passes at its A*, fails at its first failure.

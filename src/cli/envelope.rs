@@ -66,8 +66,9 @@ pub struct EnvelopeArgs {
     #[arg(long, default_value_t = 0.25, value_name = "MM", allow_hyphen_values = true)]
     pub tol: f64,
     /// Longest step of the upward march for the first exceedance (mm); the step shrinks as
-    /// each criterion's margin shrinks. A failure window narrower than the step can be missed. Default 1.25, or
-    /// --tol if that is larger.
+    /// each criterion's margin shrinks. A failure window narrower than the step can be missed
+    /// unless the near-limit scan (--scan-step) samples it. Default 1.25, or --tol if that is
+    /// larger.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub max_step: Option<f64>,
     /// Also sample N equally spaced amplitudes per point: flags points where pass/fail is not
@@ -78,9 +79,9 @@ pub struct EnvelopeArgs {
     /// probes below A* at either end of which a criterion is within --scan-margin of its limit
     /// is sampled every MM; a failing sample lowers A* below it and flags the point
     /// non-monotone (a criterion jagged near its limit can exceed it on windows narrower than
-    /// the march step).
-    #[arg(long, default_value_t = 0.05, value_name = "MM", allow_hyphen_values = true)]
-    pub scan_step: f64,
+    /// the march step). Default 0.05, or --tol if that is smaller.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub scan_step: Option<f64>,
     /// Relative margin (0-1) below which a probe is near its limit, for --scan-step.
     #[arg(long, default_value_t = 0.03, value_name = "FRACTION", allow_hyphen_values = true)]
     pub scan_margin: f64,
@@ -351,7 +352,7 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
         tol_mm: a.tol,
         max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
-        scan_step_mm: a.scan_step,
+        scan_step_mm: a.scan_step.unwrap_or(EnvelopeConfig::default().scan_step_mm.min(a.tol)),
         scan_margin: a.scan_margin,
         quantile: a.quantile.unwrap_or(EnvelopeConfig::default().quantile),
         design: a.design.statistic(),

@@ -163,6 +163,21 @@ is within grid.scan_margin of its limit is sampled every grid.scan_step_mm, a fa
 In points[], allowable_amplitude_mm is null unless status is converged: passes_at_max gives allowable_at_least_mm (every \
 amplitude of the bracket passes), fails_at_min gives fails_at_min_mm (the bracket minimum fails).";
 
+/// The near-limit scan of `cfg` in words, for envelope.md and the report.
+pub fn scan_sentence(cfg: &EnvelopeConfig) -> String {
+    if cfg.scan_step_mm > 0.0 {
+        // The percentage rounded to 1e-6 so that 0.07 prints as 7, not 7.000000000000001.
+        let pct = (cfg.scan_margin * 100.0 * 1e6).round() / 1e6;
+        format!(
+            "every interval between passes below A* where a criterion is within {pct} % of its limit is then sampled \
+             every {} mm (near-limit scan; a failure found lowers A* and marks the point non-monotone)",
+            cfg.scan_step_mm
+        )
+    } else {
+        "no near-limit scan (--scan-step 0)".to_string()
+    }
+}
+
 /// `envelope.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EnvelopeJson<'a> {
@@ -457,16 +472,7 @@ pub fn markdown(
         cfg.amp_min_mm,
         cfg.max_step_mm,
         cfg.tol_mm,
-        if cfg.scan_step_mm > 0.0 {
-            format!(
-                "every interval between passes below A* where a criterion is within {} % of its limit is then sampled \
-                 every {} mm (near-limit scan; a failure found lowers A* and marks the point non-monotone)",
-                cfg.scan_margin * 100.0,
-                cfg.scan_step_mm
-            )
-        } else {
-            "no near-limit scan (--scan-step 0)".to_string()
-        },
+        scan_sentence(cfg),
         model.layout.n_bases,
         model.layout.rail_length_m,
         if added > 0 { format!(", {added} added so that every trough fits") } else { String::new() },

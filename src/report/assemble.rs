@@ -258,11 +258,12 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
         page.para(
             14.0,
             &format!(
-                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then steps of {} mm from the last pass through the first failing interval, bracket up to {} mm; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
+                "A* is the first exceedance: every amplitude from {} mm to A* passes. Search: march upward in steps of at most {} mm (shorter where the margin is small), then steps of {} mm from the last pass through the first failing interval, bracket up to {} mm; {}; {} grid points, {} solver runs. Letters: governing criterion just above A*; ≥ max: every step up to the bracket maximum passes.",
                 e.grid.amp_min_mm,
                 e.grid.max_step_mm,
                 e.grid.tol_mm,
                 e.grid.amp_max_mm,
+                crate::files::envelope::scan_sentence(&e.grid),
                 e.points.len(),
                 e.solver_runs
             ),

@@ -444,41 +444,67 @@ mod tests {
         assert_eq!(r.evaluations as usize, r.probes.len() - 1);
     }
 
-    /// The 250 km/h, λ 10 m, position 6 shape: the criterion climbs from margin 0.2 at 13.33
-    /// to 0.0175 at 14.5, both passes, with a failure window [14.09, 14.13] between that the
-    /// march steps over; the scan of that interval finds it and A* becomes the sample below.
+    fn result(status: SearchStatus, lo: f64, hi: f64) -> MarchResult<()> {
+        MarchResult { status, lo, hi, evaluations: 4, at_lo: Some(()), at_hi: None, probes: vec![], min_step: 0.25 }
+    }
+
+    proptest! {
+        /// A failure window at least one scan step wide inside an interval whose upper end is
+        /// near the limit is always found, whatever its place in the interval and the step;
+        /// A* becomes the sample (or probe) just below it, and nothing above the window's
+        /// start is reported as allowable.
+        #[test]
+        fn the_scan_finds_every_window_wider_than_its_step(
+            w0 in 13.34f64..14.4, extra in 0.0f64..0.05, step in 0.01f64..0.1,
+        ) {
+            let w = step + extra;
+            let v = |a: f64| if (w0..=w0 + w).contains(&a) { 1.003 } else { 0.8 + 0.15 * (a - 13.33).max(0.0) };
+            // Probes of the march: 13.33 mm (margin 0.2) and 14.5 mm (margin 0.0245): the
+            // interval between them is near the limit at its upper end.
+            let passes = vec![(0.0, 0.5, ()), (13.33, 0.2, ()), (14.5, 1.0 - v(14.5), ()), (15.0, 0.02, ())];
+            prop_assume!(w0 + w < 14.5);
+            let mut b = result(SearchStatus::Converged, 15.0, 15.25);
+            let (runs, fail) = near_limit_scan(step, 0.03, &passes, &mut b, |a| probe(v(a))).unwrap();
+            let fail = fail.expect("a window wider than the scan step is found");
+            prop_assert!(fail >= w0 && fail <= w0 + w, "fail {} window {}..{}", fail, w0, w0 + w);
+            prop_assert!(b.lo < w0 && fail - b.lo <= step * (1.0 + 1e-9), "{:?}", b);
+            prop_assert_eq!(b.hi, fail);
+            prop_assert_eq!(b.evaluations, 4 + runs);
+            // The comfortable interval [0, 13.33] (margins 0.5 and 0.2) is not scanned.
+            prop_assert!(b.probes.iter().all(|&(a, _)| a > 13.33));
+        }
+    }
+
+    /// The 250 km/h, λ 10 m, position 6 shape with the default step: the interval [13.33,
+    /// 14.5] mm is scanned because 14.5 mm is within 3 % of the limit; with a threshold of 2 %
+    /// (14.5 mm's margin is 2.45 %) it is not, and the window stays hidden: the threshold is
+    /// what decides.
     #[test]
-    fn the_scan_finds_a_narrow_window_near_the_limit() {
-        let v = |a: f64| {
-            if (14.09..=14.13).contains(&a) {
-                1.003
-            } else if a < 14.5 {
-                0.8 + 0.18 * (a - 13.33).max(0.0)
-            } else {
-                0.98
-            }
-        };
-        let passes = vec![(0.0, 0.5, ()), (13.33, 0.2, ()), (14.5, 1.0 - v(14.5), ()), (15.0, 0.02, ())];
-        let mut b = MarchResult {
-            status: SearchStatus::Converged,
-            lo: 15.0,
-            hi: 15.25,
-            evaluations: 4,
-            at_lo: Some(()),
-            at_hi: Some(()),
-            probes: vec![],
-            min_step: 0.25,
-        };
-        let (runs, fail) = near_limit_scan(0.02, 0.03, &passes, &mut b, |a| probe(v(a))).unwrap();
-        let fail = fail.expect("the window is found");
-        assert!((14.09..=14.13).contains(&fail), "{fail}");
-        assert!(b.lo < 14.09 && b.lo >= fail - 0.02 - 1e-12 && b.hi == fail, "{b:?}");
-        assert_eq!(b.evaluations, 4 + runs);
-        // The comfortable interval [0, 13.33] (margins 0.5 and 0.2) is not scanned.
-        assert!(b.probes.iter().all(|&(a, _)| a > 13.33), "{:?}", b.probes);
-        // Off, or with a margin threshold below every probe's: nothing is run.
-        let mut c = b.clone();
+    fn the_margin_threshold_decides_which_intervals_are_scanned() {
+        let v = |a: f64| if (14.09..=14.15).contains(&a) { 1.003 } else { 0.8 + 0.15 * (a - 13.33).max(0.0) };
+        let passes = vec![(0.0, 0.5, ()), (13.33, 0.2, ()), (14.5, 1.0 - v(14.5), ())];
+        let mut b = result(SearchStatus::Converged, 14.5, 14.75);
+        let (_, fail) = near_limit_scan(0.05, 0.03, &passes, &mut b, |a| probe(v(a))).unwrap();
+        assert!(fail.is_some_and(|f| (14.09..=14.15).contains(&f)), "{b:?}");
+        let mut c = result(SearchStatus::Converged, 14.5, 14.75);
+        assert_eq!(near_limit_scan(0.05, 0.02, &passes, &mut c, |a| probe(v(a))).unwrap(), (0, None));
+        assert_eq!((c.lo, c.hi, c.evaluations), (14.5, 14.75, 4));
+        // Off: nothing is run.
         assert_eq!(near_limit_scan(0.0, 0.03, &passes, &mut c, |a| probe(v(a))).unwrap(), (0, None));
-        assert_eq!(near_limit_scan(0.02, 0.01, &passes[..3], &mut c, |a| probe(v(a))).unwrap(), (0, None));
+    }
+
+    /// A point that passes up to the bracket maximum with a window below it: the scan turns it
+    /// into a converged point below the window; one that fails at the minimum is left alone.
+    #[test]
+    fn the_scan_of_a_point_passing_to_the_maximum() {
+        let v = |a: f64| if (40.0..=40.2).contains(&a) { 1.01 } else { 0.985 };
+        let passes = vec![(0.0, 0.015, ()), (38.75, 0.015, ()), (60.0, 0.015, ())];
+        let mut b = result(SearchStatus::PassesAtMax, 60.0, 60.0);
+        let (_, fail) = near_limit_scan(0.05, 0.03, &passes, &mut b, |a| probe(v(a))).unwrap();
+        let f = fail.unwrap();
+        assert!((40.0..=40.2).contains(&f) && b.status == SearchStatus::Converged && b.lo < 40.0, "{b:?}");
+        assert!(b.at_hi.is_some());
+        let mut c = result(SearchStatus::FailsAtMin, 0.0, 0.0);
+        assert_eq!(near_limit_scan(0.05, 0.03, &passes, &mut c, |a| probe(v(a))).unwrap(), (0, None));
     }
 }

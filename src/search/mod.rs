@@ -3,7 +3,9 @@
 //! such that every amplitude in [amp-min, A*] keeps every criterion of a standard within its
 //! limit. The response is not monotone in the amplitude, so A* is found by a margin-guided
 //! march upward from the bracket minimum, refined by steps of the tolerance through the first
-//! failing interval ([`march`]), never by a bisection of the bracket.
+//! failing interval ([`march`]), never by a bisection of the bracket; then the intervals below
+//! A* where a criterion came close to its limit are sampled finely
+//! ([`march::near_limit_scan`]).
 //!
 //! Pure computation: progress and the journal are the caller's (through `on_point`).
 
@@ -55,8 +57,9 @@ pub struct EnvelopeConfig {
     /// probes below A* at either end of which some criterion's relative margin is below
     /// `scan_margin` is sampled every `scan_step_mm`; a failing sample lowers A* to the
     /// first exceedance below it and flags the point non-monotone. Default 0.05 mm (a fifth of
-    /// the default tolerance); 0 = off. At most `tol_mm`.
-    #[serde(default = "default_scan_step")]
+    /// the default tolerance); 0 = off. At most `tol_mm`. Read as 0 from a file that does not
+    /// give it (written before the scan existed: it was not made).
+    #[serde(default)]
     pub scan_step_mm: f64,
     /// Relative margin (0–1) below which a passing probe is near its limit (see
     /// `scan_step_mm`). Default 0.03: three times the 1 % to which the default discretisation
@@ -985,7 +988,19 @@ fn sample_search(
         (cached(s.min)?, None)
     };
     let known = known.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t });
-    let mut eval = eval;
+    // Sample j's passing trials (amplitude, worst margin, trial), for its near-limit scan.
+    let passes: std::cell::RefCell<Vec<(f64, f64, Trial)>> = std::cell::RefCell::new(Vec::new());
+    if let Some(k) = known.as_ref().filter(|k| k.pass) {
+        passes.borrow_mut().push((s.min, march::worst_margin(&k.margins), k.payload.clone()));
+    }
+    let mut inner = eval;
+    let mut eval = |a: f64| {
+        let p = inner(a)?;
+        if p.pass {
+            passes.borrow_mut().push((a, march::worst_margin(&p.margins), p.payload.clone()));
+        }
+        Ok::<_, SimError>(p)
+    };
     let mut r = march::first_exceedance_after(&s, known.clone(), before.clone(), &mut eval)?;
     let mut probes = r.evaluations;
     // `--check-monotone`: the joint search's monotonicity samples judged on sample j (from
@@ -1003,6 +1018,10 @@ fn sample_search(
         r = march::first_exceedance_after(&s, known, before, &mut eval)?;
         probes += r.evaluations;
     }
+    // The near-limit scan of sample j's own march (below the joint A*, the joint search's scan
+    // covered every sample: its margins are the worst over them).
+    let seen = passes.borrow().clone();
+    probes += march::near_limit_scan(cfg.scan_step_mm, cfg.scan_margin, &seen, &mut r, &mut eval)?.0;
     let mut out = done(r.status, r.lo, r.hi, governing_of(&r).0);
     out.probes = probes;
     Ok(out)
