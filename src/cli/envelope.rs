@@ -82,7 +82,8 @@ pub struct EnvelopeArgs {
     /// the march step). Default 0.05, or --tol if that is smaller.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub scan_step: Option<f64>,
-    /// Relative margin (0-1) below which a probe is near its limit, for --scan-step.
+    /// Relative margin (0-1) below which a probe is near its limit, for --scan-step (0: no
+    /// interval is scanned).
     #[arg(long, default_value_t = 0.03, value_name = "FRACTION", allow_hyphen_values = true)]
     pub scan_margin: f64,
     /// With --irregularity and --seeds K >= 2: the quantile q (0-1) of the per-sample A*
