@@ -17,6 +17,9 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         amp_min_mm: 0.0,
         amp_max_mm: 40.0,
         tol_mm: 0.5,
+        // The near-limit scan at a 0.25 mm step (a tenth of the default's runs here, CI time):
+        // A* must pass and the first failure fail also where the scan moved them.
+        scan_step_mm: 0.25,
         check_monotone: 0,
         rail_profiles: vec![],
         ..EnvelopeConfig::default()

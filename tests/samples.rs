@@ -31,6 +31,9 @@ fn setup() -> (Model, Standard, EnvelopeConfig) {
         wavelengths_m: vec![8.0],
         positions: vec![1, 6],
         amp_max_mm: 30.0,
+        // The near-limit scan at the tolerance's step: its code path (the joint search's and
+        // each sample's own) is exercised at a fifth of the default's runs (CI time).
+        scan_step_mm: 0.25,
         ..EnvelopeConfig::default()
     };
     let (model, _) = model_for_grid(&Model::default_model(), &cfg).unwrap();
@@ -160,6 +163,9 @@ fn cli_statistics_design_choice_and_refusals() {
             "german-low",
             "--seeds",
             "2",
+            // The scan at the tolerance's step (CI time; see `setup`).
+            "--scan-step",
+            "0.25",
             "-q",
             "-j",
             j,

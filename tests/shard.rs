@@ -9,8 +9,21 @@ use std::process::{Command, Output};
 
 use common::tmp;
 
-const GRID: &[&str] =
-    &["--speeds", "300", "--wavelengths", "20,30", "--positions", "1,2", "--amp-max", "30", "--max-step", "5", "-q"];
+const GRID: &[&str] = &[
+    "--speeds",
+    "300",
+    "--wavelengths",
+    "20,30",
+    "--positions",
+    "1,2",
+    "--amp-max",
+    "30",
+    "--max-step",
+    "5",
+    "--scan-step",
+    "0.25",
+    "-q",
+];
 
 fn run(args: &[&str], extra: &[&str], out: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).args(extra).arg("-o").arg(out).output().unwrap()
