@@ -53,7 +53,7 @@ pub struct EnvelopeConfig {
     /// Also sample this many equally spaced amplitudes per point (0 = off): a sample below A*
     /// that fails lowers A* to the first failure and is flagged.
     pub check_monotone: usize,
-    /// Near-limit scan ([`near_limit_scan`]): every interval between two consecutive passing
+    /// Near-limit scan ([`march::near_limit_scan`]): every interval between two consecutive passing
     /// probes below A* at either end of which some criterion's relative margin is below
     /// `scan_margin` is sampled every `scan_step_mm`; a failing sample lowers A* to the
     /// first exceedance below it and flags the point non-monotone. Default 0.05 mm (a fifth of
