@@ -23,7 +23,8 @@ fn ok(o: &std::process::Output) {
 }
 
 /// The grid of every envelope here: 300 km/h, λ 20 m, position 1, bracket 0–30 mm.
-const CAMPAIGN: &str = "[envelope]\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\n\n\
+const CAMPAIGN: &str =
+    "[envelope]\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\nscan_step_mm = 0.25\n\n\
                         [vary]\ntrack.fastener.stiffness_n_per_m = [4e7, 6e7]\n";
 
 #[test]
@@ -43,6 +44,10 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
             "1",
             "--amp-max",
             "30",
+            // As the campaign's scan_step_mm (a coarser near-limit scan than the default, for
+            // CI time; the byte-for-byte comparison below also shows that the key is honoured).
+            "--scan-step",
+            "0.25",
             "-o",
             "plain",
             "-q",
