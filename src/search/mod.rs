@@ -752,6 +752,17 @@ impl Baseline {
     }
 }
 
+/// The passing trials of a search (amplitude, worst margin, trial), for the near-limit scan
+/// ([`march::near_limit_scan`]).
+type Passes = std::cell::RefCell<Vec<(f64, f64, Trial)>>;
+
+/// Record the probe at `a` in `passes` if it passed.
+fn record(passes: &Passes, a: f64, p: &Probe<Trial>) {
+    if p.pass {
+        passes.borrow_mut().push((a, march::worst_margin(&p.margins), p.payload.clone()));
+    }
+}
+
 /// The criterion that fails just above A* and the trial at A* (at the bracket minimum when
 /// even that fails) of a finished search.
 fn governing_of(b: &MarchResult<Trial>) -> (String, Option<&Trial>) {
@@ -816,18 +827,16 @@ pub fn search_point(
     };
     // Every passing trial of the joint search (amplitude, worst margin, trial), for the
     // near-limit scan.
-    let passes: RefCell<Vec<(f64, f64, Trial)>> = RefCell::new(Vec::new());
+    let passes = Passes::default();
     let eval = |a: f64| {
         let p = judge(a, None)?;
-        if p.pass {
-            passes.borrow_mut().push((a, march::worst_margin(&p.margins), p.payload.clone()));
-        }
+        record(&passes, a, &p);
         Ok::<_, SimError>(p)
     };
     let known =
         baseline.map(|b| Probe { pass: b.trial.pass, margins: b.trial.margins.clone(), payload: b.trial.clone() });
-    if let Some(k) = known.as_ref().filter(|k| k.pass) {
-        passes.borrow_mut().push((cfg.amp_min_mm, march::worst_margin(&k.margins), k.payload.clone()));
+    if let Some(k) = &known {
+        record(&passes, cfg.amp_min_mm, k);
     }
     let mut b = first_exceedance(&cfg.march(), known, eval)?;
     let mut runs = b.evaluations + u32::from(baseline.is_some());
@@ -989,16 +998,14 @@ fn sample_search(
     };
     let known = known.map(|t| Probe { pass: t.pass, margins: t.margins.clone(), payload: t });
     // Sample j's passing trials (amplitude, worst margin, trial), for its near-limit scan.
-    let passes: std::cell::RefCell<Vec<(f64, f64, Trial)>> = std::cell::RefCell::new(Vec::new());
-    if let Some(k) = known.as_ref().filter(|k| k.pass) {
-        passes.borrow_mut().push((s.min, march::worst_margin(&k.margins), k.payload.clone()));
+    let passes = Passes::default();
+    if let Some(k) = &known {
+        record(&passes, s.min, k);
     }
     let mut inner = eval;
     let mut eval = |a: f64| {
         let p = inner(a)?;
-        if p.pass {
-            passes.borrow_mut().push((a, march::worst_margin(&p.margins), p.payload.clone()));
-        }
+        record(&passes, a, &p);
         Ok::<_, SimError>(p)
     };
     let mut r = march::first_exceedance_after(&s, known.clone(), before.clone(), &mut eval)?;
