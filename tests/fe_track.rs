@@ -138,3 +138,68 @@ fn default_discretisation_converges_at_short_wavelength_joints() {
         assert!(ratio <= 1.0, "{c:?}: {} differs by {ratio:.2} × its tolerance", convergence::METRICS[worst].0);
     }
 }
+
+/// The three rows of the committed convergence table (`reports/studies/convergence/study.csv`,
+/// made by `slabsettle study convergence`) that are furthest from its acceptance, re-run with
+/// the default discretisation and its refinement on the study's own track: every value the
+/// table shows there (default, refined and the ±0.02 mm conditioning runs) must be what the
+/// solver gives today, and so must the table's verdict (worst metric, pass, ill-conditioned).
+///
+/// These rows do **not** meet the acceptance (docs/convergence.md, "The five rows it fails"):
+/// the test does not pretend they do. It makes sure that the table a reader sees where the
+/// acceptance is decided is the solver's own — a change of the discretisation that moves them
+/// must come with a regenerated table — and the rows are picked from the table, not named here,
+/// so the test follows the table when it is regenerated.
+#[test]
+fn the_three_worst_rows_of_the_committed_convergence_table_are_reproduced() {
+    use slabsettle::study::convergence::{self, Case, METRICS};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/reports/studies/convergence/study.csv");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 72, "the study has 72 rows");
+    let num = |r: &Vec<&str>, name: &str| -> f64 { r[col(name)].parse().unwrap() };
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by(|&a, &b| {
+        num(&rows[b], "worst_fraction_of_tolerance").total_cmp(&num(&rows[a], "worst_fraction_of_tolerance"))
+    });
+    let worst: Vec<&Vec<&str>> = order[..3].iter().map(|&i| &rows[i]).collect();
+    let cases: Vec<Case> = worst
+        .iter()
+        .map(|r| Case {
+            speed_km_h: num(r, "speed_km_h"),
+            wavelength_m: num(r, "wavelength_m"),
+            position: r[col("position")].parse().unwrap(),
+            amplitude_mm: num(r, "amplitude_mm"),
+        })
+        .collect();
+    // The study's track: lengthened to fit all 72 cases (the table was made on it).
+    let model = convergence::fit(&Model::default_model(), &convergence::default_cases()).unwrap();
+    let got = convergence::run(&model, &cases).unwrap();
+    for (r, g) in worst.iter().zip(&got) {
+        let c = g.case;
+        let (ratio, w) = g.worst_ratio();
+        println!(
+            "{c:?}: worst {} at {ratio:.2} of its tolerance (table {}), ill-conditioned {}",
+            METRICS[w].0,
+            r[col("worst_fraction_of_tolerance")],
+            g.ill_conditioned()
+        );
+        for (i, (name, unit, _)) in METRICS.iter().enumerate() {
+            let (d, f) = g.values()[i];
+            for (label, v) in [("default", d), ("refined", f)] {
+                let t = num(r, &format!("{name}_{label}_{unit}"));
+                // Same code, same inputs: the same number, up to the last digits of the
+                // printed value (the solver is deterministic; the slack is for the printing).
+                assert!((v - t).abs() <= 1e-9 * t.abs().max(1e-3), "{c:?} {name} {label}: {v} against the table's {t}");
+            }
+            let s = num(r, &format!("{name}_amplitude_sensitivity"));
+            assert!((g.conditioning()[i] - s).abs() <= 1e-6 * s.abs().max(1e-3), "{c:?} {name} sensitivity");
+        }
+        assert_eq!(METRICS[w].0, r[col("worst_metric")], "{c:?}: worst metric");
+        assert_eq!((ratio <= 1.0).to_string(), r[col("pass")], "{c:?}: verdict");
+        assert_eq!(g.ill_conditioned().to_string(), r[col("ill_conditioned")], "{c:?}: ill-conditioned");
+    }
+}
