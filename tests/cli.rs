@@ -380,6 +380,23 @@ fn static_non_convergence_exits_3() {
     assert!(!out.exists(), "a failed run writes nothing");
 }
 
+/// Exit code 3, not a panic, for a subgrade too soft to carry the track: every section's springs
+/// all active, the shared static factorisation is singular (this once panicked, exit 101, in
+/// every command that runs the model). Nothing is written.
+#[test]
+fn a_subgrade_that_cannot_carry_the_track_exits_3() {
+    let dir = tmp("soft-subgrade-3");
+    let track = dir.join("track.toml");
+    std::fs::write(&track, "[subgrade]\nstiffness_n_per_m3 = 1e-6\n").unwrap();
+    let out = dir.join("o");
+    let r = run(&["simulate", "--track", track.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let e = stderr(&r);
+    assert_eq!(r.status.code(), Some(3), "{e}");
+    assert!(e.contains("lost its support"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.exists(), "a failed run writes nothing");
+}
+
 /// Exit code 3 for a numerical blow-up. The stability limit is that of the system linearised
 /// with the Hertz springs at the static wheel load; with one rail mode per bay and a 20 kg
 /// wheelset the wheel on its Hertz spring is the highest mode, and a dipped joint at 350 km/h

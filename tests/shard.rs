@@ -95,4 +95,22 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     let o = run(&args, &[], &merged);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    // Nor does a resume: the merged folder has no journal to continue, and its results stay
+    // as they are (a resume once deleted them and started again), as a whole and as a shard.
+    let before: Vec<Vec<u8>> = ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md"]
+        .iter()
+        .map(|f| std::fs::read(merged.join(f)).unwrap())
+        .collect();
+    for extra in [&["--resume"][..], &["--resume", "--shard", "1/3"][..]] {
+        let o = run(&["envelope", "--tol", "1"], &[GRID, extra].concat(), &merged);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {e}");
+        assert!(e.contains("--resume") && e.contains("no journal.jsonl") && e.contains("--force"), "{e}");
+        let after: Vec<Vec<u8>> = ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md"]
+            .iter()
+            .map(|f| std::fs::read(merged.join(f)).unwrap())
+            .collect();
+        assert!(after == before, "{extra:?}: the merged results must be untouched");
+        assert!(!merged.join("journal.jsonl").exists() && !merged.join("shard.json").exists());
+    }
 }

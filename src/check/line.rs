@@ -153,6 +153,9 @@ impl ScreenTable {
                 sp.design_mm.push((l, a_mm));
             }
         }
+        if speeds.iter().any(|sp| sp.design_mm.is_empty()) {
+            return Err(bad("no rows: a screen table needs a design value for at least one wavelength".into()));
+        }
         Ok(Self { source: origin.to_string(), factor, speeds })
     }
 
@@ -525,7 +528,7 @@ fn chord_abs_max(s: &Settlement, chord_m: f64) -> f64 {
 /// the speed: the chord offsets over twice the longest wavelength and over the whole window
 /// must also stay below factor × the smallest A*.
 pub fn screen_ratio(table: &ScreenTable, profile: &Profile, w: &Window, speed_km_h: f64) -> Option<f64> {
-    let sp = table.for_speed(speed_km_h)?;
+    let sp = table.for_speed(speed_km_h).filter(|sp| !sp.design_mm.is_empty())?;
     let s = window_settlement(profile, w, 0.0);
     let ratio = |chord: f64, a_mm: f64| {
         let bound = table.factor * a_mm / 1e3;

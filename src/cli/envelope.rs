@@ -388,6 +388,20 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
             .into());
         }
     }
+    // A resume continues a journal; finished results without one (e.g. merged shards) are
+    // never replaced by a resume, only with --force.
+    if a.resume && !a.force && !journal_path.exists() {
+        if let Some(f) =
+            ["envelope.json", "envelope.csv", "design_table.csv", "shard.json"].iter().find(|f| out.join(f).exists())
+        {
+            return Err(InputError(format!(
+                "--resume: --out {} holds results of an envelope ({f}) but no journal.jsonl to continue: \
+                 nothing to resume; replace them with --force, or choose another --out folder",
+                out.display()
+            ))
+            .into());
+        }
+    }
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
     model.check_processing(&standard, None)?;
@@ -459,6 +473,8 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     if !done.is_empty() {
         status!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
+    } else if a.resume {
+        status!("note: --resume: no finished point in {} yet; computing every point", out.display());
     }
     let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let clock = Instant::now();

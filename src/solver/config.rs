@@ -54,6 +54,13 @@ pub enum FeMass {
     Consistent,
 }
 
+/// Smallest `solver.freeze_ahead_m` accepted (m). Measured against never freezing
+/// (`slabsettle simulate … --solver` with `freeze_ahead_m` = inf, 2026-12-15): the largest
+/// change of any maximum is 1.9e-5 at 15 m, 1.1e-4 at 10 m, 7e-4 at 7.5 m, 2.7e-3 at 5 m and
+/// 1.4e-2 at 3 m (300 km/h, λ 20 m, A 20 mm; 350 km/h, λ 5 m, position 8, A 5 mm changes less).
+/// At 10 m the change is a hundredth of the convergence study's 1 % tolerance.
+pub const MIN_FREEZE_AHEAD_M: f64 = 10.0;
+
 /// Solver parameters. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -108,7 +115,7 @@ pub struct SolverParams {
     /// not yet reached by the train and stay frozen in their static equilibrium, so the
     /// time-step work follows the moving part of the track (m). `inf` computes every body at
     /// every step. Default 15 (changes the reference case's maxima by < 1e-4, CA pressure most:
-    /// 1.9e-5; see tests/convergence.rs).
+    /// 1.9e-5; see tests/convergence.rs). At least [`MIN_FREEZE_AHEAD_M`].
     pub freeze_ahead_m: f64,
     /// Maxima are taken after this time (s), skipping the start-up transient. Default 0.05.
     pub settle_time_s: f64,
@@ -210,10 +217,14 @@ impl SolverParams {
         positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
         crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
         crate::model::non_negative("solver.end_zone_m", self.end_zone_m)?;
-        if !(self.freeze_ahead_m > 0.0) {
+        if !(self.freeze_ahead_m >= MIN_FREEZE_AHEAD_M) {
             return Err(ParamError::new(
                 "solver.freeze_ahead_m",
-                format!("must be > 0 m (inf: never freeze), got {}", self.freeze_ahead_m),
+                format!(
+                    "must be at least {MIN_FREEZE_AHEAD_M} m (inf: never freeze), got {}: sections frozen closer ahead of \
+                     the leading wheel miss the rail's deflection ahead of it",
+                    self.freeze_ahead_m
+                ),
             ));
         }
         positive("solver.static_tolerance_n", self.static_tolerance_n)?;

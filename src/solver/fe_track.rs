@@ -553,10 +553,12 @@ impl<'m> FeTrack<'m> {
             for s in 0..n_sec {
                 if secs[s].is_none() {
                     let r = if self.all_active(s) && !held {
-                        Ok(fe
-                            .all_active
-                            .get_or_init(|| self.section_static(s, false).expect("all-active section"))
-                            .clone())
+                        // Shared by every section with all springs active; an error (a section
+                        // that its springs cannot carry) goes the way of any other section's.
+                        match fe.all_active.get() {
+                            Some(x) => Ok(x.clone()),
+                            None => self.section_static(s, false).map(|x| fe.all_active.get_or_init(|| x).clone()),
+                        }
                     } else {
                         self.section_static(s, held)
                     };

@@ -161,7 +161,11 @@ impl<'a> TrackFields<'a> {
 pub fn track_windows(model: &Model) -> [std::ops::Range<usize>; 3] {
     let l = &model.layout;
     let (lo, hi) = (model.solver.end_zone_m, l.rail_length_m - model.solver.end_zone_m);
-    let range = |xs: &[f64]| xs.partition_point(|&x| x < lo)..xs.partition_point(|&x| x <= hi);
+    // Empty (never reversed) when the end zones cover the rail; `car_path` refuses that.
+    let range = |xs: &[f64]| {
+        let a = xs.partition_point(|&x| x < lo);
+        a..xs.partition_point(|&x| x <= hi).max(a)
+    };
     [range(&l.fastener_x_m), range(&l.ca_x_m), range(&l.sg_x_m)]
 }
 
@@ -416,6 +420,24 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
         return Err(ParamError::new(
             "settlement",
             format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
+        ));
+    }
+    let ez = model.solver.end_zone_m;
+    if 2.0 * ez >= l {
+        return Err(ParamError::new(
+            "solver.end_zone_m",
+            format!(
+                "the rail-end zones ({ez} m at each end) cover the whole {l:.3} m rail: no track maxima would be read"
+            ),
+        ));
+    }
+    if let Some((a, b)) = sc.settlement.extent_m().filter(|&(a, b)| a < ez || b > l - ez) {
+        return Err(ParamError::new(
+            "solver.end_zone_m",
+            format!(
+                "the trough [{a:.3}, {b:.3}] m reaches into the rail-end zones ({ez} m at each end of the \
+                 {l:.3} m rail), where the track maxima are not read: lower solver.end_zone_m or move the trough"
+            ),
         ));
     }
     if need > l {
