@@ -150,7 +150,17 @@ fn modal_discretisation_is_stated_with_its_modes() {
 #[test]
 fn simulate_replaces_its_result_set_whole() {
     let out = tmp("set");
-    for f in ["static_fasteners.csv", "static_supports.csv", ".summary.json.4242.tmp", ".timeseries.csv.4242.tmp"] {
+    // The stale files include an earlier run's report: it must not stay beside the new results.
+    for f in [
+        "static_fasteners.csv",
+        "static_supports.csv",
+        ".summary.json.4242.tmp",
+        ".timeseries.csv.4242.tmp",
+        "report.pdf",
+        "report.svg",
+        "chart-01.svg",
+        "chart-07.svg",
+    ] {
         std::fs::write(out.join(f), "stale").unwrap();
     }
     std::fs::write(out.join("notes.txt"), "mine").unwrap();

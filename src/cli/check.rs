@@ -17,7 +17,7 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{fnv1a, Provenance};
 use slabsettle::solver::SolverParams;
 
-use super::io::{write_set, InputError};
+use super::io::{write_set_with_charts, InputError};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -240,7 +240,13 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         ("exceedances.csv", slabsettle::files::check::exceedances_csv(&r.exceedances)),
         ("check.json", json.into_bytes()),
     ];
-    write_set(&a.out, &files, &["check.md", "exceedances.csv", "check.json"])?;
+    // The report of an earlier check goes with its set (see simulate).
+    write_set_with_charts(
+        &a.out,
+        &[],
+        files.into(),
+        &["check.md", "exceedances.csv", "check.json", "report.svg", "report.pdf"],
+    )?;
     if a.report {
         let n = super::report::build(&a.out)?;
         status!("report: {n} pages in {}", a.out.join("report.pdf").display());

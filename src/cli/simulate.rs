@@ -215,8 +215,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         provenance: &provenance,
     })?;
     files.push(("summary.json", json.clone().into_bytes()));
-    let set = ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json"];
-    super::io::write_set(out, &files, &set)?;
+    // The report of an earlier run (report.svg/pdf and its charts) goes with its set: a report is
+    // only ever beside the results it was made from (`--report` makes it again).
+    let set =
+        ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json", "report.svg", "report.pdf"];
+    super::io::write_set_with_charts(out, &[], files, &set)?;
     if a.report {
         let n = super::report::build(out)?;
         status!("report: {n} pages in {}", out.join("report.pdf").display());
