@@ -139,12 +139,10 @@ fn delimiter(d: &str) -> Result<u8> {
 /// The profile's bytes: from the file, or from standard input for `-`.
 fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     if path.as_os_str() == "-" {
-        let mut b = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b)
-            .map_err(|e| InputError(format!("standard input: cannot read: {e}")))?;
-        return Ok(b);
+        return super::io::read_capped_from(std::io::stdin().lock())
+            .map_err(|e| InputError(format!("standard input: cannot read: {e}")).into());
     }
-    std::fs::read(path).map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())).into())
+    super::io::read_capped(path).map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())).into())
 }
 
 /// Run `check`.
@@ -173,8 +171,8 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         "none" => None,
         "auto" => ScreenTable::default_for(&model, &standards, smooth),
         file => {
-            let text =
-                std::fs::read_to_string(file).map_err(|e| InputError(format!("--screen {file}: cannot read: {e}")))?;
+            let text = super::io::read_capped_string(std::path::Path::new(file))
+                .map_err(|e| InputError(format!("--screen {file}: cannot read: {e}")))?;
             let factor = slabsettle::check::line::DEFAULT_SCREEN_FACTOR;
             Some(if file.ends_with(".json") {
                 ScreenTable::from_envelope_json(&text, file, &model, &standards, smooth, factor)?

@@ -238,7 +238,7 @@ struct EnvelopeInputs<'a> {
 /// while writing it) and rewriting the file without it. `None`: the file has no complete
 /// header line (killed while creating it) and is to be started afresh.
 fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<Vec<PointResult>>> {
-    let text = std::fs::read_to_string(path)
+    let text = super::io::read_capped_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
@@ -292,8 +292,8 @@ fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<
 
 /// `envelope --expect FILE`: recompute the listed points and compare them with the file.
 fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<ExitCode> {
-    let bytes =
-        std::fs::read(path).map_err(|e| InputError(format!("--expect {}: cannot read: {e}", path.display())))?;
+    let bytes = super::io::read_capped(path)
+        .map_err(|e| InputError(format!("--expect {}: cannot read: {e}", path.display())))?;
     let expected = read_expected(&bytes).map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
     let tol = a.expect_tol.unwrap_or(a.tol);
     if !(tol.is_finite() && tol >= 0.0) {

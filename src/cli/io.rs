@@ -12,10 +12,38 @@ use serde::de::DeserializeOwned;
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// Largest input file read (bytes): every input is read whole, so a special file
+/// (`/dev/zero`) or a wrong path must not be read without end.
+pub const MAX_INPUT_BYTES: u64 = 128 << 20;
+
+/// Read at most [`MAX_INPUT_BYTES`] from `r`; more is an error (`InvalidData`).
+pub fn read_capped_from(r: impl std::io::Read) -> std::io::Result<Vec<u8>> {
+    let mut b = Vec::new();
+    std::io::Read::read_to_end(&mut r.take(MAX_INPUT_BYTES + 1), &mut b)?;
+    if b.len() as u64 > MAX_INPUT_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} MiB, not an input file", MAX_INPUT_BYTES >> 20),
+        ));
+    }
+    Ok(b)
+}
+
+/// `fs::read` with the size cap of [`MAX_INPUT_BYTES`].
+pub fn read_capped(path: &Path) -> std::io::Result<Vec<u8>> {
+    read_capped_from(fs::File::open(path)?)
+}
+
+/// `fs::read_to_string` with the size cap of [`MAX_INPUT_BYTES`].
+pub fn read_capped_string(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_capped(path)?)
+        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "stream did not contain valid UTF-8"))
+}
+
 /// Read a TOML parameter file into `T` (unknown fields are errors, missing ones default).
 pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     let text =
-        fs::read_to_string(path).map_err(|e| InputError(format!("cannot read {what} file {}: {e}", path.display())))?;
+        read_capped_string(path).map_err(|e| InputError(format!("cannot read {what} file {}: {e}", path.display())))?;
     toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 
@@ -125,13 +153,14 @@ fn remove_stale_temps(dir: &Path, set: &[&str]) {
 
 /// Read a CSV file with a header row into rows of `T` (errors name the file: exit code 2).
 pub fn read_csv<T: DeserializeOwned>(p: &Path) -> Result<Vec<T>> {
-    let mut r = csv::Reader::from_path(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+    let bytes = read_capped(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+    let mut r = csv::Reader::from_reader(bytes.as_slice());
     r.deserialize().map(|x| x.map_err(|e| InputError(format!("{}: {e}", p.display())).into())).collect()
 }
 
 /// Read a JSON file into `T` (errors name the file: exit code 2).
 pub fn read_json<T: DeserializeOwned>(p: &Path) -> Result<T> {
-    let t = fs::read_to_string(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+    let t = read_capped_string(p).map_err(|e| InputError(format!("{}: {e}", p.display())))?;
     serde_json::from_str(&t).map_err(|e| InputError(format!("{}: {e}", p.display())).into())
 }
 

@@ -43,7 +43,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     for d in &a.dirs {
         let f = d.join("shard.json");
         let name = f.display().to_string();
-        let text = std::fs::read_to_string(&f)
+        let text = super::io::read_capped_string(&f)
             .map_err(|e| InputError(format!("{name}: cannot read: {e} (is {} a shard folder?)", d.display())))?;
         let s: ShardFile =
             serde_json::from_str(&text).map_err(|e| InputError(format!("{name}: not a shard file: {e}")))?;

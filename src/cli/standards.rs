@@ -30,8 +30,8 @@ pub fn load_standard(name: &str) -> Result<Standard> {
         ))
         .into());
     }
-    let text =
-        std::fs::read_to_string(p).map_err(|e| InputError(format!("cannot read standard {}: {e}", p.display())))?;
+    let text = super::io::read_capped_string(p)
+        .map_err(|e| InputError(format!("cannot read standard {}: {e}", p.display())))?;
     Ok(Standard::from_toml(&text, &p.display().to_string())?)
 }
 

@@ -260,7 +260,7 @@ fn parse_shard(s: &str, n: usize) -> Result<(usize, usize)> {
 /// The points of a finished envelope folder, read back from its envelope.json.
 fn read_points(dir: &Path) -> Result<(String, Vec<PointResult>)> {
     let f = dir.join("envelope.json");
-    let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read {}", f.display()))?;
+    let text = super::io::read_capped_string(&f).with_context(|| format!("cannot read {}", f.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} does not parse", f.display()))?;
     let hash = v["provenance"]["inputs_hash"].as_str().unwrap_or_default().to_string();
@@ -276,7 +276,7 @@ fn read_points(dir: &Path) -> Result<(String, Vec<PointResult>)> {
 
 /// Run `sweep`.
 pub fn run(a: SweepArgs) -> Result<ExitCode> {
-    let text = std::fs::read_to_string(&a.campaign)
+    let text = super::io::read_capped_string(&a.campaign)
         .map_err(|e| InputError(format!("cannot read campaign {}: {e}", a.campaign.display())))?;
     let campaign = sweep::parse(&text).map_err(|e| campaign_error(&a.campaign, e))?;
     let (cfg, combos) = resolve(&a.campaign, &campaign)?;
