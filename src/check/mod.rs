@@ -374,8 +374,20 @@ pub fn run_check_planned(
     if speeds_km_h.is_empty() || speeds_km_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(ParamError::new("--speeds", format!("need finite speeds > 0 km/h, got {speeds_km_h:?}")).into());
     }
-    for &v in speeds_km_h {
+    for (i, &v) in speeds_km_h.iter().enumerate() {
         crate::solver::config::check_speed_km_h("--speeds", v)?;
+        if speeds_km_h[..i].contains(&v) {
+            return Err(ParamError::new("--speeds", format!("values must be distinct, {v} is given twice")).into());
+        }
+    }
+    for (i, st) in standards.iter().enumerate() {
+        if standards[..i].iter().any(|o| o.name == st.name) {
+            return Err(ParamError::new(
+                "--standard",
+                format!("two standard packs are named `{}`: their verdicts could not be told apart", st.name),
+            )
+            .into());
+        }
     }
     let model = plan.model.clone();
     for st in standards {

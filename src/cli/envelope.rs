@@ -312,6 +312,31 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     cfg.wavelengths_m = uniq(expected.iter().map(|e| e.wavelength_m).collect());
     cfg.positions = positions;
     cfg.validate().map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
+    // Every expectation must be one the search can give, before any work.
+    let ids: Vec<&str> = standard.criteria.iter().map(|c| c.id.as_str()).collect();
+    for e in &expected {
+        let (lo, hi) = (cfg.amp_min_mm, cfg.amp_max_mm);
+        if !(lo..=hi).contains(&e.allowable_amplitude_mm) {
+            return Err(InputError(format!(
+                "--expect {} line {}: allowable_amplitude_mm {} mm lies outside the search range {lo}..{hi} mm \
+                 (--amp-min, --amp-max)",
+                path.display(),
+                e.line,
+                e.allowable_amplitude_mm
+            ))
+            .into());
+        }
+        if let Some(g) = e.governing.as_deref().filter(|g| *g != "none" && !ids.contains(g)) {
+            return Err(InputError(format!(
+                "--expect {} line {}: governing `{g}` is not a criterion of `{}` ({}, or none)",
+                path.display(),
+                e.line,
+                standard.name,
+                ids.join(", ")
+            ))
+            .into());
+        }
+    }
     let (model, _) = model_for_grid(&a.files.model()?, &cfg)?;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     check_sample_flags(a, &cfg)?;
