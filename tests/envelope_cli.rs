@@ -439,7 +439,7 @@ fn expect_known_points() {
     let mut row: Vec<String> = csv.lines().nth(1).unwrap().split(',').map(str::to_string).collect();
     let a_star: f64 = row[ia].parse().unwrap();
     row[ia] = format!("{}", a_star + 3.0);
-    row[ig] = "car-body-accel".into();
+    row[ig] = "car-body-acceleration".into();
     let edited = d.join("edited.csv");
     std::fs::write(&edited, format!("{header}\n{}\n", row.join(","))).unwrap();
     let o = expect(&edited);
@@ -448,11 +448,15 @@ fn expect_known_points() {
     assert!(out.contains("MOVED") && out.contains("0 of 1 points agree"), "{out}");
     assert!(err.contains("moved: 300 km/h λ 8 m position 1 (line 2)"), "{err}");
     assert!(err.contains(&format!("({:+.3} mm, beyond ±1 mm)", -3.0)), "{err}");
-    assert!(err.contains("governing criterion") && err.contains("(was car-body-accel)"), "{err}");
+    assert!(err.contains("governing criterion") && err.contains("(was car-body-acceleration)"), "{err}");
     // Bad input: the line named; flags that make no sense with --expect refused.
     let bad = d.join("bad.csv");
     std::fs::write(&bad, "speed_km_h,wavelength_m,position,allowable_amplitude_mm\n300,8,9,1\n").unwrap();
     refused(&expect(&bad), &["bad.csv", "line 2", "`position` must be an integer 1..8"]);
+    // A governing criterion the standard does not have is refused before any work.
+    row[ig] = "car-body-accel".into();
+    std::fs::write(&bad, format!("{header}\n{}\n", row.join(","))).unwrap();
+    refused(&expect(&bad), &["bad.csv line 2", "governing `car-body-accel` is not a criterion of `china-hsr`"]);
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
         .args(["envelope", "--expect", edited.to_str().unwrap(), "--speeds", "300"])
         .output()
