@@ -393,6 +393,11 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     if let Some(path) = &a.expect {
         return run_expect(&a, path, &standard);
     }
+    if a.expect_tol.is_some() {
+        return Err(
+            InputError("--expect-tol applies to --expect only: give --expect FILE, or leave it out".into()).into()
+        );
+    }
     let cfg = grid_config(&a);
     cfg.validate()?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;

@@ -197,6 +197,11 @@ impl ModelArgs {
     }
 }
 
+/// Default total dip angle 2α of a dipped joint (rad).
+const DEFAULT_JOINT_ANGLE_RAD: f64 = 0.005;
+/// Default length of each side of a dipped joint's V (m).
+const DEFAULT_JOINT_HALF_LENGTH_M: f64 = 0.5;
+
 /// Rail surface irregularity and local defects (flags shared by the commands that simulate).
 #[derive(Debug, Clone, clap::Args)]
 pub struct IrregularityArgs {
@@ -215,10 +220,10 @@ pub struct IrregularityArgs {
     pub dipped_joint: Option<f64>,
     /// Total dip angle 2α of the joint (rad). The paper prints "5°" for its 100 km/h case, which
     /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
-    #[arg(long, default_value_t = 0.005, value_name = "RAD", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_JOINT_ANGLE_RAD, value_name = "RAD", allow_hyphen_values = true)]
     pub joint_angle: f64,
     /// Length of each side of the joint's V dip (m).
-    #[arg(long, default_value_t = 0.5, value_name = "M", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_JOINT_HALF_LENGTH_M, value_name = "M", allow_hyphen_values = true)]
     pub joint_half_length: f64,
     /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
@@ -230,11 +235,38 @@ pub struct IrregularityArgs {
 }
 
 impl IrregularityArgs {
+    /// Refuse settings that would have no effect (and would still be recorded in the
+    /// provenance as if applied): a band or several seeds without a random irregularity, a
+    /// joint's shape without a joint.
+    fn check_applies(&self) -> Result<()> {
+        let unused = |flag: &str, needs: &str| -> Result<()> {
+            Err(ParamError::new(flag, format!("applies to {needs} only: give it, or leave {flag} out")).into())
+        };
+        if self.irregularity.is_none() {
+            if self.band.is_some() {
+                return unused("--band", "a random irregularity (--irregularity)");
+            }
+            if self.seeds > 1 {
+                return unused("--seeds", "a random irregularity (--irregularity)");
+            }
+        }
+        if self.dipped_joint.is_none() {
+            if self.joint_angle != DEFAULT_JOINT_ANGLE_RAD {
+                return unused("--joint-angle", "a dipped joint (--dipped-joint)");
+            }
+            if self.joint_half_length != DEFAULT_JOINT_HALF_LENGTH_M {
+                return unused("--joint-half-length", "a dipped joint (--dipped-joint)");
+            }
+        }
+        Ok(())
+    }
+
     /// The samples for `--seeds K` (empty for smooth rail).
     pub fn profiles(&self, model: &Model) -> Result<Vec<std::sync::Arc<slabsettle::model::RailProfile>>> {
         if self.seeds == 0 || self.seeds > 100 {
             return Err(ParamError::new("--seeds", format!("must be 1..100, got {}", self.seeds)).into());
         }
+        self.check_applies()?;
         let k = if self.irregularity.is_some() { self.seeds } else { 1 };
         let mut v = Vec::new();
         for i in 0..k {
@@ -270,6 +302,7 @@ impl IrregularityArgs {
     /// The rail profile for a model, faded in over the 10 m ahead of the leading wheel's start.
     pub fn profile(&self, model: &Model) -> Result<Option<std::sync::Arc<slabsettle::model::RailProfile>>> {
         use slabsettle::model::{RailProfile, Spectrum};
+        self.check_applies()?;
         if self.is_smooth() {
             return Ok(None);
         }
