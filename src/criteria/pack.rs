@@ -9,6 +9,9 @@ use super::metric::{Metric, Quantity, Unit, METRICS};
 use super::processing::Processing;
 use crate::error::ParamError;
 
+/// Shortest chord of a chord criterion (m): about two fastener bays.
+pub const MIN_CHORD_M: f64 = 1.0;
+
 /// The packs shipped with the program: (file name, TOML text).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("china-hsr", include_str!("../../standards/china-hsr.toml")),
@@ -302,10 +305,14 @@ impl Standard {
                     format!("a chord offset is a length; valid units: m, mm (got `{}`)", ch.unit.symbol()),
                 ));
             }
-            if !(ch.chord_m.is_finite() && ch.chord_m > 0.0) {
+            if !(ch.chord_m.is_finite() && ch.chord_m >= MIN_CHORD_M) {
                 return Err(ParamError::new(
                     f("chord_m"),
-                    format!("must be a finite length > 0 m, got {}", ch.chord_m),
+                    format!(
+                        "must be a finite length of at least {MIN_CHORD_M} m (a chord shorter than a fastener bay or \
+                         two says nothing about a settlement), got {}",
+                        ch.chord_m
+                    ),
                 ));
             }
             if !(ch.limit.is_finite() && ch.limit > 0.0) {
@@ -333,12 +340,25 @@ impl Standard {
                     format!("must be a finite number > 0, got {}", c.limit),
                 ));
             }
+            if c.metric == Metric::WheelLoadReduction && c.limit >= 1.0 {
+                return Err(ParamError::new(
+                    field(i, "limit"),
+                    format!(
+                        "the wheel load reduction ΔP/P0 is at most 1 (the wheel lifts): a limit of {} can never be \
+                         exceeded",
+                        c.limit
+                    ),
+                ));
+            }
             if c.plus_static_wheel_load && c.metric.quantity() != Quantity::Force {
                 return Err(ParamError::new(field(i, "plus_static_wheel_load"), "only applies to force metrics"));
             }
             let mut last = f64::NEG_INFINITY;
             for (j, cap) in c.speed_caps.iter().enumerate() {
                 let v = cap.up_to_km_h.unwrap_or(f64::INFINITY);
+                if let Some(u) = cap.up_to_km_h {
+                    crate::solver::config::check_speed_km_h(&field(i, &format!("speed_caps[{j}].up_to_km_h")), u)?;
+                }
                 if !(v > last) || !(cap.limit.is_finite() && cap.limit > 0.0) {
                     return Err(ParamError::new(
                         field(i, &format!("speed_caps[{j}]")),
