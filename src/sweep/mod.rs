@@ -168,6 +168,22 @@ pub fn parse(text: &str) -> Result<Campaign, ParamError> {
             ));
         }
     }
+    // A whole input varied and also given in [envelope]: one of the two would be dropped.
+    for v in vary.iter().filter(|v| v.is_whole()) {
+        let given = match v.path.as_str() {
+            "standard" => f.envelope.standard.is_some(),
+            "vehicle" => f.envelope.vehicle.is_some(),
+            "track" => f.envelope.track.is_some(),
+            "solver" => f.envelope.solver.is_some(),
+            _ => false,
+        };
+        if given {
+            return Err(ParamError::new(
+                format!("vary.{}", v.path),
+                format!("is also given in [envelope] ({0} = ...): the varied list would replace it; keep one", v.path),
+            ));
+        }
+    }
     let c = Campaign { combine: f.combine, envelope: f.envelope, vary };
     let n = c.count()?;
     if n > MAX_COMBINATIONS {
@@ -175,6 +191,16 @@ pub fn parse(text: &str) -> Result<Campaign, ParamError> {
             "vary",
             format!("the campaign has {n} combinations, more than the limit of {MAX_COMBINATIONS}"),
         ));
+    }
+    // Two equal combinations would compute the same envelope twice.
+    let combos = c.combinations()?;
+    for (i, a) in combos.iter().enumerate() {
+        if let Some(b) = combos[..i].iter().find(|b| b.values == a.values) {
+            return Err(ParamError::new(
+                "vary",
+                format!("combinations {} and {} are the same ({}): list each value once", b.index, a.index, a.label()),
+            ));
+        }
     }
     Ok(c)
 }
