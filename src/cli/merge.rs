@@ -39,6 +39,18 @@ fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str,
 /// Run `merge`.
 pub fn run(a: MergeArgs) -> Result<ExitCode> {
     super::io::check_out(&a.out, "--out")?;
+    // The merged envelope goes into a folder of its own, never into one of its shards (it would
+    // then be both, and read as either).
+    if let Ok(out) = a.out.canonicalize() {
+        if let Some(d) = a.dirs.iter().find(|d| d.canonicalize().is_ok_and(|d| d == out)) {
+            return Err(InputError(format!(
+                "--out {} is one of the shard folders being merged ({}): choose another folder",
+                a.out.display(),
+                d.display()
+            ))
+            .into());
+        }
+    }
     let mut shards: Vec<(String, ShardFile)> = Vec::new();
     for d in &a.dirs {
         let f = d.join("shard.json");
