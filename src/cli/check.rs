@@ -132,7 +132,10 @@ fn delimiter(d: &str) -> Result<u8> {
     match d {
         "tab" | "\\t" | "\t" => Ok(b'\t'),
         _ if d.len() == 1 && d.is_ascii() && !matches!(d, "\"" | "\n" | "\r") => Ok(d.as_bytes()[0]),
-        _ => Err(InputError(format!("--delimiter must be one ASCII character (or `tab`), got {d:?}")).into()),
+        _ => Err(InputError(format!(
+            "--delimiter must be one ASCII character other than a quote or a line end (or `tab`), got {d:?}"
+        ))
+        .into()),
     }
 }
 

@@ -562,17 +562,25 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     let steps = (duration / dt).ceil();
     if !(steps <= super::config::MAX_STEPS as f64) {
         // The culprit: the time step asked for, or the solver settings that set it, or the speed.
-        let field = match sc.dt_s {
-            Some(_) => "dt",
-            None if dt == model.solver.max_dt_s => "solver.max_dt_s",
-            None if model.solver.dt_safety_factor < 0.1 => "solver.dt_safety_factor",
-            None => "speed",
+        let (field, remedy) = match sc.dt_s {
+            Some(_) => ("dt", "raise the time step (--dt) or the speed (--speed)"),
+            None if dt == model.solver.max_dt_s => ("solver.max_dt_s", "raise solver.max_dt_s or the speed"),
+            None if model.solver.dt_safety_factor < 0.1 => {
+                ("solver.dt_safety_factor", "raise solver.dt_safety_factor or the speed")
+            }
+            // The automatic step is the model's stability limit: a very stiff or very light
+            // part of the vehicle or track (its highest natural frequency) sets it.
+            None => (
+                "stability limit",
+                "the model's highest natural frequency sets this step: check the vehicle and track files for a very \
+                 stiff or very light part",
+            ),
         };
         return Err(ParamError::new(
             field,
             format!(
                 "the run of {duration:.4} s at a time step of {dt:.3e} s would take {steps:.3e} time steps, more than the \
-                 limit of {} per run: raise the speed or the time step (--speed, --dt)",
+                 limit of {} per run: {remedy}",
                 super::config::MAX_STEPS
             ),
         )
