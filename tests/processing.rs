@@ -81,7 +81,9 @@ fn an_identity_processing_gives_the_raw_peak() {
         ("wheel_force_max", "kN"),
         ("wheel_load_reduction", "-"),
     ] {
-        text.push_str(&criterion(m, m, 1e6, u, id));
+        // Limits far above the response (PD is at most 1, so its limit is below 1).
+        let limit = if m == "wheel_load_reduction" { 0.99 } else { 1e6 };
+        text.push_str(&criterion(m, m, limit, u, id));
     }
     let st = pack(&text);
     let (r, h) = run(&model, &sc);

@@ -68,6 +68,13 @@ pub enum Statistic {
 /// Most filter order accepted.
 pub const MAX_ORDER: u32 = 10;
 
+/// Lowest filter cut-off accepted (Hz): a period of 10 s, longer than any passage a run records.
+pub const MIN_FILTER_HZ: f64 = 0.1;
+
+/// Longest sliding mean accepted (m): longer than a car (25 m) and the longest trough of the
+/// envelope's grid (30 m) together.
+pub const MAX_SLIDING_MEAN_M: f64 = 60.0;
+
 /// The processing of one criterion (`[criteria.processing]` in a pack).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -193,8 +200,46 @@ impl Processing {
                 }
             }
         }
+        // Frequencies a passage can resolve: a run records the few seconds of the train's
+        // passage over the model, so a cut-off below MIN_FILTER_HZ (a period above 10 s)
+        // would filter away the signal itself and leave any criterion passing.
+        let cutoffs: Vec<(&str, f64)> = match self.filter {
+            FilterKind::None => Vec::new(),
+            FilterKind::BandPass => {
+                self.band_hz.map(|b| vec![("band_hz", b[0]), ("band_hz", b[1])]).unwrap_or_default()
+            }
+            _ => self.cutoff_hz.map(|f| vec![("cutoff_hz", f)]).unwrap_or_default(),
+        };
+        if let Some((name, f)) = cutoffs.iter().find(|(_, f)| *f < MIN_FILTER_HZ) {
+            return Err(ParamError::new(
+                field(name),
+                format!(
+                    "cut-off {f} Hz is below {MIN_FILTER_HZ} Hz: a run records a passage of a few seconds, which \
+                     cannot resolve a period above 10 s"
+                ),
+            ));
+        }
         if let Some(d) = self.sliding_mean_m {
             pos("sliding_mean_m", d)?;
+            if d > MAX_SLIDING_MEAN_M {
+                return Err(ParamError::new(
+                    field("sliding_mean_m"),
+                    format!(
+                        "{d} m is longer than {MAX_SLIDING_MEAN_M} m: a mean over more than a settlement trough and \
+                         the car's length averages the response away"
+                    ),
+                ));
+            }
+        }
+        if self.statistic == Statistic::Min {
+            return Err(ParamError::new(
+                field("statistic"),
+                format!(
+                    "\"min\" takes the smallest per-step value of `{}`, whose limit is an upper bound: the criterion \
+                     could never fail; use \"max\" or a percentile",
+                    metric.name()
+                ),
+            ));
         }
         match (self.statistic, self.percentile) {
             (Statistic::Percentile, Some(p)) if (0.0..=100.0).contains(&p) => {}
