@@ -206,6 +206,56 @@ fn simulate_report() {
     );
 }
 
+/// `report` on a simulate folder whose files are not one run's is refused (exit 2, the
+/// disagreement named), and the folder gets no report: an emptied, cut or foreign time series,
+/// or a static file missing (each once gave a report drawn from that data, exit 0).
+#[test]
+fn a_simulate_folder_whose_files_disagree_gets_no_report() {
+    let d = tmp("sim-bad");
+    let (a, b) = (d.join("a"), d.join("b"));
+    run(&["simulate", "--amplitude", "20", "--record-every", "5", "--out", a.to_str().unwrap()]);
+    run(&["simulate", "--amplitude", "5", "--speed", "200", "--record-every", "5", "--out", b.to_str().unwrap()]);
+    let series = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    let cut: String = series.lines().take(500).map(|l| format!("{l}\n")).collect();
+    let header = format!("{}\n", series.lines().next().unwrap());
+    let foreign = std::fs::read_to_string(b.join("timeseries.csv")).unwrap();
+    type Spoil = Box<dyn Fn(&Path)>;
+    let cases: Vec<(&str, Spoil, &str)> = vec![
+        (
+            "header only",
+            Box::new(move |p: &Path| std::fs::write(p.join("timeseries.csv"), &header).unwrap()),
+            "holds no rows",
+        ),
+        ("cut short", Box::new(move |p: &Path| std::fs::write(p.join("timeseries.csv"), &cut).unwrap()), "cut short"),
+        (
+            "another run's",
+            Box::new(move |p: &Path| std::fs::write(p.join("timeseries.csv"), &foreign).unwrap()),
+            "disagree",
+        ),
+        (
+            "a static file missing",
+            Box::new(|p: &Path| std::fs::remove_file(p.join("static_supports.csv")).unwrap()),
+            "go together",
+        ),
+    ];
+    for (what, spoil, needle) in cases {
+        let c = d.join(what.replace(' ', "-"));
+        std::fs::create_dir_all(&c).unwrap();
+        for e in std::fs::read_dir(&a).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), c.join(e.file_name())).unwrap();
+        }
+        spoil(&c);
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["report", c.to_str().unwrap()]).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {e}");
+        assert!(e.contains(needle), "{what}: expected `{needle}` in {e}");
+        assert!(!c.join("report.pdf").exists(), "{what}: no report");
+    }
+    // The unspoilt folder still gets its report.
+    run(&["report", a.to_str().unwrap()]);
+}
+
 #[test]
 fn envelope_and_check_reports() {
     let d = tmp("env");

@@ -9,7 +9,8 @@ use anyhow::{Context, Result};
 use serde_json::Value;
 
 use slabsettle::report::{
-    assemble, check_envelope_csv, document_svg, folder_inputs, pdf, CsvPoint, Inputs, SimulationFiles,
+    assemble, check_envelope_csv, check_simulation_files, document_svg, folder_inputs, pdf, CsvPoint, Inputs,
+    SimulationFiles,
 };
 use slabsettle::solver::Model;
 
@@ -111,10 +112,19 @@ pub fn build(dir: &Path) -> Result<usize> {
     }
     if let Some(summary) = json("summary.json") {
         let timeseries = read_csv(&dir.join("timeseries.csv"))?;
-        let fpath = dir.join("static_fasteners.csv");
-        let statics =
-            if fpath.exists() { Some((read_csv(&fpath)?, read_csv(&dir.join("static_supports.csv"))?)) } else { None };
-        inputs.simulation = Some(SimulationFiles { summary, timeseries, statics });
+        let (fpath, spath) = (dir.join("static_fasteners.csv"), dir.join("static_supports.csv"));
+        let statics = match (fpath.exists(), spath.exists()) {
+            (true, true) => Some((read_csv(&fpath)?, read_csv(&spath)?)),
+            (false, false) => None,
+            _ => {
+                return Err(
+                    bad("static_fasteners.csv and static_supports.csv go together: one is missing".into()).into()
+                )
+            }
+        };
+        let files = SimulationFiles { summary, timeseries, statics };
+        check_simulation_files(&files).map_err(|e| bad(e.0))?;
+        inputs.simulation = Some(files);
     }
     if let Some(v) = json("check.json") {
         inputs.check = Some(serde_json::from_value(v).map_err(|e| bad(format!("check.json: {e}")))?);

@@ -8,7 +8,9 @@ pub mod charts;
 pub mod sources;
 
 pub use assemble::{assemble, EnvelopeFile, Inputs, Report, SimulationFiles};
-pub use sources::{check_envelope_csv, folder_inputs, CsvPoint, FolderError, FolderInputs, Source};
+pub use sources::{
+    check_envelope_csv, check_simulation_files, folder_inputs, CsvPoint, FolderError, FolderInputs, Source,
+};
 
 use std::collections::HashMap;
 

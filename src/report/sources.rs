@@ -263,6 +263,70 @@ pub struct CsvPoint {
     pub status: String,
 }
 
+/// The files of a `simulate` folder must be one run's: `timeseries.csv` non-empty, equally
+/// spaced from the first step to within one recorded interval of the run's end, with the car
+/// at the position its speed puts it and no car body acceleration above the summary's
+/// maximum (equal to it when every step is recorded); the static files there exactly when the
+/// track is flexible. A file of another run, cut short or garbled is refused.
+pub fn check_simulation_files(f: &super::assemble::SimulationFiles) -> Result<(), FolderError> {
+    let which = "timeseries.csv and summary.json disagree";
+    let num = |k: &str| f.summary[k].as_f64().ok_or_else(|| err(format!("summary.json: no number `{k}`")));
+    let (dt, duration, speed, x0) = (num("dt_s")?, num("duration_s")?, num("speed_km_h")? / 3.6, num("car_start_m")?);
+    let t = &f.timeseries;
+    let (Some(first), Some(last)) = (t.first(), t.last()) else {
+        return Err(err("timeseries.csv holds no rows".into()));
+    };
+    let step = if t.len() > 1 { t[1].t_s - t[0].t_s } else { dt };
+    let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-6 * scale;
+    if !close(first.t_s, dt, dt) || !(step >= dt * (1.0 - 1e-6)) {
+        return Err(err(format!(
+            "{which}: the series starts at {} s with an interval of {step} s; the run's first step is at {dt} s",
+            first.t_s
+        )));
+    }
+    if let Some((i, _)) = t.windows(2).enumerate().find(|(_, w)| !close(w[1].t_s - w[0].t_s, step, dt)) {
+        return Err(err(format!(
+            "{which}: rows {} and {} (lines {} and {}) are not one interval apart",
+            i + 1,
+            i + 2,
+            i + 2,
+            i + 3
+        )));
+    }
+    if !(last.t_s <= duration + 1e-6 * dt && duration - last.t_s < step + 1e-6 * dt) {
+        return Err(err(format!(
+            "{which}: the series ends at {} s, the run at {duration} s; they come from different runs or the file is cut short",
+            last.t_s
+        )));
+    }
+    if let Some(r) = t.iter().find(|r| !close(r.car_x_m, x0 + speed * r.t_s, 1.0)) {
+        return Err(err(format!(
+            "{which}: at {} s the car is at {} m, where {} km/h from {x0} m puts it at {} m",
+            r.t_s,
+            r.car_x_m,
+            speed * 3.6,
+            x0 + speed * r.t_s
+        )));
+    }
+    let peak = t.iter().map(|r| r.car_accel_centre_m_s2.abs()).fold(0.0, f64::max);
+    let max = num("car_body_accel_centre_max_m_s2")?;
+    let every_step = close(step, dt, dt);
+    if peak > max * (1.0 + 1e-9) || (every_step && peak < max * (1.0 - 1e-9)) {
+        return Err(err(format!(
+            "{which}: the largest car body acceleration at the centre is {peak} m/s² in the series and {max} m/s² in the summary"
+        )));
+    }
+    let rigid = f.summary["rigid_track"].as_bool().unwrap_or(false);
+    if f.statics.is_some() == rigid {
+        return Err(err(format!(
+            "the static track files (static_fasteners.csv, static_supports.csv) {} for a {} track",
+            if rigid { "are there" } else { "are missing" },
+            if rigid { "rigid" } else { "flexible" }
+        )));
+    }
+    Ok(())
+}
+
 /// `envelope.csv` must hold the points of `envelope.json`, row for row.
 pub fn check_envelope_csv(rows: &[CsvPoint], points: &[PointResult]) -> Result<(), FolderError> {
     let which = "envelope.csv and envelope.json disagree";
