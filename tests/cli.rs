@@ -390,6 +390,20 @@ fn static_non_convergence_exits_3() {
     assert!(!out.exists(), "a failed run writes nothing");
 }
 
+/// A RAYON_NUM_THREADS that is not a thread count is refused like a bad --jobs (rayon would
+/// ignore it silently); --jobs, when given, decides.
+#[test]
+fn a_bad_rayon_num_threads_is_refused() {
+    for v in ["abc", "-3", "0"] {
+        let r = bin().args(["params", "vehicle"]).env("RAYON_NUM_THREADS", v).output().unwrap();
+        let e = stderr(&r);
+        assert_eq!(r.status.code(), Some(2), "{v}: {e}");
+        assert!(e.contains("RAYON_NUM_THREADS") && e.contains(&format!("{v:?}")), "{v}: {e}");
+    }
+    let r = bin().args(["--jobs", "1", "params", "vehicle"]).env("RAYON_NUM_THREADS", "abc").output().unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+}
+
 /// Exit code 3, not a panic, for a subgrade too soft to carry the track: every section's springs
 /// all active, the shared static factorisation is singular (this once panicked, exit 101, in
 /// every command that runs the model). Nothing is written.

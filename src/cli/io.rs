@@ -44,6 +44,16 @@ pub fn read_capped_string(path: &Path) -> std::io::Result<String> {
 pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     let text =
         read_capped_string(path).map_err(|e| InputError(format!("cannot read {what} file {}: {e}", path.display())))?;
+    // A file without a single parameter is a mistake (an empty or truncated file), not a
+    // request for the defaults (which is to leave the flag out).
+    if text.parse::<toml::Table>().is_ok_and(|t| t.is_empty()) {
+        return Err(InputError(format!(
+            "{what} file {}: sets no parameter (empty or cut short?); leave the flag out for the defaults, or see \
+             `slabsettle params {what}`",
+            path.display()
+        ))
+        .into());
+    }
     toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 

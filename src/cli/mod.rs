@@ -197,6 +197,10 @@ impl ModelArgs {
     }
 }
 
+/// Shortest wavelength of a random irregularity's band (m): twice the profile's 0.01 m
+/// sampling (shorter waves alias).
+const MIN_BAND_M: f64 = 0.02;
+
 /// Default total dip angle 2α of a dipped joint (rad).
 const DEFAULT_JOINT_ANGLE_RAD: f64 = 0.005;
 /// Default length of each side of a dipped joint's V (m).
@@ -311,11 +315,16 @@ impl IrregularityArgs {
         if let Some(name) = &self.irregularity {
             let sp = Spectrum::from_name(name)?;
             let band = match &self.band {
-                Some(b) if b.len() == 2 && b[0] > 0.0 && b[1] > b[0] && b.iter().all(|v| v.is_finite()) => (b[0], b[1]),
+                Some(b) if b.len() == 2 && b[0] >= MIN_BAND_M && b[1] > b[0] && b.iter().all(|v| v.is_finite()) => {
+                    (b[0], b[1])
+                }
                 Some(b) => {
                     return Err(ParamError::new(
                         "--band",
-                        format!("needs two finite wavelengths 0 < MIN < MAX (m), got {b:?}"),
+                        format!(
+                            "needs two finite wavelengths {MIN_BAND_M} <= MIN < MAX (m; the profile is sampled every \
+                             0.01 m), got {b:?}"
+                        ),
                     )
                     .into())
                 }
@@ -361,6 +370,16 @@ pub fn run() -> Result<ExitCode> {
         }
     };
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
+    // rayon ignores a RAYON_NUM_THREADS it cannot read; here it is an error like a bad --jobs.
+    if let Ok(v) = std::env::var("RAYON_NUM_THREADS") {
+        if cli.jobs.is_none() && !v.trim().parse::<usize>().is_ok_and(|n| (1..=MAX_JOBS).contains(&n)) {
+            return Err(ParamError::new(
+                "RAYON_NUM_THREADS",
+                format!("must be 1..{MAX_JOBS} worker threads (or unset), got {v:?}"),
+            )
+            .into());
+        }
+    }
     if let Some(n) = cli.jobs {
         if !(1..=MAX_JOBS).contains(&n) {
             return Err(ParamError::new("--jobs", format!("must be 1..{MAX_JOBS} worker threads, got {n}")).into());

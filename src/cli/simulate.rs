@@ -119,10 +119,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         return Err(ParamError::new("--record-every", "must be at least 1 (keep one time step in N)").into());
     }
     let amp_mm = finite("--amplitude", a.amplitude.unwrap_or(0.0))?;
-    if amp_mm < 0.0 {
+    let max_mm = slabsettle::search::MAX_AMPLITUDE_MM;
+    if !(0.0..=max_mm).contains(&amp_mm) {
         return Err(ParamError::new(
             "--amplitude",
-            format!("must be >= 0 mm (depth, positive downward), got {amp_mm}"),
+            format!("must be 0..{max_mm} mm (depth, positive downward), got {amp_mm}"),
         )
         .into());
     }

@@ -235,6 +235,18 @@ impl TrackParams {
         p("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3)?;
         nn("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3)?;
         p("subgrade.half_width_m", self.subgrade.half_width_m)?;
+        // The mortar lies between slab and base, so it is no wider than either.
+        let narrower = self.slab.half_width_m.min(self.base.half_width_m);
+        if self.ca_mortar.half_width_m > narrower {
+            return Err(ParamError::new(
+                "track.ca_mortar.half_width_m",
+                format!(
+                    "the CA mortar lies between the slab ({} m) and the base ({} m) and cannot be wider than either, \
+                     got {} m",
+                    self.slab.half_width_m, self.base.half_width_m, self.ca_mortar.half_width_m
+                ),
+            ));
+        }
         count_in("track.subgrade.springs_per_section", self.subgrade.springs_per_section, 2, 256)?;
         count_in("track.layout.base_sections", self.layout.base_sections, 1, 60)?;
         if self.layout.settlement_section == 0 || self.layout.settlement_section > self.layout.base_sections {
