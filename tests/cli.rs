@@ -394,7 +394,7 @@ fn static_non_convergence_exits_3() {
 /// ignore it silently); --jobs, when given, decides.
 #[test]
 fn a_bad_rayon_num_threads_is_refused() {
-    for v in ["abc", "-3", "0"] {
+    for v in ["abc", "-3", " 2"] {
         let r = bin().args(["params", "vehicle"]).env("RAYON_NUM_THREADS", v).output().unwrap();
         let e = stderr(&r);
         assert_eq!(r.status.code(), Some(2), "{v}: {e}");
@@ -402,6 +402,11 @@ fn a_bad_rayon_num_threads_is_refused() {
     }
     let r = bin().args(["--jobs", "1", "params", "vehicle"]).env("RAYON_NUM_THREADS", "abc").output().unwrap();
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    // Empty and 0 are rayon's "the default".
+    for v in ["", "0"] {
+        let r = bin().args(["params", "vehicle"]).env("RAYON_NUM_THREADS", v).output().unwrap();
+        assert_eq!(r.status.code(), Some(0), "{v:?}: {}", stderr(&r));
+    }
 }
 
 /// Exit code 3, not a panic, for a subgrade too soft to carry the track: every section's springs

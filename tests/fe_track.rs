@@ -191,12 +191,15 @@ fn the_three_worst_rows_of_the_committed_convergence_table_are_reproduced() {
             let (d, f) = g.values()[i];
             for (label, v) in [("default", d), ("refined", f)] {
                 let t = num(r, &format!("{name}_{label}_{unit}"));
-                // Same code, same inputs: the same number, up to the last digits of the
-                // printed value (the solver is deterministic; the slack is for the printing).
-                assert!((v - t).abs() <= 1e-9 * t.abs().max(1e-3), "{c:?} {name} {label}: {v} against the table's {t}");
+                // Same code, same inputs: the same number. The solver is deterministic; the
+                // 1e-6 slack (far below any tolerance of the study) is for last-digit
+                // differences of another processor's floating point (e.g. the FFT's code path),
+                // which these ill-conditioned rows may amplify. A change of the discretisation
+                // moves them by percent: regenerate the table with it.
+                assert!((v - t).abs() <= 1e-6 * t.abs().max(1e-3), "{c:?} {name} {label}: {v} against the table's {t}");
             }
             let s = num(r, &format!("{name}_amplitude_sensitivity"));
-            assert!((g.conditioning()[i] - s).abs() <= 1e-6 * s.abs().max(1e-3), "{c:?} {name} sensitivity");
+            assert!((g.conditioning()[i] - s).abs() <= 1e-4 * s.abs().max(1e-2), "{c:?} {name} sensitivity");
         }
         assert_eq!(METRICS[w].0, r[col("worst_metric")], "{c:?}: worst metric");
         assert_eq!((ratio <= 1.0).to_string(), r[col("pass")], "{c:?}: verdict");

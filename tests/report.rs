@@ -252,8 +252,19 @@ fn a_simulate_folder_whose_files_disagree_gets_no_report() {
         assert!(e.contains(needle), "{what}: expected `{needle}` in {e}");
         assert!(!c.join("report.pdf").exists(), "{what}: no report");
     }
-    // The unspoilt folder still gets its report.
+    // The unspoilt folder still gets its report, and so do folders whose record is unevenly
+    // spaced (mortar substeps), a single row, or counted only after a longer settling time.
     run(&["report", a.to_str().unwrap()]);
+    for (i, (solver, every)) in
+        [("ca_substeps = 2\n", "5"), ("settle_time_s = 0.3\n", "5"), ("gravity_m_s2 = 9.81\n", "100000")]
+            .into_iter()
+            .enumerate()
+    {
+        let (f, o) = (d.join(format!("solver{i}.toml")), d.join(format!("ok{i}")));
+        std::fs::write(&f, solver).unwrap();
+        let (f, o) = (f.to_str().unwrap(), o.to_str().unwrap());
+        run(&["simulate", "--amplitude", "20", "--solver", f, "--record-every", every, "--out", o, "--report"]);
+    }
 }
 
 #[test]

@@ -96,11 +96,13 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
     // Nor is a shard folder a place for the merge, even with --force.
+    let shard_before = std::fs::read(s[0].join("shard.json")).unwrap();
     let o = run(&args, &["--force"], &s[0]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("is one of the shard folders being merged"), "{e}");
-    assert!(!s[0].join("envelope.json").exists(), "the shard folder is untouched");
+    assert!(std::fs::read(s[0].join("shard.json")).unwrap() == shard_before, "the shard is untouched");
+    assert!(!s[0].join("envelope.json").exists(), "no merged results beside the shard");
     // Nor does a resume: the merged folder has no journal to continue, and its results stay
     // as they are (a resume once deleted them and started again), as a whole and as a shard.
     let before: Vec<Vec<u8>> = ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md"]

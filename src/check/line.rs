@@ -470,11 +470,16 @@ pub fn plan(model: &Model, profile: &Profile, alignment: &Alignment, s: &LineSet
         .zip(&placements)
         .flat_map(|(w, ps)| ps.iter().map(move |&(_, x)| Scenario::new(1.0, window_settlement(profile, w, x))))
         .collect();
-    let (model, _) = extend_model_to_fit(model, &scenarios).map_err(|e| match (alignment, e.field.as_str()) {
+    let to_flag = |e: ParamError| match (alignment, e.field.as_str()) {
         (Alignment::Offset(o), "settlement") => ParamError::new("--offset", format!("{o} m: {}", e.message)),
         (_, "settlement") => ParamError::new("profile", e.message),
         _ => e,
-    })?;
+    };
+    let (model, _) = extend_model_to_fit(model, &scenarios).map_err(to_flag)?;
+    // Every run against the model it will run on (e.g. the rail-end zones), before any work.
+    for sc in &scenarios {
+        crate::solver::run::car_path(&model, sc).map_err(to_flag)?;
+    }
     Ok(LinePlan { windows, placements, model, single })
 }
 

@@ -313,7 +313,8 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     cfg.positions = positions;
     cfg.validate().map_err(|e| InputError(format!("--expect {}: {e}", path.display())))?;
     // Every expectation must be one the search can give, before any work.
-    let ids: Vec<&str> = standard.criteria.iter().map(|c| c.id.as_str()).collect();
+    let ids: Vec<&str> =
+        standard.criteria.iter().map(|c| c.id.as_str()).chain(standard.chords.iter().map(|c| c.id.as_str())).collect();
     for e in &expected {
         let (lo, hi) = (cfg.amp_min_mm, cfg.amp_max_mm);
         if !(lo..=hi).contains(&e.allowable_amplitude_mm) {
@@ -326,7 +327,7 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
             ))
             .into());
         }
-        if let Some(g) = e.governing.as_deref().filter(|g| *g != "none" && !ids.contains(g)) {
+        if let Some(g) = e.governing.as_deref().filter(|g| *g != "none" && standard.criterion_index(g).is_none()) {
             return Err(InputError(format!(
                 "--expect {} line {}: governing `{g}` is not a criterion of `{}` ({}, or none)",
                 path.display(),
@@ -603,7 +604,13 @@ pub(crate) fn write_results(
         ("envelope.md", md.into_bytes()),
         ("envelope.json", serde_json::to_string_pretty(&json)?.into_bytes()),
     ];
-    super::io::write_set(out, &files, &["envelope.csv", "design_table.csv", "envelope.md", "envelope.json"])?;
+    // An earlier report goes with the set it was made from (see simulate).
+    super::io::write_set_with_charts(
+        out,
+        &[],
+        files.into(),
+        &["envelope.csv", "design_table.csv", "envelope.md", "envelope.json", "report.svg", "report.pdf"],
+    )?;
     if report {
         let n = super::report::build(out)?;
         status!("report: {n} pages in {}", out.join("report.pdf").display());

@@ -223,12 +223,12 @@ pub struct IrregularityArgs {
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub dipped_joint: Option<f64>,
     /// Total dip angle 2α of the joint (rad). The paper prints "5°" for its 100 km/h case, which
-    /// is implausible for a weld; read as 5 ‰ = 0.005 rad.
-    #[arg(long, default_value_t = DEFAULT_JOINT_ANGLE_RAD, value_name = "RAD", allow_hyphen_values = true)]
-    pub joint_angle: f64,
-    /// Length of each side of the joint's V dip (m).
-    #[arg(long, default_value_t = DEFAULT_JOINT_HALF_LENGTH_M, value_name = "M", allow_hyphen_values = true)]
-    pub joint_half_length: f64,
+    /// is implausible for a weld; read as 5 ‰ = 0.005 rad. Default 0.005; with --dipped-joint only.
+    #[arg(long, value_name = "RAD", allow_hyphen_values = true)]
+    pub joint_angle: Option<f64>,
+    /// Length of each side of the joint's V dip (m). Default 0.5; with --dipped-joint only.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub joint_half_length: Option<f64>,
     /// A weld irregularity at this position (m): 1 m / 0.3 mm and 0.1 m / 0.2 mm cosine dips.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub weld: Option<f64>,
@@ -255,14 +255,24 @@ impl IrregularityArgs {
             }
         }
         if self.dipped_joint.is_none() {
-            if self.joint_angle != DEFAULT_JOINT_ANGLE_RAD {
+            if self.joint_angle.is_some() {
                 return unused("--joint-angle", "a dipped joint (--dipped-joint)");
             }
-            if self.joint_half_length != DEFAULT_JOINT_HALF_LENGTH_M {
+            if self.joint_half_length.is_some() {
                 return unused("--joint-half-length", "a dipped joint (--dipped-joint)");
             }
         }
         Ok(())
+    }
+
+    /// Total dip angle 2α of the joint (rad): the flag, or its default.
+    pub fn joint_angle_rad(&self) -> f64 {
+        self.joint_angle.unwrap_or(DEFAULT_JOINT_ANGLE_RAD)
+    }
+
+    /// Length of each side of the joint's V dip (m): the flag, or its default.
+    pub fn joint_half_length_m(&self) -> f64 {
+        self.joint_half_length.unwrap_or(DEFAULT_JOINT_HALF_LENGTH_M)
     }
 
     /// The samples for `--seeds K` (empty for smooth rail).
@@ -292,8 +302,8 @@ impl IrregularityArgs {
             "seeds": self.seeds,
             "band_m": self.band,
             "dipped_joint_m": self.dipped_joint,
-            "joint_angle_rad": self.joint_angle,
-            "joint_half_length_m": self.joint_half_length,
+            "joint_angle_rad": self.joint_angle_rad(),
+            "joint_half_length_m": self.joint_half_length_m(),
             "weld_m": self.weld,
         })
     }
@@ -335,8 +345,8 @@ impl IrregularityArgs {
         }
         if let Some(x) = self.dipped_joint {
             if !(x.is_finite() && x > 0.0 && x < l)
-                || !(self.joint_angle.is_finite() && self.joint_angle > 0.0 && self.joint_angle < 0.1)
-                || !(self.joint_half_length > 0.0 && self.joint_half_length <= 5.0)
+                || !(self.joint_angle_rad().is_finite() && self.joint_angle_rad() > 0.0 && self.joint_angle_rad() < 0.1)
+                || !(self.joint_half_length_m() > 0.0 && self.joint_half_length_m() <= 5.0)
             {
                 return Err(ParamError::new(
                     "--dipped-joint",
@@ -347,7 +357,7 @@ impl IrregularityArgs {
                 )
                 .into());
             }
-            p.add_dipped_joint(x, self.joint_angle, self.joint_half_length);
+            p.add_dipped_joint(x, self.joint_angle_rad(), self.joint_half_length_m());
         }
         if let Some(x) = self.weld {
             if !(x.is_finite() && x > 0.0 && x < l) {
@@ -371,8 +381,9 @@ pub fn run() -> Result<ExitCode> {
     };
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     // rayon ignores a RAYON_NUM_THREADS it cannot read; here it is an error like a bad --jobs.
-    if let Ok(v) = std::env::var("RAYON_NUM_THREADS") {
-        if cli.jobs.is_none() && !v.trim().parse::<usize>().is_ok_and(|n| (1..=MAX_JOBS).contains(&n)) {
+    // Empty and 0 mean "the default", as for rayon.
+    if let Some(v) = std::env::var("RAYON_NUM_THREADS").ok().filter(|v| !v.is_empty() && v != "0") {
+        if cli.jobs.is_none() && !v.parse::<usize>().is_ok_and(|n| (1..=MAX_JOBS).contains(&n)) {
             return Err(ParamError::new(
                 "RAYON_NUM_THREADS",
                 format!("must be 1..{MAX_JOBS} worker threads (or unset), got {v:?}"),

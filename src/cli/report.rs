@@ -116,10 +116,12 @@ pub fn build(dir: &Path) -> Result<usize> {
         let statics = match (fpath.exists(), spath.exists()) {
             (true, true) => Some((read_csv(&fpath)?, read_csv(&spath)?)),
             (false, false) => None,
-            _ => {
-                return Err(
-                    bad("static_fasteners.csv and static_supports.csv go together: one is missing".into()).into()
-                )
+            (f, _) => {
+                let missing = if f { "static_supports.csv" } else { "static_fasteners.csv" };
+                return Err(bad(format!(
+                    "static_fasteners.csv and static_supports.csv go together: {missing} is missing"
+                ))
+                .into());
             }
         };
         let files = SimulationFiles { summary, timeseries, statics };

@@ -298,6 +298,26 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             .into());
         }
     }
+    // A resume continues journals: a combination with results but no journal (a committed
+    // sweep: journals are not kept in the repository) has nothing to continue, and is refused
+    // before anything is removed.
+    if a.resume && !a.force {
+        if let Some(c) = mine.iter().find(|c| {
+            let d = out.join(&c.folder);
+            !d.join("journal.jsonl").exists()
+                && ["envelope.json", "envelope.csv", "design_table.csv", "shard.json"]
+                    .iter()
+                    .any(|f| d.join(f).exists())
+        }) {
+            return Err(InputError(format!(
+                "--resume: combination {} in {} holds results but no journal.jsonl to continue: nothing to resume; \
+                 replace the sweep with --force, or choose another --out folder",
+                c.folder,
+                out.display()
+            ))
+            .into());
+        }
+    }
     // Combination folders of another campaign would sit beside this one's summary: refused.
     if let Ok(entries) = std::fs::read_dir(&out) {
         let ours: Vec<&str> = combos.iter().map(|c| c.folder.as_str()).collect();

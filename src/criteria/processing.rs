@@ -1,7 +1,7 @@
 //! How a criterion's quantity is processed before it is judged, as a standard prescribes it:
 //! a filter (low-, high- or band-pass Butterworth, causal or zero-phase), a sliding mean over a
-//! distance, and the statistic taken over the passage (max, min or a percentile). Given in a
-//! pack as `[criteria.processing]`; evaluated on the vehicle's recorded history
+//! distance, and the statistic taken over the passage (max or a percentile; min is refused).
+//! Given in a pack as `[criteria.processing]`; evaluated on the vehicle's recorded history
 //! ([`VehicleHistory`]).
 //!
 //! **The pipeline**, per signal (each car-body point, each wheel): the recorded history at the
@@ -59,7 +59,7 @@ pub enum Statistic {
     /// The largest value.
     #[default]
     Max,
-    /// The smallest value.
+    /// The smallest value (refused by [`Processing::validate`]: every limit is an upper bound).
     Min,
     /// The `percentile`-th percentile (linear interpolation between order statistics).
     Percentile,
@@ -200,22 +200,21 @@ impl Processing {
                 }
             }
         }
-        // Frequencies a passage can resolve: a run records the few seconds of the train's
-        // passage over the model, so a cut-off below MIN_FILTER_HZ (a period above 10 s)
-        // would filter away the signal itself and leave any criterion passing.
-        let cutoffs: Vec<(&str, f64)> = match self.filter {
-            FilterKind::None => Vec::new(),
-            FilterKind::BandPass => {
-                self.band_hz.map(|b| vec![("band_hz", b[0]), ("band_hz", b[1])]).unwrap_or_default()
-            }
-            _ => self.cutoff_hz.map(|f| vec![("cutoff_hz", f)]).unwrap_or_default(),
+        // A low-pass cut-off (or a band's upper edge) below MIN_FILTER_HZ passes only periods
+        // longer than the passage a run records: it filters the response away and leaves any
+        // criterion passing. (A high-pass cut-off, or a band's lower edge, that low lets nearly
+        // everything through: no floor.)
+        let upper: Option<(&str, f64)> = match self.filter {
+            FilterKind::LowPass => self.cutoff_hz.map(|f| ("cutoff_hz", f)),
+            FilterKind::BandPass => self.band_hz.map(|b| ("band_hz", b[1])),
+            _ => None,
         };
-        if let Some((name, f)) = cutoffs.iter().find(|(_, f)| *f < MIN_FILTER_HZ) {
+        if let Some((name, f)) = upper.filter(|(_, f)| *f < MIN_FILTER_HZ) {
             return Err(ParamError::new(
                 field(name),
                 format!(
-                    "cut-off {f} Hz is below {MIN_FILTER_HZ} Hz: a run records a passage of a few seconds, which \
-                     cannot resolve a period above 10 s"
+                    "upper cut-off {f} Hz is below {MIN_FILTER_HZ} Hz: it passes only periods above 10 s, longer \
+                     than the passage a run records, and would filter the response away"
                 ),
             ));
         }
@@ -231,12 +230,13 @@ impl Processing {
                 ));
             }
         }
-        if self.statistic == Statistic::Min {
+        if self.statistic == Statistic::Min || (self.statistic == Statistic::Percentile && self.percentile == Some(0.0))
+        {
             return Err(ParamError::new(
                 field("statistic"),
                 format!(
-                    "\"min\" takes the smallest per-step value of `{}`, whose limit is an upper bound: the criterion \
-                     could never fail; use \"max\" or a percentile",
+                    "\"min\" (or the 0th percentile) takes the smallest per-step value of `{}`, whose limit is an \
+                     upper bound: the criterion could never fail; use \"max\" or a percentile above 0",
                     metric.name()
                 ),
             ));

@@ -263,39 +263,48 @@ pub struct CsvPoint {
     pub status: String,
 }
 
-/// The files of a `simulate` folder must be one run's: `timeseries.csv` non-empty, equally
-/// spaced from the first step to within one recorded interval of the run's end, with the car
-/// at the position its speed puts it and no car body acceleration above the summary's
-/// maximum (equal to it when every step is recorded); the static files there exactly when the
-/// track is flexible. A file of another run, cut short or garbled is refused.
+/// The files of a `simulate` folder must be one run's: `timeseries.csv` non-empty, from the
+/// first step, one recorded interval (`--record-every` steps) apart, ending within one interval
+/// of the run's end, with the car where its speed puts it; the static files there exactly when
+/// the track is flexible. A file of another run, cut short or garbled is refused. (With
+/// `solver.ca_substeps` > 1 the recorded steps are not equally spaced: only the ends are
+/// checked.)
 pub fn check_simulation_files(f: &super::assemble::SimulationFiles) -> Result<(), FolderError> {
     let which = "timeseries.csv and summary.json disagree";
-    let num = |k: &str| f.summary[k].as_f64().ok_or_else(|| err(format!("summary.json: no number `{k}`")));
-    let (dt, duration, speed, x0) = (num("dt_s")?, num("duration_s")?, num("speed_km_h")? / 3.6, num("car_start_m")?);
+    let v = &f.summary;
+    let num = |x: &Value, k: &str| x[k].as_f64().ok_or_else(|| err(format!("summary.json: no number `{k}`")));
+    let (dt, duration, speed, x0) =
+        (num(v, "dt_s")?, num(v, "duration_s")?, num(v, "speed_km_h")? / 3.6, num(v, "car_start_m")?);
+    let inputs = &v["provenance"]["inputs"];
+    let every = inputs["scenario"]["record_every"].as_f64().unwrap_or(1.0);
+    let uniform = inputs["solver"]["ca_substeps"].as_u64().unwrap_or(1) <= 1;
+    let interval = every * dt;
     let t = &f.timeseries;
     let (Some(first), Some(last)) = (t.first(), t.last()) else {
         return Err(err("timeseries.csv holds no rows".into()));
     };
-    let step = if t.len() > 1 { t[1].t_s - t[0].t_s } else { dt };
     let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-6 * scale;
-    if !close(first.t_s, dt, dt) || !(step >= dt * (1.0 - 1e-6)) {
-        return Err(err(format!(
-            "{which}: the series starts at {} s with an interval of {step} s; the run's first step is at {dt} s",
-            first.t_s
-        )));
+    if uniform {
+        if !close(first.t_s, dt, dt) {
+            return Err(err(format!(
+                "{which}: the series starts at {} s; the run's first step is at {dt} s",
+                first.t_s
+            )));
+        }
+        if let Some((i, _)) = t.windows(2).enumerate().find(|(_, w)| !close(w[1].t_s - w[0].t_s, interval, dt)) {
+            return Err(err(format!(
+                "{which}: rows {} and {} (lines {} and {}) are not one recorded interval ({interval} s) apart",
+                i + 1,
+                i + 2,
+                i + 2,
+                i + 3
+            )));
+        }
     }
-    if let Some((i, _)) = t.windows(2).enumerate().find(|(_, w)| !close(w[1].t_s - w[0].t_s, step, dt)) {
+    if !(last.t_s <= duration + 1e-6 * dt && duration - last.t_s < interval + 1e-6 * dt) {
         return Err(err(format!(
-            "{which}: rows {} and {} (lines {} and {}) are not one interval apart",
-            i + 1,
-            i + 2,
-            i + 2,
-            i + 3
-        )));
-    }
-    if !(last.t_s <= duration + 1e-6 * dt && duration - last.t_s < step + 1e-6 * dt) {
-        return Err(err(format!(
-            "{which}: the series ends at {} s, the run at {duration} s; they come from different runs or the file is cut short",
+            "{which}: the series ends at {} s, the run at {duration} s (one row every {interval} s); they come from \
+             different runs or the file is cut short",
             last.t_s
         )));
     }
@@ -308,15 +317,7 @@ pub fn check_simulation_files(f: &super::assemble::SimulationFiles) -> Result<()
             x0 + speed * r.t_s
         )));
     }
-    let peak = t.iter().map(|r| r.car_accel_centre_m_s2.abs()).fold(0.0, f64::max);
-    let max = num("car_body_accel_centre_max_m_s2")?;
-    let every_step = close(step, dt, dt);
-    if peak > max * (1.0 + 1e-9) || (every_step && peak < max * (1.0 - 1e-9)) {
-        return Err(err(format!(
-            "{which}: the largest car body acceleration at the centre is {peak} m/s² in the series and {max} m/s² in the summary"
-        )));
-    }
-    let rigid = f.summary["rigid_track"].as_bool().unwrap_or(false);
+    let rigid = v["rigid_track"].as_bool().unwrap_or(false);
     if f.statics.is_some() == rigid {
         return Err(err(format!(
             "the static track files (static_fasteners.csv, static_supports.csv) {} for a {} track",

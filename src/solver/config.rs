@@ -54,12 +54,13 @@ pub enum FeMass {
     Consistent,
 }
 
-/// Smallest `solver.freeze_ahead_m` accepted (m). Measured against never freezing
-/// (`slabsettle simulate … --solver` with `freeze_ahead_m` = inf, 2026-12-15): the largest
-/// change of any maximum is 1.9e-5 at 15 m, 1.1e-4 at 10 m, 7e-4 at 7.5 m, 2.7e-3 at 5 m and
-/// 1.4e-2 at 3 m (300 km/h, λ 20 m, A 20 mm; 350 km/h, λ 5 m, position 8, A 5 mm changes less).
-/// At 10 m the change is a hundredth of the convergence study's 1 % tolerance.
-pub const MIN_FREEZE_AHEAD_M: f64 = 10.0;
+/// Smallest `solver.freeze_ahead_m` accepted (m): the default, the distance at which
+/// `tests/convergence.rs` holds every maximum within 1e-4 of never freezing. Measured against
+/// never freezing (`slabsettle simulate … --solver` with `freeze_ahead_m` = inf, 2026-12-15):
+/// the largest change of any maximum is 1.9e-5 at 15 m, 1.1e-4 at 10 m, 7e-4 at 7.5 m, 2.7e-3
+/// at 5 m and 1.4e-2 at 3 m (300 km/h, λ 20 m, A 20 mm; 350 km/h, λ 5 m, position 8, A 5 mm
+/// changes less).
+pub const MIN_FREEZE_AHEAD_M: f64 = 15.0;
 
 /// Solver parameters. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

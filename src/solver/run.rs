@@ -569,11 +569,12 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
                 ("solver.dt_safety_factor", "raise solver.dt_safety_factor or the speed")
             }
             // The automatic step is the model's stability limit: a very stiff or very light
-            // part of the vehicle or track (its highest natural frequency) sets it.
+            // part of the vehicle or track (its highest natural frequency) sets it, or the run
+            // is long (a slow train, a long profile).
             None => (
-                "stability limit",
-                "the model's highest natural frequency sets this step: check the vehicle and track files for a very \
-                 stiff or very light part",
+                "speed",
+                "the step is the model's stability limit: raise the speed or shorten the run, or check the vehicle \
+                 and track files for a very stiff or very light part",
             ),
         };
         return Err(ParamError::new(
