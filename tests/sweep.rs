@@ -114,4 +114,13 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     for c in ["001", "002"] {
         assert!(read(&format!("sharded/{c}/envelope.csv")) == read(&format!("out/{c}/envelope.csv")));
     }
+
+    // A sweep whose journals are gone (as in a committed one) has nothing to resume: refused,
+    // and nothing is removed (it once removed the summary, then failed in the first combination).
+    std::fs::remove_file(dir.join("sharded/001/journal.jsonl")).unwrap();
+    let o = run(&["sweep", "c.toml", "-o", "sharded", "--resume", "-q"], &dir);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("combination 001") && e.contains("no journal.jsonl"), "{e}");
+    assert!(dir.join("sharded/sweep.csv").exists() && dir.join("sharded/001/envelope.json").exists());
 }
