@@ -290,6 +290,11 @@ fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<
     Ok(Some(points))
 }
 
+/// The results an envelope folder may hold besides its journal: envelope.json first (the
+/// commit file of a finished set, removed first), and a shard's `shard.json`.
+pub(crate) const RESULT_FILES: [&str; 5] =
+    ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "shard.json"];
+
 /// `envelope --expect FILE`: recompute the listed points and compare them with the file.
 fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<ExitCode> {
     let bytes = super::io::read_capped(path)
@@ -407,10 +412,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     let journal_path = out.join("journal.jsonl");
     // Past results are never replaced without being asked.
     if !a.resume && !a.force {
-        if let Some(f) = ["journal.jsonl", "envelope.json", "envelope.csv", "design_table.csv", "shard.json"]
-            .iter()
-            .find(|f| out.join(f).exists())
-        {
+        if let Some(f) = std::iter::once(&"journal.jsonl").chain(RESULT_FILES.iter()).find(|f| out.join(f).exists()) {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): continue its journal with --resume, \
                  replace them with --force, or choose another --out folder",
@@ -422,9 +424,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     // A resume continues a journal; finished results without one (e.g. merged shards) are
     // never replaced by a resume, only with --force.
     if a.resume && !a.force && !journal_path.exists() {
-        if let Some(f) =
-            ["envelope.json", "envelope.csv", "design_table.csv", "shard.json"].iter().find(|f| out.join(f).exists())
-        {
+        if let Some(f) = RESULT_FILES.iter().find(|f| out.join(f).exists()) {
             return Err(InputError(format!(
                 "--resume: --out {} holds results of an envelope ({f}) but no journal.jsonl to continue: \
                  nothing to resume; replace them with --force, or choose another --out folder",
@@ -462,7 +462,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "shard.json"] {
+    for f in RESULT_FILES {
         match std::fs::remove_file(out.join(f)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))

@@ -304,10 +304,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     if a.resume && !a.force {
         if let Some(c) = mine.iter().find(|c| {
             let d = out.join(&c.folder);
-            !d.join("journal.jsonl").exists()
-                && ["envelope.json", "envelope.csv", "design_table.csv", "shard.json"]
-                    .iter()
-                    .any(|f| d.join(f).exists())
+            !d.join("journal.jsonl").exists() && super::envelope::RESULT_FILES.iter().any(|f| d.join(f).exists())
         }) {
             return Err(InputError(format!(
                 "--resume: combination {} in {} holds results but no journal.jsonl to continue: nothing to resume; \
