@@ -476,10 +476,6 @@ pub fn plan(model: &Model, profile: &Profile, alignment: &Alignment, s: &LineSet
         _ => e,
     };
     let (model, _) = extend_model_to_fit(model, &scenarios).map_err(to_flag)?;
-    // Every run against the model it will run on (e.g. the rail-end zones), before any work.
-    for sc in &scenarios {
-        crate::solver::run::car_path(&model, sc).map_err(to_flag)?;
-    }
     Ok(LinePlan { windows, placements, model, single })
 }
 

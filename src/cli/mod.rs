@@ -280,7 +280,6 @@ impl IrregularityArgs {
         if self.seeds == 0 || self.seeds > 100 {
             return Err(ParamError::new("--seeds", format!("must be 1..100, got {}", self.seeds)).into());
         }
-        self.check_applies()?;
         let k = if self.irregularity.is_some() { self.seeds } else { 1 };
         let mut v = Vec::new();
         for i in 0..k {
@@ -344,9 +343,10 @@ impl IrregularityArgs {
             p.add_random(sp, band, self.seed, 2000, (front, front + 10.0));
         }
         if let Some(x) = self.dipped_joint {
+            let (angle, half) = (self.joint_angle_rad(), self.joint_half_length_m());
             if !(x.is_finite() && x > 0.0 && x < l)
-                || !(self.joint_angle_rad().is_finite() && self.joint_angle_rad() > 0.0 && self.joint_angle_rad() < 0.1)
-                || !(self.joint_half_length_m() > 0.0 && self.joint_half_length_m() <= 5.0)
+                || !(angle.is_finite() && angle > 0.0 && angle < 0.1)
+                || !(half > 0.0 && half <= 5.0)
             {
                 return Err(ParamError::new(
                     "--dipped-joint",
@@ -357,7 +357,7 @@ impl IrregularityArgs {
                 )
                 .into());
             }
-            p.add_dipped_joint(x, self.joint_angle_rad(), self.joint_half_length_m());
+            p.add_dipped_joint(x, angle, half);
         }
         if let Some(x) = self.weld {
             if !(x.is_finite() && x > 0.0 && x < l) {

@@ -567,13 +567,7 @@ pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usi
         "settlement" | "wavelength" => ParamError::new("--wavelengths", e.message),
         _ => e,
     };
-    let (extended, added) = extend_model_to_fit(model, &scenarios).map_err(to_flag)?;
-    // Every point's run against the model it will run on (e.g. the rail-end zones), before
-    // any work.
-    for sc in &scenarios {
-        crate::solver::run::car_path(&extended, sc).map_err(to_flag)?;
-    }
-    Ok((extended, added))
+    extend_model_to_fit(model, &scenarios).map_err(to_flag)
 }
 
 fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {

@@ -460,8 +460,18 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
 
 /// The model lengthened by whole base sections at its end (the settlement positions stay
 /// where they are) just enough for every scenario's run; returns it with the number of
-/// sections added. Errors other than the length (a trough behind the train, …) are returned.
+/// sections added. Errors other than the length (a trough behind the train, a trough in the
+/// rail-end zones of the model it will run on, …) are returned: every scenario's run is
+/// checked with [`car_path`] on the returned model, before any work.
 pub fn extend_model_to_fit(model: &Model, scenarios: &[Scenario]) -> Result<(Model, usize), ParamError> {
+    let (fitted, added) = lengthen_to_fit(model, scenarios)?;
+    for sc in scenarios {
+        car_path(&fitted, sc)?;
+    }
+    Ok((fitted, added))
+}
+
+fn lengthen_to_fit(model: &Model, scenarios: &[Scenario]) -> Result<(Model, usize), ParamError> {
     let mut need = 0.0f64;
     for sc in scenarios {
         need = need.max(plan_path(model, sc)?.2);
