@@ -9,7 +9,6 @@ use slabsettle::criteria::Standard;
 use slabsettle::model::{CosineTrough, Settlement};
 use slabsettle::search::march::SearchStatus;
 use slabsettle::search::{run_envelope, EnvelopeConfig};
-use slabsettle::solver::Model;
 
 mod common;
 use common::{files, tmp};
@@ -31,7 +30,8 @@ fn check(args: &[&str], out: &Path) -> Output {
 /// speed, wavelength and position.
 #[test]
 fn check_agrees_with_the_envelope() {
-    let model = Model::default_model();
+    // The coarse solver (CI time): the check and the envelope run the same model.
+    let model = common::coarse_model();
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
     let cfg = EnvelopeConfig {
         speeds_km_h: vec![300.0],
@@ -148,6 +148,7 @@ fn check_is_bit_identical_across_thread_counts() {
         let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
             .env("RAYON_NUM_THREADS", threads)
             .args(["check", &data("two_troughs.csv"), "--standard", "china-hsr", "--speeds", "300"])
+            .args(["--solver", common::COARSE_SOLVER]) // CI time: runs of one discretisation compared
             .args(["--out", out.to_str().unwrap()])
             .output()
             .unwrap();

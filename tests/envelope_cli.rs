@@ -6,7 +6,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 
 /// The golden grid (also in tests/golden/README.md).
 const GRID: &[&str] =
@@ -58,16 +58,23 @@ fn check_golden(csv: &[u8]) {
 
 #[test]
 fn envelope_is_golden_deterministic_and_resumable() {
-    // Uninterrupted, 2 threads.
-    let a = tmp("full");
-    ok(&envelope(&a, "2", &[]));
-    let full = read(&a.join("envelope.csv"));
-    assert!(full.starts_with(
+    // The golden envelope, with the default discretisation, 2 threads.
+    let g = tmp("golden");
+    ok(&envelope(&g, "2", &[]));
+    let golden = read(&g.join("envelope.csv"));
+    assert!(golden.starts_with(
         b"speed_km_h,wavelength_m,position,allowable_amplitude_mm,allowable_at_least_mm,fails_at_min_mm,governing,runs"
     ));
-    let design = String::from_utf8(read(&a.join("design_table.csv"))).unwrap();
+    check_golden(&golden);
+    let design = String::from_utf8(read(&g.join("design_table.csv"))).unwrap();
     assert!(design.starts_with("wavelength_m,a_star_mm_300_km_h,position_300_km_h,governing_300_km_h\n8,"), "{design}");
-    check_golden(&full);
+
+    // Thread counts, resume and kill -9 with the coarse solver (the same grid; what is
+    // compared is bytes between runs of one discretisation, which does not depend on it).
+    let coarse = ["--solver", COARSE_SOLVER];
+    let a = tmp("full");
+    ok(&envelope(&a, "2", &coarse));
+    let full = read(&a.join("envelope.csv"));
     let md = String::from_utf8(read(&a.join("envelope.md"))).unwrap();
     assert!(md.contains("## 300 km/h") && md.contains("design value"), "{md}");
     let json: serde_json::Value = serde_json::from_slice(&read(&a.join("envelope.json"))).unwrap();
@@ -77,10 +84,11 @@ fn envelope_is_golden_deterministic_and_resumable() {
     for p in json["points"].as_array().unwrap() {
         assert!(p["max_step_mm"].as_f64().unwrap() > 0.0 && !p["probes"].as_array().unwrap().is_empty());
     }
+    assert_eq!(json["provenance"]["inputs"]["solver"]["rail_modes_per_bay"], 2, "the solver file is recorded");
 
     // One thread: identical bytes.
     let b = tmp("one-thread");
-    ok(&envelope(&b, "1", &[]));
+    ok(&envelope(&b, "1", &coarse));
     assert!(read(&b.join("envelope.csv")) == full, "1 vs 2 threads differ");
     // envelope.json is identical except for the command line its provenance records (the
     // output folders differ); the text is compared with that one field blanked.
@@ -107,7 +115,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     assert_eq!(lines.len(), 5, "header + 4 points");
     let cut = format!("{}\n{}\n{}\n{}", lines[0], lines[1], lines[2], &lines[3][..lines[3].len() / 2]);
     std::fs::write(c.join("journal.jsonl"), cut).unwrap();
-    let r = envelope(&c, "2", &["--resume"]);
+    let r = envelope(&c, "2", &["--resume", "--solver", COARSE_SOLVER]);
     ok(&r);
     assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 2 of 4"), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(read(&c.join("envelope.csv")) == full, "resumed result differs");
@@ -117,6 +125,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
         .args(GRID)
         .args(["--out", d.to_str().unwrap()])
+        .args(coarse)
         .env("RAYON_NUM_THREADS", "1")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -137,7 +146,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     let j = String::from_utf8(read(&d.join("journal.jsonl"))).unwrap();
     let recorded = j.matches('\n').count() - 1;
     assert!((1..4).contains(&recorded), "killed after 1..3 of 4 points, journal: {j}");
-    let r = envelope(&d, "2", &["--resume"]);
+    let r = envelope(&d, "2", &["--resume", "--solver", COARSE_SOLVER]);
     ok(&r);
     let e = String::from_utf8_lossy(&r.stderr);
     assert!(e.contains(&format!("resuming: {recorded} of 4 points")), "{e}");
@@ -237,6 +246,9 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
         "0",
         "--irregularity",
         "china-ballastless",
+        // The coarse solver (CI time): what is compared is runs of one discretisation.
+        "--solver",
+        COARSE_SOLVER,
     ];
     let run = |d: &Path, threads: &str, extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_slabsettle"))
@@ -281,9 +293,22 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
 }
 
-/// A small grid with converged points (2 points, a few seconds).
-const SMALL: &[&str] =
-    &["envelope", "--speeds", "300", "--wavelengths", "8,20", "--positions", "1", "--amp-max", "40", "--tol", "2"];
+/// A small grid with converged points (2 points, a few seconds with the coarse solver).
+const SMALL: &[&str] = &[
+    "envelope",
+    "--speeds",
+    "300",
+    "--wavelengths",
+    "8,20",
+    "--positions",
+    "1",
+    "--amp-max",
+    "40",
+    "--tol",
+    "2",
+    "--solver",
+    COARSE_SOLVER,
+];
 
 fn small(out: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slabsettle"))
@@ -406,7 +431,8 @@ fn refused_envelope_leaves_no_journal() {
 /// refused naming its line (exit 2), and nothing is written.
 #[test]
 fn expect_known_points() {
-    let flags = ["--amp-max", "30", "--tol", "1"];
+    // The coarse solver (CI time): the file's point is compared with a run of the same settings.
+    let flags = ["--amp-max", "30", "--tol", "1", "--solver", COARSE_SOLVER];
     let d = tmp("expect");
     let first = d.join("first");
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))

@@ -23,7 +23,8 @@ fn bin() -> Command {
 }
 
 /// Two samples of the German low-interference spectrum: a short-wave trough at 300 km/h
-/// (λ 8 m, positions 1 and 6, where the wheel unloading governs), on the default model.
+/// (λ 8 m, positions 1 and 6, where the wheel unloading governs), on the default model with
+/// the coarse solver.
 fn setup() -> (Model, Standard, EnvelopeConfig) {
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
     let mut cfg = EnvelopeConfig {
@@ -36,7 +37,9 @@ fn setup() -> (Model, Standard, EnvelopeConfig) {
         scan_step_mm: 0.25,
         ..EnvelopeConfig::default()
     };
-    let (model, _) = model_for_grid(&Model::default_model(), &cfg).unwrap();
+    // The coarse solver (CI time): the statistics and first exceedances checked here are
+    // properties of the search, whatever the discretisation.
+    let (model, _) = model_for_grid(&common::coarse_model(), &cfg).unwrap();
     let front = model.solver.car_start_m + model.vehicle.wheel_offsets_m()[0];
     cfg.rail_profiles = (1..=2)
         .map(|seed| {
@@ -166,6 +169,8 @@ fn cli_statistics_design_choice_and_refusals() {
             // The scan at the tolerance's step (CI time; see `setup`).
             "--scan-step",
             "0.25",
+            "--solver",
+            common::COARSE_SOLVER,
             "-q",
             "-j",
             j,

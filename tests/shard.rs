@@ -22,6 +22,9 @@ const GRID: &[&str] = &[
     "5",
     "--scan-step",
     "0.25",
+    // The coarse solver (CI time): shards and the unsharded run use the same settings.
+    "--solver",
+    common::COARSE_SOLVER,
     "-q",
 ];
 

@@ -22,15 +22,20 @@ fn ok(o: &std::process::Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// The grid of every envelope here: 300 km/h, λ 20 m, position 1, bracket 0–30 mm.
-const CAMPAIGN: &str =
-    "[envelope]\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\nscan_step_mm = 0.25\n\n\
-                        [vary]\ntrack.fastener.stiffness_n_per_m = [4e7, 6e7]\n";
+/// The grid of every envelope here: 300 km/h, λ 20 m, position 1, bracket 0–30 mm, with the
+/// coarse solver (CI time; the plain envelope below uses it too).
+fn campaign() -> String {
+    format!(
+        "[envelope]\nsolver = {:?}\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\n\
+         scan_step_mm = 0.25\n\n[vary]\ntrack.fastener.stiffness_n_per_m = [4e7, 6e7]\n",
+        common::COARSE_SOLVER
+    )
+}
 
 #[test]
 fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     let dir = tmp("sweep");
-    std::fs::write(dir.join("c.toml"), CAMPAIGN).unwrap();
+    std::fs::write(dir.join("c.toml"), campaign()).unwrap();
     ok(&run(&["sweep", "c.toml", "-o", "out", "-q"], &dir));
     // 6e7 N/m is the default fastener stiffness: combination 2 is the default envelope.
     ok(&run(
@@ -48,6 +53,8 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
             // CI time; the byte-for-byte comparison below also shows that the key is honoured).
             "--scan-step",
             "0.25",
+            "--solver",
+            common::COARSE_SOLVER,
             "-o",
             "plain",
             "-q",

@@ -24,3 +24,14 @@ pub fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         })
         .collect()
 }
+
+/// The coarse solver file of the plumbing tests (tests/data/coarse-solver.toml; not converged).
+pub const COARSE_SOLVER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/coarse-solver.toml");
+
+/// The default model with the coarse solver file's settings.
+pub fn coarse_model() -> slabsettle::solver::Model {
+    let text = std::fs::read_to_string(COARSE_SOLVER).unwrap();
+    let solver: slabsettle::solver::SolverParams = toml::from_str(&text).unwrap();
+    let d = slabsettle::solver::Model::default_model();
+    slabsettle::solver::Model::new(d.vehicle.clone(), d.track.clone(), solver).unwrap()
+}
