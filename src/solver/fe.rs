@@ -42,6 +42,16 @@ impl Band {
         i * (self.w + 1) + (j + self.w - i)
     }
 
+    /// Become a copy of the unfactorised matrix `other`, reusing this matrix's storage (the
+    /// factor, if any, is dropped).
+    pub fn assign_unfactored(&mut self, other: &Band) {
+        self.n = other.n;
+        self.w = other.w;
+        self.a.clear();
+        self.a.extend_from_slice(&other.a);
+        self.ut.clear();
+    }
+
     /// Entry (i, j) of the symmetric matrix.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
@@ -101,7 +111,10 @@ impl Band {
                 }
             }
         }
-        let mut ut = vec![0.0; self.n * wp];
+        // The factor's storage is reused when the matrix is refactorised in place.
+        let mut ut = std::mem::take(&mut self.ut);
+        ut.clear();
+        ut.resize(self.n * wp, 0.0);
         for i in 0..self.n {
             ut[i * wp] = 1.0 / self.a[i * wp + w];
             for k in 1..=w.min(self.n - 1 - i) {

@@ -389,18 +389,20 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Section stiffness with the active springs, plus `mass_fac` × the mass and the spring
-    /// dampers times `cfac`, factorised.
-    fn section_matrix(&self, s: usize, mass_fac: f64, cfac: f64) -> Result<Band, usize> {
-        let mut k = self.section_stiffness(s, mass_fac, cfac, false);
-        k.factor()?;
-        Ok(k)
+    /// dampers times `cfac` (and the fastener springs if `fasteners`), not factorised.
+    fn section_stiffness(&self, s: usize, mass_fac: f64, cfac: f64, fasteners: bool) -> Band {
+        let mut k = Band::zeros(0, 0);
+        self.assemble_section(s, mass_fac, cfac, fasteners, &mut k);
+        k
     }
 
-    /// The same, not factorised.
-    fn section_stiffness(&self, s: usize, mass_fac: f64, cfac: f64, fasteners: bool) -> Band {
+    /// [`Self::section_stiffness`] into `k`, reusing its storage (no allocation once `k` has
+    /// held a section matrix: the time step refactorises after every change of a one-sided
+    /// spring). Leaves `k` unfactorised.
+    fn assemble_section(&self, s: usize, mass_fac: f64, cfac: f64, fasteners: bool, k: &mut Band) {
         let m = self.model;
         let mesh = &self.fe.mesh;
-        let mut k = mesh.k_beam.clone();
+        k.assign_unfactored(&mesh.k_beam);
         if mass_fac != 0.0 {
             if m.solver.fe_mass == FeMass::Consistent {
                 for (kk, mm) in k.a.iter_mut().zip(&mesh.m_consistent.a) {
@@ -432,7 +434,6 @@ impl<'m> FeTrack<'m> {
                 k.add(d, d, m.kp);
             }
         }
-        k
     }
 
     fn all_active(&self, s: usize) -> bool {
@@ -907,7 +908,12 @@ impl<'m> FeTrack<'m> {
         let c = self.cur;
         if !self.sd[c].valid[s] {
             let dt = self.dt;
-            let k = self.section_matrix(s, 4.0 / (dt * dt), 2.0 / dt).unwrap_or_else(|_| Band::zeros(0, 0));
+            // In place: the matrix's storage is reused (the hot path allocates nothing).
+            let mut k = std::mem::replace(&mut self.sd[c].keff[s], Band::zeros(0, 0));
+            self.assemble_section(s, 4.0 / (dt * dt), 2.0 / dt, false, &mut k);
+            if k.factor().is_err() {
+                k = Band::zeros(0, 0);
+            }
             self.sd[c].keff[s] = k;
             self.sd[c].valid[s] = true;
         }
