@@ -37,7 +37,7 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     let dir = tmp("sweep");
     std::fs::write(dir.join("c.toml"), campaign()).unwrap();
     ok(&run(&["sweep", "c.toml", "-o", "out", "-q"], &dir));
-    // 6e7 N/m is the default fastener stiffness: combination 2 is the default envelope.
+    // 6e7 N/m is the default fastener stiffness: combination 2 is the plain envelope (same solver file).
     ok(&run(
         &[
             "envelope",
