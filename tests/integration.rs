@@ -45,3 +45,23 @@ mod sweep;
 mod track_statics;
 #[path = "verify.rs"]
 mod verify;
+
+/// Every file of `tests/` is a module here: a new test file that is not listed would never run
+/// (`autotests = false`), so its absence fails.
+#[test]
+fn every_test_file_is_a_module_of_this_binary() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests");
+    let me = std::fs::read_to_string(format!("{dir}/integration.rs")).unwrap();
+    let mut files = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".rs") && name != "integration.rs" {
+            files += 1;
+            assert!(
+                me.contains(&format!("#[path = \"{name}\"]")),
+                "tests/{name} is not a module of tests/integration.rs"
+            );
+        }
+    }
+    assert!(files >= 20, "{files} test files found in {dir}");
+}
