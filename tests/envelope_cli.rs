@@ -72,6 +72,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     // Thread counts, resume and kill -9 with the coarse solver (the same grid; what is
     // compared is bytes between runs of one discretisation, which does not depend on it).
     let coarse = ["--solver", COARSE_SOLVER];
+    let resume = ["--resume", "--solver", COARSE_SOLVER];
     let a = tmp("full");
     ok(&envelope(&a, "2", &coarse));
     let full = read(&a.join("envelope.csv"));
@@ -115,7 +116,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     assert_eq!(lines.len(), 5, "header + 4 points");
     let cut = format!("{}\n{}\n{}\n{}", lines[0], lines[1], lines[2], &lines[3][..lines[3].len() / 2]);
     std::fs::write(c.join("journal.jsonl"), cut).unwrap();
-    let r = envelope(&c, "2", &["--resume", "--solver", COARSE_SOLVER]);
+    let r = envelope(&c, "2", &resume);
     ok(&r);
     assert!(String::from_utf8_lossy(&r.stderr).contains("resuming: 2 of 4"), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(read(&c.join("envelope.csv")) == full, "resumed result differs");
@@ -146,7 +147,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
     let j = String::from_utf8(read(&d.join("journal.jsonl"))).unwrap();
     let recorded = j.matches('\n').count() - 1;
     assert!((1..4).contains(&recorded), "killed after 1..3 of 4 points, journal: {j}");
-    let r = envelope(&d, "2", &["--resume", "--solver", COARSE_SOLVER]);
+    let r = envelope(&d, "2", &resume);
     ok(&r);
     let e = String::from_utf8_lossy(&r.stderr);
     assert!(e.contains(&format!("resuming: {recorded} of 4 points")), "{e}");

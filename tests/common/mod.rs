@@ -32,6 +32,5 @@ pub const COARSE_SOLVER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data
 pub fn coarse_model() -> slabsettle::solver::Model {
     let text = std::fs::read_to_string(COARSE_SOLVER).unwrap();
     let solver: slabsettle::solver::SolverParams = toml::from_str(&text).unwrap();
-    let d = slabsettle::solver::Model::default_model();
-    slabsettle::solver::Model::new(d.vehicle.clone(), d.track.clone(), solver).unwrap()
+    slabsettle::solver::Model::new(Default::default(), Default::default(), solver).unwrap()
 }
