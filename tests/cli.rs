@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 mod common;
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_slabsettle"))
@@ -352,7 +352,7 @@ fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     let out = tmp("pipe");
     let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cosine_trough.csv");
     let mut child = bin()
-        .args(["check", profile, "--speeds", "200", "--out", out.to_str().unwrap()])
+        .args(["check", profile, "--speeds", "200", "--solver", COARSE_SOLVER, "--out", out.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -366,7 +366,7 @@ fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{err}");
     assert_eq!(status.code(), Some(0), "exit {:?}: {err}", status.code());
 
-    let r = run(&["check", profile, "--speeds", "200", "--out", out.to_str().unwrap()]);
+    let r = run(&["check", profile, "--speeds", "200", "--solver", COARSE_SOLVER, "--out", out.to_str().unwrap()]);
     let so = String::from_utf8_lossy(&r.stdout);
     assert!(!so.contains("wrote "), "status lines belong on stderr: {so}");
     assert!(stderr(&r).contains("wrote "), "{}", stderr(&r));
@@ -485,7 +485,7 @@ fn study_is_bit_identical_across_thread_counts() {
         let _ = std::fs::remove_dir_all(&out);
         let o = bin()
             .env("RAYON_NUM_THREADS", threads)
-            .args(["study", "position", "--out", out.to_str().unwrap()])
+            .args(["study", "position", "--solver", COARSE_SOLVER, "--out", out.to_str().unwrap()])
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

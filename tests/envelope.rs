@@ -10,8 +10,10 @@ use slabsettle::solver::{simulate, Model, Scenario};
 #[test]
 fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
     let standard = Standard::builtin("china-hsr").unwrap().unwrap();
+    // 350 km/h at λ 8 m (governed by the wheel unloading) and 20 m (by the car body
+    // acceleration), at a slab joint (position 1) and mid-section (6).
     let cfg = EnvelopeConfig {
-        speeds_km_h: vec![250.0, 350.0],
+        speeds_km_h: vec![350.0],
         wavelengths_m: vec![8.0, 20.0],
         positions: vec![1, 6],
         amp_min_mm: 0.0,
@@ -27,7 +29,7 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
     let (model, added) = model_for_grid(&Model::default_model(), &cfg).unwrap();
     assert_eq!(added, 0);
     let points = run_envelope(&model, &standard, &cfg, Vec::new(), &|_| {}).unwrap();
-    assert_eq!(points.len(), 8);
+    assert_eq!(points.len(), 4);
     let mut converged = 0;
     for p in &points {
         let x0 = model.layout.trough_start_for_position(p.position).unwrap();
@@ -55,7 +57,7 @@ fn allowable_amplitude_passes_and_one_tolerance_more_fails() {
         let acc = at.iter().find(|c| c.metric == "car_body_accel_bogie").unwrap().value.unwrap() * 9.80665;
         assert!((m.car_body_accel_bogie_m_s2 - acc).abs() < 1e-12);
     }
-    assert!(converged >= 6, "most points should converge inside 0–40 mm: {points:#?}");
+    assert!(converged >= 3, "most points should converge inside 0–40 mm: {points:#?}");
 }
 
 /// The envelope machinery against a closed form: with a chord-only standard (Japanese

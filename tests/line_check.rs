@@ -7,7 +7,7 @@ mod common;
 
 use std::process::Command;
 
-use common::tmp;
+use common::{coarse_model, tmp};
 use slabsettle::check::line::{plan, ScreenTable};
 use slabsettle::check::{run_check, Alignment, LineSettings, Profile};
 use slabsettle::criteria::{evaluate, Standard, VehicleHistory};
@@ -36,7 +36,7 @@ fn profile(length_m: f64, troughs: &[(f64, f64, f64)]) -> Profile {
 /// relative, the same verdicts.
 #[test]
 fn a_profile_that_fits_one_window_gives_the_direct_runs() {
-    let model = Model::default_model();
+    let model = coarse_model();
     let p = profile(40.0, &[(12.0, 8.0, 14.0)]);
     let standards = vec![Standard::builtin("china-hsr").unwrap().unwrap()];
     let settings = LineSettings { screen: None, ..LineSettings::default() };
@@ -71,6 +71,7 @@ fn a_profile_that_fits_one_window_gives_the_direct_runs() {
 /// the same verdicts and values, and a failing zone over the trough.
 #[test]
 fn a_trough_in_a_window_overlap_is_found_with_and_without_screening() {
+    // The screening table is computed for the default inputs: the default model.
     let model = Model::default_model();
     let standards = vec![Standard::builtin("china-hsr").unwrap().unwrap()];
     // Where two windows overlap on a flat line.
@@ -163,7 +164,7 @@ fn check_over_irregularity_samples_reports_pass_fraction_and_margins() {
     use slabsettle::model::irregularity::Spectrum;
     use slabsettle::model::RailProfile;
     use std::sync::Arc;
-    let model = Model::default_model();
+    let model = coarse_model();
     let p = profile(30.0, &[(10.0, 8.0, 12.0)]);
     let standards = vec![Standard::builtin("china-hsr").unwrap().unwrap()];
     let settings = LineSettings { screen: None, ..LineSettings::default() };

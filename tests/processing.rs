@@ -8,7 +8,7 @@ mod common;
 use std::process::Command;
 use std::sync::Arc;
 
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 use slabsettle::criteria::{evaluate, Standard, VehicleHistory};
 use slabsettle::model::{CosineTrough, RailProfile, Settlement};
 use slabsettle::search::trial;
@@ -179,7 +179,8 @@ fn check_with_processing_is_deterministic_and_shows_both() {
     let go = |jobs: &str| {
         let out = dir.join(format!("o{jobs}"));
         let o = bin()
-            .args(["check", "-q", "--standard", "en14363", "--speeds", "300", "-j", jobs, "-o"])
+            .args(["check", "-q", "--standard", "en14363", "--speeds", "300", "-j", jobs])
+            .args(["--solver", COARSE_SOLVER, "-o"])
             .arg(&out)
             .arg(&profile)
             .output()
@@ -227,6 +228,8 @@ fn envelope_point(out: &std::path::Path, extra: &[&str]) -> std::process::Output
             "1",
             "--max-step",
             "5",
+            "--solver",
+            COARSE_SOLVER,
         ])
         .args(extra)
         .arg("-o")

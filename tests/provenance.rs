@@ -11,7 +11,7 @@ use serde_json::Value;
 use slabsettle::provenance::fnv1a;
 
 mod common;
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 
 fn slabsettle(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap()
@@ -78,7 +78,17 @@ fn svg_text(p: &Path) -> String {
 }
 
 fn simulate(out: &Path, track: Option<&Path>) {
-    let mut args = vec!["simulate", "--amplitude", "10", "--record-every", "20", "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "simulate",
+        "--amplitude",
+        "10",
+        "--record-every",
+        "20",
+        "--solver",
+        COARSE_SOLVER,
+        "--out",
+        out.to_str().unwrap(),
+    ];
     if let Some(t) = track {
         args.extend(["--track", t.to_str().unwrap()]);
     }
@@ -99,6 +109,8 @@ fn envelope(out: &Path) {
             "20",
             "--tol",
             "1",
+            "--solver",
+            COARSE_SOLVER,
             "--out",
             out.to_str().unwrap(),
         ],
@@ -167,6 +179,8 @@ fn check_and_study_json_carry_the_effective_inputs() {
             "german-low",
             "--seed",
             "7",
+            "--solver",
+            COARSE_SOLVER,
             "--out",
             out.to_str().unwrap(),
         ],
@@ -186,7 +200,7 @@ fn check_and_study_json_carry_the_effective_inputs() {
     assert_eq!(inp["rail"]["seed"], 7);
 
     let st = d.join("study");
-    run_ok(&["study", "position", "--out", st.to_str().unwrap()], 0);
+    run_ok(&["study", "position", "--solver", COARSE_SOLVER, "--out", st.to_str().unwrap()], 0);
     let s = json(&st.join("study.json"));
     assert_provenance(&s, "study.json");
     assert_eq!(s["study"], "position");

@@ -12,7 +12,7 @@ use lopdf::{Dictionary, Document, Encoding, Object};
 use slabsettle::report::{parse_svg, text_nodes};
 
 mod common;
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 
 fn run(args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();
@@ -282,6 +282,8 @@ fn envelope_and_check_reports() {
         "30",
         "--tol",
         "2",
+        "--solver",
+        COARSE_SOLVER,
         "--out",
         d.to_str().unwrap(),
         "--report",
@@ -317,6 +319,8 @@ fn envelope_and_check_reports() {
             "300",
             "--standard",
             "japan-slab",
+            "--solver",
+            COARSE_SOLVER,
             "--out",
             c.to_str().unwrap(),
             "--report",

@@ -1,13 +1,17 @@
 //! `slabsettle envelope --verify`: the design values re-simulated with the refined
 //! discretisation. The certificate is checked against independent `simulate` runs made with a
 //! solver file that spells the refined discretisation out (twice the rail modes per bay, two
-//! finite elements per spring interval instead of one, half the time-step bound), judged against the china-hsr limits read
-//! from the standard pack, not through the search's own trial code.
+//! finite elements per spring interval instead of one, half the time-step bound), judged
+//! against the china-hsr limits read from the standard pack, not through the search's own
+//! trial code. The envelope runs with the coarse test solver (tests/data/coarse-solver.toml,
+//! CI time): what is checked is that the certificate reports the refinement of the solver the
+//! envelope ran with, whatever that is; whether the default's design values agree with its
+//! refinement is the committed envelope's certificate (reports/china-hsr/envelope.md).
 
 use std::process::Command;
 
 mod common;
-use common::tmp;
+use common::{tmp, COARSE_SOLVER};
 
 fn run(args: &[&str]) -> std::process::Output {
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();
@@ -44,6 +48,8 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
         "--tol",
         "0.5",
         "--verify",
+        "--solver",
+        COARSE_SOLVER,
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -66,13 +72,13 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     assert_eq!(c["pass_amplitude_mm"], design["bracket_lo_mm"]);
     assert_eq!(c["fail_amplitude_mm"], design["bracket_hi_mm"]);
 
-    // Independent re-simulation with the refined discretisation written out by hand
-    // (defaults: finite elements with consistent mass, 1 element per spring interval, rail
-    // modes per bay 4, max_dt_s 5e-5).
+    // Independent re-simulation with the refinement of the coarse solver written out by hand
+    // (the coarse file: 2 rail modes per bay and max_dt_s 4e-4 s over the defaults: finite
+    // elements with consistent mass, 1 element per spring interval).
     let solver = d.join("refined.toml");
     std::fs::write(
         &solver,
-        "discretisation = \"finite_element\"\nfe_mass = \"consistent\"\nfe_subdivisions = 2\nrail_modes_per_bay = 8\nmax_dt_s = 2.5e-5\n",
+        "discretisation = \"finite_element\"\nfe_mass = \"consistent\"\nfe_subdivisions = 2\nrail_modes_per_bay = 4\nmax_dt_s = 2e-4\n",
     )
     .unwrap();
     let judge = |a: f64, name: &str| -> (bool, f64) {
@@ -132,6 +138,8 @@ fn without_verify_there_is_no_certificate() {
         "10",
         "--tol",
         "2",
+        "--solver",
+        COARSE_SOLVER,
         "--out",
         d.to_str().unwrap(),
     ]);
