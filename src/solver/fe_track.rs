@@ -201,12 +201,12 @@ pub struct FeTrack<'m> {
     yw: Vec<f64>,
     tmp_q: Vec<f64>,
     tmp_qv: Vec<f64>,
+    /// Right-hand sides (then solutions) of two sections, one per lane of nd entries.
     rhs: Vec<f64>,
-    /// The step's right-hand side before the spring dampers and fastener forces.
+    /// The step's right-hand sides before the spring dampers and fastener forces (2 lanes).
     rhs0: Vec<f64>,
     /// Scratch: a4 u + a2 v + a of a section.
     mtmp: Vec<f64>,
-    d_old: Vec<f64>,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
     /// CA springs that changed state (count over the run).
@@ -323,10 +323,9 @@ impl<'m> FeTrack<'m> {
             yw: vec![0.0; 4 * nm],
             tmp_q: vec![0.0; nm],
             tmp_qv: vec![0.0; nm],
-            rhs: vec![0.0; nd],
-            rhs0: vec![0.0; nd],
+            rhs: vec![0.0; 2 * nd],
+            rhs0: vec![0.0; 2 * nd],
             mtmp: vec![0.0; nd],
-            d_old: vec![0.0; nd],
             unsettled_steps: 0,
             ca_flips: 0,
             substepped: 0,
@@ -1167,117 +1166,184 @@ impl<'m> FeTrack<'m> {
         self.tmp_q = tq;
         self.tmp_qv = tv;
         // 6. Sections (implicit, with the fastener forces as loads).
-        for s in 0..self.active_sections {
-            if !self.step_section(s) {
-                self.unsettled_steps += 1;
-            }
-        }
+        self.step_sections();
         self.update_support_outputs(0..self.active_sections);
         self.steps += 1;
         self.ticks = ticks;
         self.t = t;
     }
 
-    /// Newmark step of one section; switches one-sided springs until consistent. Returns
-    /// whether the active set settled.
-    fn step_section(&mut self, s: usize) -> bool {
+    /// Newmark steps of the active sections (implicit, with the fastener forces as loads).
+    /// The sections are independent within a step; they are taken two at a time, the first
+    /// solve of both interleaved ([`Band::solve2`]: the same operations as two solves, so
+    /// the same bits, with the two dependency chains overlapping). A section whose
+    /// one-sided springs switch continues alone ([`Self::iterate_section`]).
+    fn step_sections(&mut self) {
+        let n = self.active_sections;
+        let nd = self.nd;
+        let mut s = 0;
+        while s + 1 < n {
+            for (lane, sec) in [(0, s), (1, s + 1)] {
+                self.section_rhs0(sec, lane);
+                self.ensure_keff(sec);
+                self.section_rhs(sec, lane);
+            }
+            {
+                let keff = &self.sd[self.cur].keff;
+                let (ra, rb) = self.rhs.split_at_mut(nd);
+                Band::solve2(&keff[s], ra, &keff[s + 1], rb);
+            }
+            for (lane, sec) in [(0, s), (1, s + 1)] {
+                let settled = if self.section_springs_switch(sec, lane) {
+                    self.invalidate(sec);
+                    self.iterate_section(sec, lane, 1)
+                } else {
+                    self.commit_section(sec, lane);
+                    true
+                };
+                if !settled {
+                    self.unsettled_steps += 1;
+                }
+            }
+            s += 2;
+        }
+        if s < n {
+            self.section_rhs0(s, 0);
+            if !self.iterate_section(s, 0, 0) {
+                self.unsettled_steps += 1;
+            }
+        }
+    }
+
+    /// The Newmark step of section s from its active-set iteration `first` on (right-hand
+    /// side in lane `lane`): solve, switch the one-sided springs until consistent (at most 10
+    /// iterations in all), commit. Returns whether the active set settled.
+    fn iterate_section(&mut self, s: usize, lane: usize, first: usize) -> bool {
+        let nd = self.nd;
+        for _iter in first..10 {
+            self.ensure_keff(s);
+            self.section_rhs(s, lane);
+            self.sd[self.cur].keff[s].solve(&mut self.rhs[lane * nd..(lane + 1) * nd]);
+            if !self.section_springs_switch(s, lane) {
+                self.commit_section(s, lane);
+                return true;
+            }
+            self.invalidate(s);
+        }
+        self.commit_section(s, lane);
+        false
+    }
+
+    /// Weight and inertia of the Newmark predictor of section s, g w + M (a4 u + a2 v + a),
+    /// into lane `lane` of `rhs0`.
+    fn section_rhs0(&mut self, s: usize, lane: usize) {
         let m = self.model;
         let mesh = &self.fe.mesh;
         let nd = self.nd;
         let dt = self.dt;
         let g = m.solver.gravity_m_s2;
         let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
-        let c2 = 2.0 / dt;
+        let o = s * nd;
+        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+        let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
+        if m.solver.fe_mass == FeMass::Consistent {
+            for i in 0..nd {
+                self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
+                r0[i] = self.sw * g * mesh.weight[i];
+            }
+            mesh.consistent_mass_mul_add(&self.mtmp, r0);
+        } else {
+            for i in 0..nd {
+                r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
+            }
+        }
+    }
+
+    /// The right-hand side of section s for its current active set, into lane `lane` of
+    /// `rhs`: `rhs0` plus the fastener forces and the dampers and settlement of the springs
+    /// in contact.
+    fn section_rhs(&mut self, s: usize, lane: usize) {
+        let m = self.model;
+        let mesh = &self.fe.mesh;
+        let nd = self.nd;
+        let c2 = 2.0 / self.dt;
         let per = mesh.fastener_dof.len();
         let nca = mesh.ca_dofs.len();
         let nsg = mesh.sg_dof.len();
         let o = s * nd;
-        self.d_old.copy_from_slice(&self.u[o..o + nd]);
-        {
-            // Weight and inertia of the Newmark predictor: g w + M (a4 u + a2 v + a).
-            let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
-            let r0 = &mut self.rhs0;
-            if m.solver.fe_mass == FeMass::Consistent {
-                for i in 0..nd {
-                    self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
-                    r0[i] = self.sw * g * mesh.weight[i];
-                }
-                mesh.consistent_mass_mul_add(&self.mtmp, r0);
-            } else {
-                for i in 0..nd {
-                    r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
-                }
+        let (u, v) = (&self.u[o..o + nd], &self.uv[o..o + nd]);
+        let r = &mut self.rhs[lane * nd..(lane + 1) * nd];
+        r.copy_from_slice(&self.rhs0[lane * nd..(lane + 1) * nd]);
+        for j in 0..per {
+            r[mesh.fastener_dof[j]] += self.f_f[s * per + j];
+        }
+        for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+            if self.ca_active[s * nca + c] {
+                let x = m.cca * (c2 * (u[ds] - u[db]) + (v[ds] - v[db]));
+                r[ds] += x;
+                r[db] -= x;
             }
         }
-        for _iter in 0..10 {
-            self.ensure_keff(s);
-            let c = self.cur;
-            let (u, v, a) = (&self.d_old, &self.uv[o..o + nd], &self.ua[o..o + nd]);
-            let r = &mut self.rhs;
-            r.copy_from_slice(&self.rhs0);
-            for j in 0..per {
-                r[mesh.fastener_dof[j]] += self.f_f[s * per + j];
+        for (j, &db) in mesh.sg_dof.iter().enumerate() {
+            let jj = s * nsg + j;
+            if self.sg_active[jj] {
+                r[db] += m.csg * (c2 * u[db] + v[db]) + m.ksg * self.z_set_sg[jj];
             }
-            for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
-                if self.ca_active[s * nca + c] {
-                    let x = m.cca * (c2 * (u[ds] - u[db]) + (v[ds] - v[db]));
-                    r[ds] += x;
-                    r[db] -= x;
-                }
-            }
-            for (j, &db) in mesh.sg_dof.iter().enumerate() {
-                let jj = s * nsg + j;
-                if self.sg_active[jj] {
-                    r[db] += m.csg * (c2 * u[db] + v[db]) + m.ksg * self.z_set_sg[jj];
-                }
-            }
-            self.sd[c].keff[s].solve(r);
-            // r = d_{n+1}: check the one-sided springs at the end of the step.
-            let mut changed = false;
-            let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r[i] - u[i]) - a2 * v[i] - a[i])) };
-            if self.ca_one_sided {
-                for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
-                    let gap = r[ds] - r[db];
-                    let f = m.kca * gap + m.cca * (vnew(ds) - vnew(db));
-                    let act = gap > 0.0 && f > 0.0;
-                    if act != self.ca_active[s * nca + c] {
-                        self.ca_active[s * nca + c] = act;
-                        changed = true;
-                        self.ca_flips += 1;
-                    }
-                }
-            }
-            for (j, &db) in mesh.sg_dof.iter().enumerate() {
-                let jj = s * nsg + j;
-                if self.sg_one_sided[jj] {
-                    let e = r[db] - self.z_set_sg[jj];
-                    let f = m.ksg * e + m.csg * vnew(db);
-                    let act = e > 0.0 && f > 0.0;
-                    if act != self.sg_active[jj] {
-                        self.sg_active[jj] = act;
-                        changed = true;
-                    }
-                }
-            }
-            if !changed {
-                self.commit_section(s);
-                return true;
-            }
-            self.invalidate(s);
         }
-        self.commit_section(s);
-        false
     }
 
-    /// Newmark update of section s from the solution in `rhs`.
-    fn commit_section(&mut self, s: usize) {
+    /// With the solution d_{n+1} of section s in lane `lane` of `rhs`: switch every one-sided
+    /// spring whose state at the end of the step differs from the one assumed. Returns
+    /// whether any switched.
+    fn section_springs_switch(&mut self, s: usize, lane: usize) -> bool {
+        let m = self.model;
+        let mesh = &self.fe.mesh;
+        let nd = self.nd;
+        let dt = self.dt;
+        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
+        let nca = mesh.ca_dofs.len();
+        let nsg = mesh.sg_dof.len();
+        let o = s * nd;
+        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+        let r = &self.rhs[lane * nd..(lane + 1) * nd];
+        let mut changed = false;
+        let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r[i] - u[i]) - a2 * v[i] - a[i])) };
+        if self.ca_one_sided {
+            for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
+                let gap = r[ds] - r[db];
+                let f = m.kca * gap + m.cca * (vnew(ds) - vnew(db));
+                let act = gap > 0.0 && f > 0.0;
+                if act != self.ca_active[s * nca + c] {
+                    self.ca_active[s * nca + c] = act;
+                    changed = true;
+                    self.ca_flips += 1;
+                }
+            }
+        }
+        for (j, &db) in mesh.sg_dof.iter().enumerate() {
+            let jj = s * nsg + j;
+            if self.sg_one_sided[jj] {
+                let e = r[db] - self.z_set_sg[jj];
+                let f = m.ksg * e + m.csg * vnew(db);
+                let act = e > 0.0 && f > 0.0;
+                if act != self.sg_active[jj] {
+                    self.sg_active[jj] = act;
+                    changed = true;
+                }
+            }
+        }
+        changed
+    }
+
+    /// Newmark update of section s from the solution in lane `lane` of `rhs`.
+    fn commit_section(&mut self, s: usize, lane: usize) {
         let nd = self.nd;
         let dt = self.dt;
         let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
         let o = s * nd;
         for i in 0..nd {
-            let dn = self.rhs[i];
-            let an = a4 * (dn - self.d_old[i]) - a2 * self.uv[o + i] - self.ua[o + i];
+            let dn = self.rhs[lane * nd + i];
+            let an = a4 * (dn - self.u[o + i]) - a2 * self.uv[o + i] - self.ua[o + i];
             self.uv[o + i] += 0.5 * dt * (self.ua[o + i] + an);
             self.ua[o + i] = an;
             self.u[o + i] = dn;
