@@ -418,6 +418,22 @@ impl SectionMesh {
             }
         }
     }
+
+    /// [`Self::consistent_mass_mul_add`] of two vectors at once (`ya += M xa`, `yb += M xb`):
+    /// for each exactly the operations of the single product in the same order (the same
+    /// bits), interleaved element by element so that the two chains of updates of the shared
+    /// nodes overlap.
+    #[inline]
+    pub fn consistent_mass_mul_add2(&self, xa: &[f64], ya: &mut [f64], xb: &[f64], yb: &mut [f64]) {
+        for (d, me) in &self.m_elements {
+            let ea = [xa[d[0]], xa[d[1]], xa[d[2]], xa[d[3]]];
+            let eb = [xb[d[0]], xb[d[1]], xb[d[2]], xb[d[3]]];
+            for r in 0..4 {
+                ya[d[r]] += me[r][0] * ea[0] + me[r][1] * ea[1] + me[r][2] * ea[2] + me[r][3] * ea[3];
+                yb[d[r]] += me[r][0] * eb[0] + me[r][1] * eb[1] + me[r][2] * eb[2] + me[r][3] * eb[3];
+            }
+        }
+    }
 }
 
 /// Static response of one section with a given set of springs: the factorised stiffness, the
@@ -680,6 +696,16 @@ mod tests {
         for i in 0..m.n {
             assert!((a[i] - b[i]).abs() <= 1e-12 * scale, "{i}: {} vs {}", a[i], b[i]);
         }
+        // Two products at once: the bits of each single product.
+        let x2: Vec<f64> = x.iter().map(|v| 3.0 * v + 1e-4).collect();
+        let mut b2 = vec![0.0; m.n];
+        m.consistent_mass_mul_add(&x2, &mut b2);
+        let (mut ya, mut yb) = (vec![1.0; m.n], vec![0.0; m.n]);
+        m.consistent_mass_mul_add2(&x, &mut ya[..], &x2, &mut yb[..]);
+        let mut b1 = vec![1.0; m.n];
+        m.consistent_mass_mul_add(&x, &mut b1);
+        assert!(b1.iter().zip(&ya).all(|(p, q)| p.to_bits() == q.to_bits()));
+        assert!(b2.iter().zip(&yb).all(|(p, q)| p.to_bits() == q.to_bits()));
     }
 
     #[test]

@@ -205,7 +205,7 @@ pub struct FeTrack<'m> {
     rhs: Vec<f64>,
     /// The step's right-hand sides before the spring dampers and fastener forces (2 lanes).
     rhs0: Vec<f64>,
-    /// Scratch: a4 u + a2 v + a of a section.
+    /// Scratch: a4 u + a2 v + a of two sections (2 lanes).
     mtmp: Vec<f64>,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
@@ -325,7 +325,7 @@ impl<'m> FeTrack<'m> {
             tmp_qv: vec![0.0; nm],
             rhs: vec![0.0; 2 * nd],
             rhs0: vec![0.0; 2 * nd],
-            mtmp: vec![0.0; nd],
+            mtmp: vec![0.0; 2 * nd],
             unsettled_steps: 0,
             ca_flips: 0,
             substepped: 0,
@@ -1183,8 +1183,8 @@ impl<'m> FeTrack<'m> {
         let nd = self.nd;
         let mut s = 0;
         while s + 1 < n {
+            self.section_rhs0_pair(s);
             for (lane, sec) in [(0, s), (1, s + 1)] {
-                self.section_rhs0(sec, lane);
                 self.ensure_keff(sec);
                 self.section_rhs(sec, lane);
             }
@@ -1251,12 +1251,40 @@ impl<'m> FeTrack<'m> {
                 self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
                 r0[i] = self.sw * g * mesh.weight[i];
             }
-            mesh.consistent_mass_mul_add(&self.mtmp, r0);
+            mesh.consistent_mass_mul_add(&self.mtmp[..nd], r0);
         } else {
             for i in 0..nd {
                 r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
             }
         }
+    }
+
+    /// [`Self::section_rhs0`] of sections s (lane 0) and s + 1 (lane 1), the consistent mass
+    /// products of both interleaved (the same bits as one after the other).
+    fn section_rhs0_pair(&mut self, s: usize) {
+        let m = self.model;
+        if m.solver.fe_mass != FeMass::Consistent {
+            self.section_rhs0(s, 0);
+            self.section_rhs0(s + 1, 1);
+            return;
+        }
+        let mesh = &self.fe.mesh;
+        let nd = self.nd;
+        let dt = self.dt;
+        let g = m.solver.gravity_m_s2;
+        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
+        for lane in 0..2 {
+            let o = (s + lane) * nd;
+            let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+            let (x, r0) = (&mut self.mtmp[lane * nd..(lane + 1) * nd], &mut self.rhs0[lane * nd..(lane + 1) * nd]);
+            for i in 0..nd {
+                x[i] = a4 * u[i] + a2 * v[i] + a[i];
+                r0[i] = self.sw * g * mesh.weight[i];
+            }
+        }
+        let (xa, xb) = self.mtmp.split_at(nd);
+        let (ra, rb) = self.rhs0.split_at_mut(nd);
+        mesh.consistent_mass_mul_add2(xa, ra, xb, rb);
     }
 
     /// The right-hand side of section s for its current active set, into lane `lane` of
