@@ -207,6 +207,9 @@ pub struct FeTrack<'m> {
     rhs0: Vec<f64>,
     /// Scratch: a4 u + a2 v + a of two sections (2 lanes).
     mtmp: Vec<f64>,
+    /// Step the sections in pairs (true; false steps them one at a time, for the test that
+    /// compares the two).
+    pair_sections: bool,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
     /// CA springs that changed state (count over the run).
@@ -326,6 +329,7 @@ impl<'m> FeTrack<'m> {
             rhs: vec![0.0; 2 * nd],
             rhs0: vec![0.0; 2 * nd],
             mtmp: vec![0.0; 2 * nd],
+            pair_sections: true,
             unsettled_steps: 0,
             ca_flips: 0,
             substepped: 0,
@@ -1182,7 +1186,7 @@ impl<'m> FeTrack<'m> {
         let n = self.active_sections;
         let nd = self.nd;
         let mut s = 0;
-        while s + 1 < n {
+        while self.pair_sections && s + 1 < n {
             self.section_rhs0_pair(s);
             for (lane, sec) in [(0, s), (1, s + 1)] {
                 self.ensure_keff(sec);
@@ -1207,7 +1211,7 @@ impl<'m> FeTrack<'m> {
             }
             s += 2;
         }
-        if s < n {
+        for s in s..n {
             self.section_rhs0(s, 0);
             if !self.iterate_section(s, 0, 0) {
                 self.unsettled_steps += 1;
@@ -1426,4 +1430,56 @@ fn solve_contacts(h: &super::contact::Hertz, d0: &[f64; 4], s: &[[f64; 4]; 4], s
         }
     }
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::CosineTrough;
+
+    /// The sections stepped in pairs give the bits of the sections stepped one at a time (the
+    /// order of the code before the pairing), at every step of a deep trough at a slab joint
+    /// (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many sections, and the
+    /// number of sections the train has reached is odd part of the time).
+    #[test]
+    fn paired_sections_are_bit_identical_to_one_at_a_time() {
+        let model = Model::default_model();
+        let fe = model.fe.as_ref().expect("the default is finite elements");
+        let x0 = model.layout.trough_start_for_position(1).unwrap();
+        let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
+        let v = 350.0 / 3.6;
+        let dt = model.default_dt(true);
+        let start = |pair: bool| {
+            let cfg = FeConfig { self_weight: true, vehicle: true };
+            let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
+            t.pair_sections = pair;
+            t.solve_static().unwrap();
+            t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
+            t
+        };
+        let (mut a, mut b) = (start(true), start(false));
+        // The first entry whose bits differ, if any.
+        let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
+        let (mut odd, mut flips_odd_sections) = (0, 0);
+        let nca = fe.mesh.ca_dofs.len();
+        // 0.4 s: the whole vehicle over the trough and 10 m past it.
+        for step in 0..(0.4 / dt) as usize {
+            let before: Vec<bool> = b.ca_active.clone();
+            a.step();
+            b.step();
+            assert_eq!(differ(&a.u, &b.u), None, "slab and base nodes at step {step}");
+            assert_eq!(differ(&a.q, &b.q), None, "rail modes at step {step}");
+            assert_eq!(differ(&a.p, &b.p), None, "wheel forces at step {step}");
+            assert_eq!(differ(&a.f_ca, &b.f_ca), None, "mortar forces at step {step}");
+            assert_eq!(a.ca_active, b.ca_active, "mortar contact at step {step}");
+            assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps));
+            odd += a.active_sections % 2;
+            flips_odd_sections +=
+                (0..b.ca_active.len()).filter(|&i| (i / nca) % 2 == 1 && b.ca_active[i] != before[i]).count();
+        }
+        // What makes the comparison meaningful: contact switches in the second section of a
+        // pair (its own iterations after the paired solve), and a section stepped alone.
+        assert!(flips_odd_sections > 0 && a.ca_flips > 10, "{flips_odd_sections} / {}", a.ca_flips);
+        assert!(odd > 0, "the number of sections reached was never odd");
+    }
 }
