@@ -65,9 +65,9 @@ fn non_monotone_point_reports_the_first_exceedance() {
 /// between passes at 5.2 and 7.8 mm; 350/10/1: a window at 6.5–7.8 mm that a 2.5 mm step with
 /// the per-criterion bound stepped over — all measured with the modal discretisation, the
 /// default until 2026-12-15; the points stay the hard ones to check, whatever the model), every
-/// amplitude sampled below the new A* passes. The samples lie between the march's own probes
-/// (0.625 mm + k · 2.5 mm: midpoints of every other interval of its 1.25 mm grid, CI time),
-/// so they are independent of the search.
+/// amplitude sampled below the new A* passes. The
+/// samples lie between the march's own probes (odd multiples of 0.625 mm, off its 1.25 mm grid), so
+/// they are independent of the search.
 #[test]
 fn no_sample_below_the_allowable_amplitude_fails() {
     let model = Model::default_model();
@@ -94,7 +94,7 @@ fn no_sample_below_the_allowable_amplitude_fails() {
                 "{v}/{l}/{pos}: {a} mm fails below A* = {}",
                 p.allowable_amplitude_mm
             );
-            a += 2.5;
+            a += 1.25;
         }
     });
 }
@@ -129,8 +129,10 @@ fn the_near_limit_scan_finds_a_window_the_march_steps_over() {
     assert!(passes(&model, &standard, &p, p.allowable_amplitude_mm), "A* passes when re-simulated");
     // Without the scan the march reports a value above the window: the hazard is real. The
     // scan runs after the march and appends its probes, so the march's own probes are the
-    // first ones; what the march alone reports is the last pass before its first failure (a
-    // search with `scan_step_mm = 0` makes exactly these probes: runs are deterministic).
+    // first ones (a search with `scan_step_mm = 0` makes exactly these: runs are
+    // deterministic). What the march alone reports is its largest pass, at least the last
+    // pass before its first failing probe (the steps by the tolerance after that failure can
+    // only add passes above it): that one must lie above the window.
     let march = &p.probes[..p.probes.len() - p.scan_runs as usize];
     let first_fail = march.iter().position(|&(_, pass)| !pass).unwrap_or(march.len());
     let march_lo = march[..first_fail].iter().map(|&(a, _)| a).fold(f64::NEG_INFINITY, f64::max);

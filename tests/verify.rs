@@ -3,15 +3,18 @@
 //! solver file that spells the refined discretisation out (twice the rail modes per bay, two
 //! finite elements per spring interval instead of one, half the time-step bound), judged
 //! against the china-hsr limits read from the standard pack, not through the search's own
-//! trial code. The envelope runs with the coarse test solver (tests/data/coarse-solver.toml,
-//! CI time): what is checked is that the certificate reports the refinement of the solver the
-//! envelope ran with, whatever that is; whether the default's design values agree with its
-//! refinement is the committed envelope's certificate (reports/china-hsr/envelope.md).
+//! trial code. The envelope runs with a coarse solver file written here (2 rail modes per
+//! fastener bay, `max_dt_s` 1e-4 s; CI time): what is checked is that the certificate reports
+//! the refinement of the solver the envelope ran with, whatever that is; whether the default's
+//! design values agree with their refinement is the committed envelope's certificate
+//! (reports/china-hsr/envelope.md). The step bound of that file and of its refinement lies
+//! below the stability limit, so the bound sets the step: a refinement that did not halve it
+//! would run another step than the independent runs, and the margins would differ.
 
 use std::process::Command;
 
 mod common;
-use common::{tmp, COARSE_SOLVER};
+use common::tmp;
 
 fn run(args: &[&str]) -> std::process::Output {
     let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(args).output().unwrap();
@@ -35,6 +38,8 @@ fn margins(summary: &serde_json::Value) -> Vec<f64> {
 fn verify_certifies_the_design_value_with_the_refined_model() {
     let d = tmp("grid");
     let out = d.join("env");
+    let coarse = d.join("coarse.toml");
+    std::fs::write(&coarse, "rail_modes_per_bay = 2\nmax_dt_s = 1e-4\n").unwrap();
     let o = run(&[
         "envelope",
         "--speeds",
@@ -49,7 +54,7 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
         "0.5",
         "--verify",
         "--solver",
-        COARSE_SOLVER,
+        coarse.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -72,13 +77,13 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
     assert_eq!(c["pass_amplitude_mm"], design["bracket_lo_mm"]);
     assert_eq!(c["fail_amplitude_mm"], design["bracket_hi_mm"]);
 
-    // Independent re-simulation with the refinement of the coarse solver written out by hand
-    // (the coarse file: 2 rail modes per bay and max_dt_s 4e-4 s over the defaults: finite
-    // elements with consistent mass, 1 element per spring interval).
+    // Independent re-simulation with the refinement of the coarse file written out by hand
+    // (2 rail modes per bay and max_dt_s 1e-4 s over the defaults: finite elements with
+    // consistent mass, 1 element per spring interval).
     let solver = d.join("refined.toml");
     std::fs::write(
         &solver,
-        "discretisation = \"finite_element\"\nfe_mass = \"consistent\"\nfe_subdivisions = 2\nrail_modes_per_bay = 4\nmax_dt_s = 2e-4\n",
+        "discretisation = \"finite_element\"\nfe_mass = \"consistent\"\nfe_subdivisions = 2\nrail_modes_per_bay = 4\nmax_dt_s = 5e-5\n",
     )
     .unwrap();
     let judge = |a: f64, name: &str| -> (bool, f64) {
@@ -99,6 +104,8 @@ fn verify_certifies_the_design_value_with_the_refined_model() {
             dir.to_str().unwrap(),
         ]);
         let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        // The halved bound sets the step (the stability limit allows a longer one).
+        assert_eq!(s["dt_s"].as_f64().unwrap(), 5e-5, "{s}");
         let worst = margins(&s).into_iter().fold(f64::INFINITY, f64::min);
         (worst >= 0.0, worst)
     };
@@ -139,7 +146,7 @@ fn without_verify_there_is_no_certificate() {
         "--tol",
         "2",
         "--solver",
-        COARSE_SOLVER,
+        common::COARSE_SOLVER,
         "--out",
         d.to_str().unwrap(),
     ]);
