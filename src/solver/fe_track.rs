@@ -116,7 +116,10 @@ pub struct FeTrack<'m> {
     cfg: FeConfig,
     n_sec: usize,
     nd: usize,
-    sw: f64,
+    /// Self-weight of a section per degree of freedom, g w (N; zero without self-weight).
+    weight_load_n: Vec<f64>,
+    /// Self-weight load of each rail mode (zero without self-weight).
+    rail_weight_load: Vec<f64>,
     /// Settlement at each subgrade spring (m).
     pub z_set_sg: Vec<f64>,
     ca_one_sided: bool,
@@ -266,13 +269,15 @@ impl<'m> FeTrack<'m> {
         let nm = model.nm;
         let z_set_sg: Vec<f64> = l.sg_x_m.iter().map(|&x| settlement.depth_m(x)).collect();
         let sg_one_sided = z_set_sg.iter().map(|&z| cfg.self_weight || z > 0.0).collect();
+        let sw = if cfg.self_weight { 1.0 } else { 0.0 };
         Self {
             model,
             fe,
             cfg,
             n_sec,
             nd,
-            sw: if cfg.self_weight { 1.0 } else { 0.0 },
+            weight_load_n: fe.mesh.weight.iter().map(|w| sw * model.solver.gravity_m_s2 * w).collect(),
+            rail_weight_load: model.rail_grav.iter().map(|r| sw * r).collect(),
             z_set_sg,
             ca_one_sided: cfg.self_weight,
             sg_one_sided,
@@ -518,7 +523,7 @@ impl<'m> FeTrack<'m> {
         let g = m.solver.gravity_m_s2;
         let p0 = m.static_wheel_load_n();
         // The free rail (no fasteners) under its weight and the wheel loads.
-        let mut q0: Vec<f64> = (0..nm).map(|k| self.sw * m.rail_grav[k]).collect();
+        let mut q0: Vec<f64> = self.rail_weight_load.clone();
         if self.cfg.vehicle {
             self.wheel_positions(0.0);
             self.rail_shapes_at_wheels();
@@ -577,9 +582,7 @@ impl<'m> FeTrack<'m> {
                 }
                 let ss = secs[s].as_ref().expect("set");
                 let r = &mut u0[s * nd..(s + 1) * nd];
-                for i in 0..nd {
-                    r[i] = self.sw * g * mesh.weight[i];
-                }
+                r.copy_from_slice(&self.weight_load_n);
                 for (j, &db) in mesh.sg_dof.iter().enumerate() {
                     if self.sg_active[s * nsg + j] {
                         r[db] += m.ksg * self.z_set_sg[s * nsg + j];
@@ -746,7 +749,7 @@ impl<'m> FeTrack<'m> {
             let mut r = vec![0.0; nd];
             mesh.k_beam.mul_add(&self.u[s * nd..(s + 1) * nd], &mut r);
             for i in 0..nd {
-                r[i] -= self.sw * g * mesh.weight[i];
+                r[i] -= self.weight_load_n[i];
             }
             for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
                 let fc = self.f_ca[s * nca + c];
@@ -1068,7 +1071,7 @@ impl<'m> FeTrack<'m> {
         // 3. Rail accelerations without the wheels: (1 + ω²dt²/4) a = g_k − Σ f Y − ω² q̃.
         let mut a0 = std::mem::take(&mut self.qa);
         for k in 0..nm {
-            a0[k] = self.sw * m.rail_grav[k] - m.rail_omega2[k] * tq[k];
+            a0[k] = self.rail_weight_load[k] - m.rail_omega2[k] * tq[k];
         }
         self.rail_loads_add(-1.0, &mut a0);
         for k in 0..nm {
@@ -1241,24 +1244,20 @@ impl<'m> FeTrack<'m> {
     /// Weight and inertia of the Newmark predictor of section s, g w + M (a4 u + a2 v + a),
     /// into lane `lane` of `rhs0`.
     fn section_rhs0(&mut self, s: usize, lane: usize) {
-        let m = self.model;
-        let mesh = &self.fe.mesh;
         let nd = self.nd;
-        let dt = self.dt;
-        let g = m.solver.gravity_m_s2;
-        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
-        let o = s * nd;
-        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-        let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
-        if m.solver.fe_mass == FeMass::Consistent {
-            for i in 0..nd {
-                self.mtmp[i] = a4 * u[i] + a2 * v[i] + a[i];
-                r0[i] = self.sw * g * mesh.weight[i];
-            }
-            mesh.consistent_mass_mul_add(&self.mtmp[..nd], r0);
+        if self.model.solver.fe_mass == FeMass::Consistent {
+            self.predictor_lane(s, lane);
+            let mesh = &self.fe.mesh;
+            let lane_of = lane * nd..(lane + 1) * nd;
+            mesh.consistent_mass_mul_add(&self.mtmp[lane_of.clone()], &mut self.rhs0[lane_of]);
         } else {
+            let mesh = &self.fe.mesh;
+            let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
+            let o = s * nd;
+            let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+            let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
             for i in 0..nd {
-                r0[i] = self.sw * g * mesh.weight[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
+                r0[i] = self.weight_load_n[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
             }
         }
     }
@@ -1266,29 +1265,31 @@ impl<'m> FeTrack<'m> {
     /// [`Self::section_rhs0`] of sections s (lane 0) and s + 1 (lane 1), the consistent mass
     /// products of both interleaved (the same bits as one after the other).
     fn section_rhs0_pair(&mut self, s: usize) {
-        let m = self.model;
-        if m.solver.fe_mass != FeMass::Consistent {
+        if self.model.solver.fe_mass != FeMass::Consistent {
             self.section_rhs0(s, 0);
             self.section_rhs0(s + 1, 1);
             return;
         }
-        let mesh = &self.fe.mesh;
+        self.predictor_lane(s, 0);
+        self.predictor_lane(s + 1, 1);
         let nd = self.nd;
-        let dt = self.dt;
-        let g = m.solver.gravity_m_s2;
-        let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
-        for lane in 0..2 {
-            let o = (s + lane) * nd;
-            let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-            let (x, r0) = (&mut self.mtmp[lane * nd..(lane + 1) * nd], &mut self.rhs0[lane * nd..(lane + 1) * nd]);
-            for i in 0..nd {
-                x[i] = a4 * u[i] + a2 * v[i] + a[i];
-                r0[i] = self.sw * g * mesh.weight[i];
-            }
-        }
         let (xa, xb) = self.mtmp.split_at(nd);
         let (ra, rb) = self.rhs0.split_at_mut(nd);
-        mesh.consistent_mass_mul_add2(xa, ra, xb, rb);
+        self.fe.mesh.consistent_mass_mul_add2(xa, ra, xb, rb);
+    }
+
+    /// For the consistent mass: a4 u + a2 v + a of section s into lane `lane` of `mtmp`, and
+    /// its weight into that lane of `rhs0` (the mass product is added by the caller).
+    fn predictor_lane(&mut self, s: usize, lane: usize) {
+        let nd = self.nd;
+        let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
+        let o = s * nd;
+        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+        let x = &mut self.mtmp[lane * nd..(lane + 1) * nd];
+        for i in 0..nd {
+            x[i] = a4 * u[i] + a2 * v[i] + a[i];
+        }
+        self.rhs0[lane * nd..(lane + 1) * nd].copy_from_slice(&self.weight_load_n);
     }
 
     /// The right-hand side of section s for its current active set, into lane `lane` of
