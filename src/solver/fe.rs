@@ -207,6 +207,77 @@ impl Band {
     }
 }
 
+/// Four factorised [`Band`] matrices of one order and bandwidth, stored lane by lane side by
+/// side (entry k of lane l at `[k][l]`), so that one sweep advances four systems with packed
+/// arithmetic. A band solve is a chain of dependent subtractions; four independent chains in
+/// the same instructions keep the processor busy where one or two wait on latency. Each lane
+/// gets exactly the operations of [`Band::solve`] in the same order, so the same bits.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Band4 {
+    n: usize,
+    w: usize,
+    /// The factors' `a` (L by rows), interleaved.
+    l: Vec<[f64; 4]>,
+    /// The factors' `ut` (Lᵀ by rows and the inverse diagonal), interleaved.
+    u: Vec<[f64; 4]>,
+}
+
+impl Band4 {
+    /// Four empty lanes of order n and half bandwidth w (set each with [`Band4::set_lane`]).
+    pub fn zeros(n: usize, w: usize) -> Self {
+        Self { n, w, l: vec![[0.0; 4]; n * (w + 1)], u: vec![[0.0; 4]; n * (w + 1)] }
+    }
+
+    /// Copy the factorised matrix `f` into lane `lane`.
+    pub fn set_lane(&mut self, lane: usize, f: &Band) {
+        let wp = self.w + 1;
+        assert!(
+            f.n == self.n && f.w == self.w && f.ut.len() == self.n * wp && lane < 4,
+            "Band4 lane {lane} needs a factorised matrix of order {} and half bandwidth {}",
+            self.n,
+            self.w
+        );
+        for (d, &v) in self.l.iter_mut().zip(&f.a) {
+            d[lane] = v;
+        }
+        for (d, &v) in self.u.iter_mut().zip(&f.ut) {
+            d[lane] = v;
+        }
+    }
+
+    /// Solve the four systems in place: `x[i][l]` is entry i of lane l's right-hand side, then
+    /// of its solution.
+    pub fn solve(&self, x: &mut [[f64; 4]]) {
+        let (n, w) = (self.n, self.w);
+        let wp = w + 1;
+        assert!(x.len() == n && self.l.len() == n * wp && self.u.len() == n * wp, "Band4 solve of order {n}");
+        for i in 0..n {
+            let j0 = i.saturating_sub(w);
+            let row = &self.l[i * wp + (j0 + w - i)..i * wp + w];
+            let mut s = x[i];
+            for (l, y) in row.iter().zip(&x[j0..i]) {
+                for c in 0..4 {
+                    s[c] -= l[c] * y[c];
+                }
+            }
+            let d = self.u[i * wp];
+            x[i] = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
+        }
+        for i in (0..n).rev() {
+            let k1 = w.min(n - 1 - i);
+            let row = &self.u[i * wp + 1..i * wp + 1 + k1];
+            let mut s = x[i];
+            for (l, y) in row.iter().zip(&x[i + 1..i + 1 + k1]) {
+                for c in 0..4 {
+                    s[c] -= l[c] * y[c];
+                }
+            }
+            let d = self.u[i * wp];
+            x[i] = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
+        }
+    }
+}
+
 /// Stiffness of a Hermite beam element of length h (dofs w1, θ1, w2, θ2).
 pub fn beam_stiffness(ei: f64, h: f64) -> [[f64; 4]; 4] {
     let c = ei / (h * h * h);
@@ -594,6 +665,49 @@ mod tests {
         assert!(x0.iter().zip(&y0).all(|(p, q)| p.to_bits() == q.to_bits()));
         assert!(x1.iter().zip(&y1).all(|(p, q)| p.to_bits() == q.to_bits()));
         assert!(x0 != x1);
+    }
+
+    /// Four systems solved in one [`Band4`] give the bits of four single solves, whatever the
+    /// lane each matrix sits in and after a lane is replaced.
+    #[test]
+    fn four_lane_solve_is_bit_identical_to_four_solves() {
+        let (n, w) = (41, 7);
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut m: Vec<Band> = (0..5).map(|_| Band::zeros(n, w)).collect();
+        for k in &mut m {
+            for i in 0..n {
+                for j in i.saturating_sub(w)..i {
+                    k.add(i, j, rnd());
+                }
+                k.add(i, i, 4.0 + rnd());
+            }
+            k.factor().unwrap();
+        }
+        let b: Vec<Vec<f64>> = (0..5).map(|l| (0..n).map(|_| 10f64.powi(l) * rnd()).collect()).collect();
+        let single = |k: &Band, r: &[f64]| {
+            let mut x = r.to_vec();
+            k.solve(&mut x);
+            x
+        };
+        let mut q = Band4::zeros(n, w);
+        for (lane, k) in [3, 0, 2, 1].into_iter().enumerate() {
+            q.set_lane(lane, &m[k]);
+        }
+        let check = |q: &Band4, order: [usize; 4]| {
+            let mut x: Vec<[f64; 4]> = (0..n).map(|i| order.map(|k| b[k][i])).collect();
+            q.solve(&mut x);
+            for (lane, &k) in order.iter().enumerate() {
+                let want = single(&m[k], &b[k]);
+                assert!((0..n).all(|i| x[i][lane].to_bits() == want[i].to_bits()), "lane {lane} (matrix {k})");
+            }
+        };
+        check(&q, [3, 0, 2, 1]);
+        q.set_lane(2, &m[4]);
+        check(&q, [3, 0, 4, 1]);
     }
 
     /// A cantilever-free check of the element: a simply supported span of 4 elements under a

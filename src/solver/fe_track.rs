@@ -30,7 +30,7 @@
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 use super::config::FeMass;
-use super::fe::{Band, FeData, SectionStatic};
+use super::fe::{Band, Band4, FeData, SectionStatic};
 use super::railfft::RailDftBuffers;
 use super::stability::omega_crit_predictor;
 use super::system::Model;
@@ -204,14 +204,16 @@ pub struct FeTrack<'m> {
     yw: Vec<f64>,
     tmp_q: Vec<f64>,
     tmp_qv: Vec<f64>,
-    /// Right-hand sides (then solutions) of two sections, one per lane of nd entries.
+    /// Right-hand sides (then solutions) of up to four sections, one per lane of nd entries.
     rhs: Vec<f64>,
-    /// The step's right-hand sides before the spring dampers and fastener forces (2 lanes).
+    /// The step's right-hand sides before the spring dampers and fastener forces (4 lanes).
     rhs0: Vec<f64>,
-    /// Scratch: a4 u + a2 v + a of two sections (2 lanes).
+    /// Scratch: a4 u + a2 v + a of up to four sections (4 lanes).
     mtmp: Vec<f64>,
-    /// Step the sections in pairs (true; false steps them one at a time, for the test that
-    /// compares the two).
+    /// Scratch: the four lanes of `rhs` side by side, for [`Band4::solve`].
+    rhs4: Vec<[f64; 4]>,
+    /// Step the sections in fours and pairs (true; false steps them one at a time, for the
+    /// test that compares the two).
     pair_sections: bool,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
@@ -228,6 +230,10 @@ struct StepData {
     dt: f64,
     keff: Vec<Band>,
     valid: Vec<bool>,
+    /// The factors of sections 4g .. 4g + 3 side by side (group g), for the solves in fours.
+    keff4: Vec<Band4>,
+    /// Section s's lane of its group in `keff4` is out of date (its factor was remade).
+    stale4: Vec<bool>,
     rail_w: Vec<f64>,
     av_inv: M10,
 }
@@ -331,9 +337,10 @@ impl<'m> FeTrack<'m> {
             yw: vec![0.0; 4 * nm],
             tmp_q: vec![0.0; nm],
             tmp_qv: vec![0.0; nm],
-            rhs: vec![0.0; 2 * nd],
-            rhs0: vec![0.0; 2 * nd],
-            mtmp: vec![0.0; 2 * nd],
+            rhs: vec![0.0; 4 * nd],
+            rhs0: vec![0.0; 4 * nd],
+            mtmp: vec![0.0; 4 * nd],
+            rhs4: vec![[0.0; 4]; nd],
             pair_sections: true,
             unsettled_steps: 0,
             ca_flips: 0,
@@ -881,6 +888,8 @@ impl<'m> FeTrack<'m> {
                 dt: h,
                 keff: vec![Band::zeros(0, 0); self.n_sec],
                 valid: vec![false; self.n_sec],
+                keff4: vec![Band4::zeros(self.nd, self.fe.mesh.w); self.n_sec / 4],
+                stale4: vec![true; self.n_sec],
                 rail_w,
                 av_inv,
             };
@@ -922,6 +931,7 @@ impl<'m> FeTrack<'m> {
             }
             self.sd[c].keff[s] = k;
             self.sd[c].valid[s] = true;
+            self.sd[c].stale4[s] = true;
         }
     }
 
@@ -1181,36 +1191,43 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Newmark steps of the active sections (implicit, with the fastener forces as loads).
-    /// The sections are independent within a step; they are taken two at a time, the first
-    /// solve of both interleaved ([`Band::solve2`]: the same operations as two solves, so
-    /// the same bits, with the two dependency chains overlapping). A section whose
-    /// one-sided springs switch continues alone ([`Self::iterate_section`]).
+    /// The sections are independent within a step; they are taken four at a time, then two,
+    /// then one: the first solves of a four run side by side ([`Band4::solve`]), those of a
+    /// pair interleaved ([`Band::solve2`]). Both do a single solve's operations for each
+    /// section in the same order, so the bits are those of one section at a time, with the
+    /// dependency chains overlapping. A section whose one-sided springs switch continues
+    /// alone ([`Self::iterate_section`]).
     fn step_sections(&mut self) {
         let n = self.active_sections;
         let nd = self.nd;
         let mut s = 0;
+        // Fours: sections 4g .. 4g + 3 (s stays a multiple of 4 here), solved side by side.
+        while self.pair_sections && s + 3 < n {
+            self.section_rhs0_pair(s, 0);
+            self.section_rhs0_pair(s + 2, 2);
+            for lane in 0..4 {
+                self.ensure_keff(s + lane);
+                self.section_rhs(s + lane, lane);
+            }
+            self.solve_four(s);
+            for lane in 0..4 {
+                self.settle_section(s + lane, lane);
+            }
+            s += 4;
+        }
         while self.pair_sections && s + 1 < n {
-            self.section_rhs0_pair(s);
+            self.section_rhs0_pair(s, 0);
             for (lane, sec) in [(0, s), (1, s + 1)] {
                 self.ensure_keff(sec);
                 self.section_rhs(sec, lane);
             }
             {
                 let keff = &self.sd[self.cur].keff;
-                let (ra, rb) = self.rhs.split_at_mut(nd);
+                let (ra, rb) = self.rhs[..2 * nd].split_at_mut(nd);
                 Band::solve2(&keff[s], ra, &keff[s + 1], rb);
             }
             for (lane, sec) in [(0, s), (1, s + 1)] {
-                let settled = if self.section_springs_switch(sec, lane) {
-                    self.invalidate(sec);
-                    self.iterate_section(sec, lane, 1)
-                } else {
-                    self.commit_section(sec, lane);
-                    true
-                };
-                if !settled {
-                    self.unsettled_steps += 1;
-                }
+                self.settle_section(sec, lane);
             }
             s += 2;
         }
@@ -1218,6 +1235,45 @@ impl<'m> FeTrack<'m> {
             self.section_rhs0(s, 0);
             if !self.iterate_section(s, 0, 0) {
                 self.unsettled_steps += 1;
+            }
+        }
+    }
+
+    /// After the first solve of section s (in lane `lane` of `rhs`): commit it, or, when its
+    /// one-sided springs switch, continue its iterations alone.
+    fn settle_section(&mut self, s: usize, lane: usize) {
+        let settled = if self.section_springs_switch(s, lane) {
+            self.invalidate(s);
+            self.iterate_section(s, lane, 1)
+        } else {
+            self.commit_section(s, lane);
+            true
+        };
+        if !settled {
+            self.unsettled_steps += 1;
+        }
+    }
+
+    /// Solve lanes 0..4 of `rhs` with the factors of sections s .. s + 3 (s a multiple of 4):
+    /// the group's out-of-date lanes are refreshed, the four right-hand sides put side by side,
+    /// solved in one [`Band4::solve`] and put back.
+    fn solve_four(&mut self, s: usize) {
+        let nd = self.nd;
+        let sd = &mut self.sd[self.cur];
+        let g = &mut sd.keff4[s / 4];
+        for lane in 0..4 {
+            if sd.stale4[s + lane] {
+                g.set_lane(lane, &sd.keff[s + lane]);
+                sd.stale4[s + lane] = false;
+            }
+        }
+        for (i, x) in self.rhs4.iter_mut().enumerate() {
+            *x = [self.rhs[i], self.rhs[nd + i], self.rhs[2 * nd + i], self.rhs[3 * nd + i]];
+        }
+        g.solve(&mut self.rhs4);
+        for (i, x) in self.rhs4.iter().enumerate() {
+            for (lane, &v) in x.iter().enumerate() {
+                self.rhs[lane * nd + i] = v;
             }
         }
     }
@@ -1262,19 +1318,19 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// [`Self::section_rhs0`] of sections s (lane 0) and s + 1 (lane 1), the consistent mass
-    /// products of both interleaved (the same bits as one after the other).
-    fn section_rhs0_pair(&mut self, s: usize) {
+    /// [`Self::section_rhs0`] of sections s (lane `lane`) and s + 1 (lane `lane` + 1), the
+    /// consistent mass products of both interleaved (the same bits as one after the other).
+    fn section_rhs0_pair(&mut self, s: usize, lane: usize) {
         if self.model.solver.fe_mass != FeMass::Consistent {
-            self.section_rhs0(s, 0);
-            self.section_rhs0(s + 1, 1);
+            self.section_rhs0(s, lane);
+            self.section_rhs0(s + 1, lane + 1);
             return;
         }
-        self.predictor_lane(s, 0);
-        self.predictor_lane(s + 1, 1);
+        self.predictor_lane(s, lane);
+        self.predictor_lane(s + 1, lane + 1);
         let nd = self.nd;
-        let (xa, xb) = self.mtmp.split_at(nd);
-        let (ra, rb) = self.rhs0.split_at_mut(nd);
+        let (xa, xb) = self.mtmp[lane * nd..(lane + 2) * nd].split_at(nd);
+        let (ra, rb) = self.rhs0[lane * nd..(lane + 2) * nd].split_at_mut(nd);
         self.fe.mesh.consistent_mass_mul_add2(xa, ra, xb, rb);
     }
 
@@ -1438,10 +1494,11 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
-    /// The sections stepped in pairs give the bits of the sections stepped one at a time (the
-    /// order of the code before the pairing), at every step of a deep trough at a slab joint
-    /// (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many sections, and the
-    /// number of sections the train has reached is odd part of the time).
+    /// The sections stepped in fours and pairs give the bits of the sections stepped one at a
+    /// time (the order of the code before the grouping), at every step of a deep trough at a
+    /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
+    /// sections, and the number of sections the train has reached leaves a pair and a single
+    /// section beside the fours part of the time).
     #[test]
     fn paired_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
@@ -1461,7 +1518,7 @@ mod tests {
         let (mut a, mut b) = (start(true), start(false));
         // The first entry whose bits differ, if any.
         let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
-        let (mut odd, mut flips_odd_sections) = (0, 0);
+        let (mut odd, mut pair, mut four, mut flips_later_lanes) = (0, 0, 0, 0);
         let nca = fe.mesh.ca_dofs.len();
         // 0.4 s: the whole vehicle over the trough and 10 m past it.
         for step in 0..(0.4 / dt) as usize {
@@ -1474,13 +1531,19 @@ mod tests {
             assert_eq!(differ(&a.f_ca, &b.f_ca), None, "mortar forces at step {step}");
             assert_eq!(a.ca_active, b.ca_active, "mortar contact at step {step}");
             assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps));
-            odd += a.active_sections % 2;
-            flips_odd_sections +=
-                (0..b.ca_active.len()).filter(|&i| (i / nca) % 2 == 1 && b.ca_active[i] != before[i]).count();
+            let n = a.active_sections;
+            odd += n % 2;
+            pair += usize::from(n % 4 >= 2);
+            four += usize::from(n >= 4);
+            // Switches in a section that is not the first of its four or pair.
+            flips_later_lanes += (0..b.ca_active.len())
+                .filter(|&i| i / nca < n - n % 2 && (i / nca) % 4 != 0 && b.ca_active[i] != before[i])
+                .count();
         }
-        // What makes the comparison meaningful: contact switches in the second section of a
-        // pair (its own iterations after the paired solve), and a section stepped alone.
-        assert!(flips_odd_sections > 0 && a.ca_flips > 10, "{flips_odd_sections} / {}", a.ca_flips);
-        assert!(odd > 0, "the number of sections reached was never odd");
+        // What makes the comparison meaningful: contact switches in a later lane of a four or
+        // a pair (its own iterations after the shared solve), and steps with a four, with a
+        // pair and with a section stepped alone.
+        assert!(flips_later_lanes > 0 && a.ca_flips > 10, "{flips_later_lanes} / {}", a.ca_flips);
+        assert!(odd > 0 && pair > 0 && four > 0, "steps with a single {odd}, a pair {pair}, a four {four}");
     }
 }
