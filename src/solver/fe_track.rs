@@ -1084,22 +1084,28 @@ impl<'m> FeTrack<'m> {
             a0[k] = self.rail_weight_load[k] - m.rail_omega2[k] * tq[k];
         }
         self.rail_loads_add(-1.0, &mut a0);
-        for k in 0..nm {
-            a0[k] *= self.rail_w[k];
-        }
+        let (mut a0v, tqv, tvv) = (a0, tq, tv);
+        let (a0, tq, tv) = (&mut a0v[..nm], &tqv[..nm], &tvv[..nm]);
+        let rail_w = &self.rail_w[..nm];
         // 4. Wheels: rail and wheel displacements at the end of the step as functions of the
         //    contact forces, and the 4 × 4 Newton iteration on the Hertz law.
         if self.cfg.vehicle {
-            self.rail_shapes_at_wheels();
-            // One pass over the modes: the rail under each wheel without the contact forces
+            // One pass over the modes: the factor of the implicit rail, the rail's shapes at
+            // the wheels (into `yw`), the rail under each wheel without the contact forces
             // (zr0) and the rail's compliance between the wheels over the step (cmat).
             let mut zr0 = [0.0; 4];
             let mut c = [0.0; 10];
-            let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
+            let mut shapes = m.rail.shapes4(&self.xw);
+            let (y0, rest) = self.yw.split_at_mut(nm);
+            let (y1, rest) = rest.split_at_mut(nm);
+            let (y2, y3) = rest.split_at_mut(nm);
+            let y3 = &mut y3[..nm];
             for k in 0..nm {
-                let y = [y0[k], y1[k], y2[k], y3[k]];
+                let w = rail_w[k];
+                a0[k] *= w;
+                let y = shapes.next_mode();
+                (y0[k], y1[k], y2[k], y3[k]) = (y[0], y[1], y[2], y[3]);
                 let zk = tq[k] + h4 * a0[k];
-                let w = self.rail_w[k];
                 let yw = [y[0] * w, y[1] * w, y[2] * w, y[3] * w];
                 zr0[0] += y[0] * zk;
                 zr0[1] += y[1] * zk;
@@ -1144,12 +1150,24 @@ impl<'m> FeTrack<'m> {
             for j in 0..4 {
                 self.p[j] = m.hertz.force_n(delta[j]);
             }
+            // One pass: the contact loads on the rail modes, the rail corrector (step 5) and the
+            // rail at the wheels.
             {
                 let p = self.p;
                 let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
+                let (q, qv) = (&mut self.q[..nm], &mut self.qv[..nm]);
+                let mut z = [0.0; 4];
                 for k in 0..nm {
-                    a0[k] += (p[0] * y0[k] + p[1] * y1[k] + p[2] * y2[k] + p[3] * y3[k]) * self.rail_w[k];
+                    a0[k] += (p[0] * y0[k] + p[1] * y1[k] + p[2] * y2[k] + p[3] * y3[k]) * rail_w[k];
+                    let qk = tq[k] + h4 * a0[k];
+                    q[k] = qk;
+                    qv[k] = tv[k] + h2 * a0[k];
+                    z[0] += y0[k] * qk;
+                    z[1] += y1[k] * qk;
+                    z[2] += y2[k] * qk;
+                    z[3] += y3[k] * qk;
                 }
+                self.zrw = z;
             }
             let mut ep = V10::zeros();
             for j in 0..4 {
@@ -1161,27 +1179,17 @@ impl<'m> FeTrack<'m> {
             self.xv.copy_from_slice(xn.as_slice());
             self.vv.copy_from_slice(vn.as_slice());
             self.av.copy_from_slice(av.as_slice());
-        }
-        // 5. Rail corrector.
-        for k in 0..nm {
-            self.q[k] = tq[k] + h4 * a0[k];
-            self.qv[k] = tv[k] + h2 * a0[k];
-        }
-        self.qa = a0;
-        if self.cfg.vehicle {
-            let [y0, y1, y2, y3] = four_rows(&self.yw, nm);
-            let mut z = [0.0; 4];
+        } else {
+            // 5. Rail corrector (with the vehicle, in its last pass over the modes above).
             for k in 0..nm {
-                let qk = self.q[k];
-                z[0] += y0[k] * qk;
-                z[1] += y1[k] * qk;
-                z[2] += y2[k] * qk;
-                z[3] += y3[k] * qk;
+                a0[k] *= rail_w[k];
+                self.q[k] = tq[k] + h4 * a0[k];
+                self.qv[k] = tv[k] + h2 * a0[k];
             }
-            self.zrw = z;
         }
-        self.tmp_q = tq;
-        self.tmp_qv = tv;
+        self.qa = a0v;
+        self.tmp_q = tqv;
+        self.tmp_qv = tvv;
         // 6. Sections (implicit, with the fastener forces as loads).
         self.step_sections();
         self.update_support_outputs(0..self.active_sections);
@@ -1537,7 +1545,7 @@ mod tests {
             four += usize::from(n >= 4);
             // Switches in a section that is not the first of its four or pair.
             flips_later_lanes += (0..b.ca_active.len())
-                .filter(|&i| i / nca < n - n % 2 && (i / nca) % 4 != 0 && b.ca_active[i] != before[i])
+                .filter(|&i| i / nca < n - n % 2 && !(i / nca).is_multiple_of(4) && b.ca_active[i] != before[i])
                 .count();
         }
         // What makes the comparison meaningful: contact switches in a later lane of a four or

@@ -32,28 +32,28 @@ impl SimplySupportedBeam {
     }
 
     /// Y_k(x_j) for k = 1..n at four points, into `out` (point-major, n per point), by the
-    /// Chebyshev recurrence sin(kθ) = 2 cos θ sin((k−1)θ) − sin((k−2)θ): no trigonometric
-    /// call per mode, and the four serial chains run interleaved to keep the units busy.
+    /// Chebyshev recurrence of [`Shapes4`].
     pub fn shapes_at4(&self, x_m: &[f64; 4], n: usize, out: &mut [f64]) {
-        let amp = self.amplitude();
+        let mut r = self.shapes4(x_m);
+        for k in 0..n {
+            let y = r.next_mode();
+            for j in 0..4 {
+                out[j * n + k] = y[j];
+            }
+        }
+    }
+
+    /// The shapes at four points mode by mode, k = 1, 2, … ([`Shapes4::next_mode`]).
+    pub fn shapes4(&self, x_m: &[f64; 4]) -> Shapes4 {
         let mut two_c = [0.0; 4];
-        let mut sm2 = [0.0; 4];
         let mut sm1 = [0.0; 4];
         for j in 0..4 {
             let th = PI * x_m[j] / self.length_m;
             let (s1, c1) = th.sin_cos();
             two_c[j] = 2.0 * c1;
             sm1[j] = s1;
-            out[j * n] = amp * s1;
         }
-        for k in 1..n {
-            for j in 0..4 {
-                let s = two_c[j] * sm1[j] - sm2[j];
-                out[j * n + k] = amp * s;
-                sm2[j] = sm1[j];
-                sm1[j] = s;
-            }
-        }
+        Shapes4 { amp: self.amplitude(), two_c, sm1, sm2: [0.0; 4] }
     }
 
     /// ω_k² = (EI/m)(kπ/l)⁴ (rad²/s²), eq. (2).
@@ -67,6 +67,34 @@ impl SimplySupportedBeam {
         let kpi = k as f64 * PI;
         let one_minus_cos = if k % 2 == 1 { 2.0 } else { 0.0 };
         g * (2.0 * self.mass_per_length_kg_per_m * self.length_m).sqrt() * one_minus_cos / kpi
+    }
+}
+
+/// Y_k(x_j) = amp · sin(kθ_j), θ_j = πx_j/l, at four points, one mode after the other by the
+/// Chebyshev recurrence sin(kθ) = 2 cos θ sin((k−1)θ) − sin((k−2)θ): no trigonometric call
+/// per mode, and the four serial chains run interleaved. A caller can fuse it into its own
+/// pass over the modes, where the recurrence's latency hides behind the pass's other work.
+#[derive(Debug, Clone, Copy)]
+pub struct Shapes4 {
+    amp: f64,
+    two_c: [f64; 4],
+    /// sin(kθ) of the mode the next call returns.
+    sm1: [f64; 4],
+    /// sin((k−1)θ).
+    sm2: [f64; 4],
+}
+
+impl Shapes4 {
+    /// Y_k at the four points for the next mode k (1 at the first call).
+    #[inline]
+    pub fn next_mode(&mut self) -> [f64; 4] {
+        let y = [self.amp * self.sm1[0], self.amp * self.sm1[1], self.amp * self.sm1[2], self.amp * self.sm1[3]];
+        for j in 0..4 {
+            let s = self.two_c[j] * self.sm1[j] - self.sm2[j];
+            self.sm2[j] = self.sm1[j];
+            self.sm1[j] = s;
+        }
+        y
     }
 }
 
