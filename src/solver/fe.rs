@@ -168,43 +168,6 @@ impl Band {
             b[i] = s * self.ut[i * wp];
         }
     }
-
-    /// Solve `a x = xa` and `b y = xb` in place, both factorised, of the same order and
-    /// bandwidth: for each system exactly the operations of [`Band::solve`] in the same order
-    /// (so the same bits), interleaved row by row so that the two chains of dependent
-    /// subtractions overlap (a single solve is bound by their latency).
-    pub fn solve2(a: &Band, xa: &mut [f64], b: &Band, xb: &mut [f64]) {
-        let (n, w) = (a.n, a.w);
-        let wp = w + 1;
-        assert!(
-            b.n == n && b.w == w && xa.len() == n && xb.len() == n && a.ut.len() == n * wp && b.ut.len() == n * wp,
-            "solve2 needs two factorised matrices of order {n} and half bandwidth {w}"
-        );
-        for i in 0..n {
-            let j0 = i.saturating_sub(w);
-            let (r0, r1) = (i * wp + (j0 + w - i), i * wp + w);
-            let (la, lb) = (&a.a[r0..r1], &b.a[r0..r1]);
-            let (mut sa, mut sb) = (xa[i], xb[i]);
-            for (k, (p, q)) in la.iter().zip(lb).enumerate() {
-                sa -= p * xa[j0 + k];
-                sb -= q * xb[j0 + k];
-            }
-            xa[i] = sa * a.ut[i * wp];
-            xb[i] = sb * b.ut[i * wp];
-        }
-        for i in (0..n).rev() {
-            let k1 = w.min(n - 1 - i);
-            let (r0, r1) = (i * wp + 1, i * wp + 1 + k1);
-            let (ua, ub) = (&a.ut[r0..r1], &b.ut[r0..r1]);
-            let (mut sa, mut sb) = (xa[i], xb[i]);
-            for (k, (p, q)) in ua.iter().zip(ub).enumerate() {
-                sa -= p * xa[i + 1 + k];
-                sb -= q * xb[i + 1 + k];
-            }
-            xa[i] = sa * a.ut[i * wp];
-            xb[i] = sb * b.ut[i * wp];
-        }
-    }
 }
 
 /// Four factorised [`Band`] matrices of one order and bandwidth, stored lane by lane side by
@@ -633,38 +596,6 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
         }
-    }
-
-    /// Two systems solved at once give the bits of two single solves (the interleaving must
-    /// not change one operation), for different matrices and right-hand sides.
-    #[test]
-    fn paired_solve_is_bit_identical_to_two_solves() {
-        let (n, w) = (37, 5);
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let mut m = [Band::zeros(n, w), Band::zeros(n, w)];
-        for k in &mut m {
-            for i in 0..n {
-                for j in i.saturating_sub(w)..i {
-                    k.add(i, j, rnd());
-                }
-                k.add(i, i, 3.0 + rnd());
-            }
-            k.factor().unwrap();
-        }
-        let b0: Vec<f64> = (0..n).map(|_| 1e3 * rnd()).collect();
-        let b1: Vec<f64> = (0..n).map(|_| rnd()).collect();
-        let (mut x0, mut x1) = (b0.clone(), b1.clone());
-        m[0].solve(&mut x0);
-        m[1].solve(&mut x1);
-        let (mut y0, mut y1) = (b0, b1);
-        Band::solve2(&m[0], &mut y0, &m[1], &mut y1);
-        assert!(x0.iter().zip(&y0).all(|(p, q)| p.to_bits() == q.to_bits()));
-        assert!(x1.iter().zip(&y1).all(|(p, q)| p.to_bits() == q.to_bits()));
-        assert!(x0 != x1);
     }
 
     /// Four systems solved in one [`Band4`] give the bits of four single solves, whatever the

@@ -212,9 +212,9 @@ pub struct FeTrack<'m> {
     mtmp: Vec<f64>,
     /// Scratch: the four lanes of `rhs` side by side, for [`Band4::solve`].
     rhs4: Vec<[f64; 4]>,
-    /// Step the sections in fours and pairs (true; false steps them one at a time, for the
+    /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
-    pair_sections: bool,
+    group_sections: bool,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
     /// CA springs that changed state (count over the run).
@@ -230,7 +230,8 @@ struct StepData {
     dt: f64,
     keff: Vec<Band>,
     valid: Vec<bool>,
-    /// The factors of sections 4g .. 4g + 3 side by side (group g), for the solves in fours.
+    /// The factors of sections 4g .. 4g + 3 side by side (group g), for the solves in fours
+    /// (a lane without a current factor is never read into a result).
     keff4: Vec<Band4>,
     /// Section s's lane of its group in `keff4` is out of date (its factor was remade).
     stale4: Vec<bool>,
@@ -341,7 +342,7 @@ impl<'m> FeTrack<'m> {
             rhs0: vec![0.0; 4 * nd],
             mtmp: vec![0.0; 4 * nd],
             rhs4: vec![[0.0; 4]; nd],
-            pair_sections: true,
+            group_sections: true,
             unsettled_steps: 0,
             ca_flips: 0,
             substepped: 0,
@@ -888,7 +889,7 @@ impl<'m> FeTrack<'m> {
                 dt: h,
                 keff: vec![Band::zeros(0, 0); self.n_sec],
                 valid: vec![false; self.n_sec],
-                keff4: vec![Band4::zeros(self.nd, self.fe.mesh.w); self.n_sec / 4],
+                keff4: vec![Band4::zeros(self.nd, self.fe.mesh.w); self.n_sec.div_ceil(4)],
                 stale4: vec![true; self.n_sec],
                 rail_w,
                 av_inv,
@@ -1199,45 +1200,33 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Newmark steps of the active sections (implicit, with the fastener forces as loads).
-    /// The sections are independent within a step; they are taken four at a time, then two,
-    /// then one: the first solves of a four run side by side ([`Band4::solve`]), those of a
-    /// pair interleaved ([`Band::solve2`]). Both do a single solve's operations for each
-    /// section in the same order, so the bits are those of one section at a time, with the
-    /// dependency chains overlapping. A section whose one-sided springs switch continues
-    /// alone ([`Self::iterate_section`]).
+    /// The sections are independent within a step; they are taken four at a time (the last
+    /// group two or three, a last single section alone), the first solves of a group side by
+    /// side ([`Band4::solve`]: a single solve's operations for each section in the same order,
+    /// so the bits of one section at a time, with the dependency chains overlapping). A
+    /// section whose one-sided springs switch continues alone ([`Self::iterate_section`]).
     fn step_sections(&mut self) {
         let n = self.active_sections;
-        let nd = self.nd;
         let mut s = 0;
-        // Fours: sections 4g .. 4g + 3 (s stays a multiple of 4 here), solved side by side.
-        while self.pair_sections && s + 3 < n {
+        // Fours: sections 4g .. 4g + 3 (s stays a multiple of 4 here), solved side by side;
+        // the last group may fill only two or three of its lanes.
+        while self.group_sections && s + 1 < n {
+            let lanes = (n - s).min(4);
             self.section_rhs0_pair(s, 0);
-            self.section_rhs0_pair(s + 2, 2);
-            for lane in 0..4 {
+            match lanes {
+                4 => self.section_rhs0_pair(s + 2, 2),
+                3 => self.section_rhs0(s + 2, 2),
+                _ => {}
+            }
+            for lane in 0..lanes {
                 self.ensure_keff(s + lane);
                 self.section_rhs(s + lane, lane);
             }
-            self.solve_four(s);
-            for lane in 0..4 {
+            self.solve_four(s, lanes);
+            for lane in 0..lanes {
                 self.settle_section(s + lane, lane);
             }
-            s += 4;
-        }
-        while self.pair_sections && s + 1 < n {
-            self.section_rhs0_pair(s, 0);
-            for (lane, sec) in [(0, s), (1, s + 1)] {
-                self.ensure_keff(sec);
-                self.section_rhs(sec, lane);
-            }
-            {
-                let keff = &self.sd[self.cur].keff;
-                let (ra, rb) = self.rhs[..2 * nd].split_at_mut(nd);
-                Band::solve2(&keff[s], ra, &keff[s + 1], rb);
-            }
-            for (lane, sec) in [(0, s), (1, s + 1)] {
-                self.settle_section(sec, lane);
-            }
-            s += 2;
+            s += lanes;
         }
         for s in s..n {
             self.section_rhs0(s, 0);
@@ -1262,25 +1251,29 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// Solve lanes 0..4 of `rhs` with the factors of sections s .. s + 3 (s a multiple of 4):
-    /// the group's out-of-date lanes are refreshed, the four right-hand sides put side by side,
-    /// solved in one [`Band4::solve`] and put back.
-    fn solve_four(&mut self, s: usize) {
+    /// Solve lanes 0..`lanes` of `rhs` with the factors of sections s .. s + `lanes` (s a
+    /// multiple of 4, 2 ≤ `lanes` ≤ 4): the group's out-of-date lanes are refreshed, the
+    /// right-hand sides put side by side (zero in the unused lanes), solved in one
+    /// [`Band4::solve`] and put back.
+    fn solve_four(&mut self, s: usize, lanes: usize) {
         let nd = self.nd;
         let sd = &mut self.sd[self.cur];
         let g = &mut sd.keff4[s / 4];
-        for lane in 0..4 {
+        for lane in 0..lanes {
             if sd.stale4[s + lane] {
                 g.set_lane(lane, &sd.keff[s + lane]);
                 sd.stale4[s + lane] = false;
             }
         }
         for (i, x) in self.rhs4.iter_mut().enumerate() {
-            *x = [self.rhs[i], self.rhs[nd + i], self.rhs[2 * nd + i], self.rhs[3 * nd + i]];
+            *x = [0.0; 4];
+            for (lane, v) in x.iter_mut().enumerate().take(lanes) {
+                *v = self.rhs[lane * nd + i];
+            }
         }
         g.solve(&mut self.rhs4);
         for (i, x) in self.rhs4.iter().enumerate() {
-            for (lane, &v) in x.iter().enumerate() {
+            for (lane, &v) in x.iter().enumerate().take(lanes) {
                 self.rhs[lane * nd + i] = v;
             }
         }
@@ -1502,11 +1495,11 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
-    /// The sections stepped in fours and pairs give the bits of the sections stepped one at a
+    /// The sections stepped in groups of four give the bits of the sections stepped one at a
     /// time (the order of the code before the grouping), at every step of a deep trough at a
     /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
-    /// sections, and the number of sections the train has reached leaves a pair and a single
-    /// section beside the fours part of the time).
+    /// sections, and the number of sections the train has reached leaves a partial group or
+    /// a single section part of the time).
     #[test]
     fn paired_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
@@ -1518,7 +1511,7 @@ mod tests {
         let start = |pair: bool| {
             let cfg = FeConfig { self_weight: true, vehicle: true };
             let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
-            t.pair_sections = pair;
+            t.group_sections = pair;
             t.solve_static().unwrap();
             t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
             t
@@ -1540,17 +1533,17 @@ mod tests {
             assert_eq!(a.ca_active, b.ca_active, "mortar contact at step {step}");
             assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps));
             let n = a.active_sections;
-            odd += n % 2;
+            odd += usize::from(n % 4 == 1);
             pair += usize::from(n % 4 >= 2);
             four += usize::from(n >= 4);
-            // Switches in a section that is not the first of its four or pair.
+            // Switches in a section that is not the first of its group.
             flips_later_lanes += (0..b.ca_active.len())
-                .filter(|&i| i / nca < n - n % 2 && !(i / nca).is_multiple_of(4) && b.ca_active[i] != before[i])
+                .filter(|&i| i / nca < n && !(i / nca).is_multiple_of(4) && b.ca_active[i] != before[i])
                 .count();
         }
-        // What makes the comparison meaningful: contact switches in a later lane of a four or
-        // a pair (its own iterations after the shared solve), and steps with a four, with a
-        // pair and with a section stepped alone.
+        // What makes the comparison meaningful: contact switches in a later lane of a group
+        // (its own iterations after the shared solve), and steps with a full four, with a
+        // group of two or three and with a section stepped alone.
         assert!(flips_later_lanes > 0 && a.ca_flips > 10, "{flips_later_lanes} / {}", a.ca_flips);
         assert!(odd > 0 && pair > 0 && four > 0, "steps with a single {odd}, a pair {pair}, a four {four}");
     }
