@@ -90,9 +90,39 @@ impl Band {
 
     /// Factorise in place (A = L Lᵀ). Fails with the row at which A is not positive definite.
     pub fn factor(&mut self) -> Result<(), usize> {
+        self.factor_rows(0)?;
+        // The factor's storage is reused when the matrix is refactorised in place.
+        let mut ut = std::mem::take(&mut self.ut);
+        ut.clear();
+        ut.resize(self.n * (self.w + 1), 0.0);
+        self.ut = ut;
+        self.transpose_rows(0);
+        Ok(())
+    }
+
+    /// Refactorise in place after rows `r0` .. n of the matrix changed: `self` is the factor
+    /// of the matrix before the change, `changed` the matrix after it (unfactored; its rows
+    /// before `r0` must be those of the matrix `self` factorises). Row i of L depends only on
+    /// rows 0 ..= i of A, so rows before `r0` are kept and the others are computed by the
+    /// operations of [`Band::factor`]: the result has the bits of a full factorisation of
+    /// `changed`. Fails like [`Band::factor`].
+    pub fn refactor_from(&mut self, r0: usize, changed: &Band) -> Result<(), usize> {
+        let wp = self.w + 1;
+        assert!(
+            changed.n == self.n && changed.w == self.w && self.ut.len() == self.n * wp && r0 <= self.n,
+            "refactor_from needs a factorised matrix and a changed one of the same order and band"
+        );
+        self.a[r0 * wp..].copy_from_slice(&changed.a[r0 * wp..]);
+        self.factor_rows(r0)?;
+        self.transpose_rows(r0.saturating_sub(self.w));
+        Ok(())
+    }
+
+    /// Rows `r0` .. n of the Cholesky factor, in place (rows before `r0` already factorised).
+    fn factor_rows(&mut self, r0: usize) -> Result<(), usize> {
         let w = self.w;
         let wp = w + 1;
-        for i in 0..self.n {
+        for i in r0..self.n {
             let j0 = i.saturating_sub(w);
             for j in j0..=i {
                 // s = a_ij − Σ_{k < j} L_ik L_jk over the common band.
@@ -111,18 +141,20 @@ impl Band {
                 }
             }
         }
-        // The factor's storage is reused when the matrix is refactorised in place.
-        let mut ut = std::mem::take(&mut self.ut);
-        ut.clear();
-        ut.resize(self.n * wp, 0.0);
-        for i in 0..self.n {
-            ut[i * wp] = 1.0 / self.a[i * wp + w];
+        Ok(())
+    }
+
+    /// Rows `r0` .. n of `ut` (Lᵀ by rows and 1/L(i, i)) from the factor in `a`; `ut` has
+    /// its full length and zeros outside the band.
+    fn transpose_rows(&mut self, r0: usize) {
+        let w = self.w;
+        let wp = w + 1;
+        for i in r0..self.n {
+            self.ut[i * wp] = 1.0 / self.a[i * wp + w];
             for k in 1..=w.min(self.n - 1 - i) {
-                ut[i * wp + k] = self.a[(i + k) * wp + (w - k)];
+                self.ut[i * wp + k] = self.a[(i + k) * wp + (w - k)];
             }
         }
-        self.ut = ut;
-        Ok(())
     }
 
     /// Solve A x = b in place with `self` factorised and `a` the matrix before factorisation,
@@ -595,6 +627,45 @@ mod tests {
         a.solve(&mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
+        }
+    }
+
+    /// A refactorisation from the first changed row gives the bits of a full factorisation
+    /// of the changed matrix (factor and transposed rows), wherever the change starts.
+    #[test]
+    fn refactor_from_the_first_changed_row_is_a_full_factorisation() {
+        let (n, w) = (40, 6);
+        let mut seed = 5u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut a = Band::zeros(n, w);
+        for i in 0..n {
+            for j in i.saturating_sub(w)..i {
+                a.add(i, j, rnd());
+            }
+            a.add(i, i, 4.0 + rnd());
+        }
+        for r0 in [0, 1, 7, 33, 39, 40] {
+            let mut f = a.clone();
+            f.factor().unwrap();
+            let mut changed = a.clone();
+            if r0 < n {
+                // A spring between dofs r0 and r0 + 3 (or the last dof), as a contact switch adds.
+                let d = (r0 + 3).min(n - 1);
+                changed.add(r0, r0, 2.0);
+                changed.add(d, d, 2.0);
+                if d != r0 {
+                    changed.add(d, r0, -2.0);
+                }
+            }
+            let mut full = changed.clone();
+            full.factor().unwrap();
+            f.refactor_from(r0, &changed).unwrap();
+            assert!(f.a.iter().zip(&full.a).all(|(p, q)| p.to_bits() == q.to_bits()), "factor from row {r0}");
+            assert!(f.ut.iter().zip(&full.ut).all(|(p, q)| p.to_bits() == q.to_bits()), "transposed rows from {r0}");
+            assert_eq!(f.ut.len(), full.ut.len());
         }
     }
 

@@ -215,6 +215,11 @@ pub struct FeTrack<'m> {
     /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
     group_sections: bool,
+    /// Refactorise a section from the first row a spring switch changed (true; false always
+    /// refactorises whole, for the test that compares the two).
+    partial_refactor: bool,
+    /// Scratch: a section's effective matrix after a spring switch, for the refactorisation.
+    k_changed: Band,
     /// Active-set iterations that did not settle within a step (kept as the last iterate).
     pub unsettled_steps: u64,
     /// CA springs that changed state (count over the run).
@@ -229,7 +234,9 @@ pub struct FeTrack<'m> {
 struct StepData {
     dt: f64,
     keff: Vec<Band>,
-    valid: Vec<bool>,
+    /// The rows of section s's factor `keff[s]` from `stale_from[s]` on are out of date
+    /// (`usize::MAX`: up to date; 0: all of it).
+    stale_from: Vec<usize>,
     /// The factors of sections 4g .. 4g + 3 side by side (group g), for the solves in fours
     /// (a lane without a current factor is never read into a result).
     keff4: Vec<Band4>,
@@ -343,6 +350,8 @@ impl<'m> FeTrack<'m> {
             mtmp: vec![0.0; 4 * nd],
             rhs4: vec![[0.0; 4]; nd],
             group_sections: true,
+            partial_refactor: true,
+            k_changed: Band::zeros(0, 0),
             unsettled_steps: 0,
             ca_flips: 0,
             substepped: 0,
@@ -888,7 +897,7 @@ impl<'m> FeTrack<'m> {
             self.sd[level] = StepData {
                 dt: h,
                 keff: vec![Band::zeros(0, 0); self.n_sec],
-                valid: vec![false; self.n_sec],
+                stale_from: vec![0; self.n_sec],
                 keff4: vec![Band4::zeros(self.nd, self.fe.mesh.w); self.n_sec.div_ceil(4)],
                 stale4: vec![true; self.n_sec],
                 rail_w,
@@ -919,26 +928,44 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// The effective matrix of section s for the current step size and active set.
+    /// The effective matrix of section s for the current step size and active set: when a
+    /// spring switched, refactorised from the first row it changed ([`Band::refactor_from`],
+    /// the bits of a full factorisation).
     fn ensure_keff(&mut self, s: usize) {
         let c = self.cur;
-        if !self.sd[c].valid[s] {
-            let dt = self.dt;
+        let r0 = self.sd[c].stale_from[s];
+        if r0 != usize::MAX {
+            let (mf, cf) = (4.0 / (self.dt * self.dt), 2.0 / self.dt);
             // In place: the matrix's storage is reused (the hot path allocates nothing).
             let mut k = std::mem::replace(&mut self.sd[c].keff[s], Band::zeros(0, 0));
-            self.assemble_section(s, 4.0 / (dt * dt), 2.0 / dt, false, &mut k);
-            if k.factor().is_err() {
+            let ok = if r0 == 0 || k.ut.is_empty() || !self.partial_refactor {
+                self.assemble_section(s, mf, cf, false, &mut k);
+                k.factor().is_ok()
+            } else {
+                let mut changed = std::mem::replace(&mut self.k_changed, Band::zeros(0, 0));
+                self.assemble_section(s, mf, cf, false, &mut changed);
+                let ok = k.refactor_from(r0, &changed).is_ok();
+                self.k_changed = changed;
+                ok
+            };
+            if !ok {
                 k = Band::zeros(0, 0);
             }
             self.sd[c].keff[s] = k;
-            self.sd[c].valid[s] = true;
+            self.sd[c].stale_from[s] = usize::MAX;
             self.sd[c].stale4[s] = true;
         }
     }
 
+    /// Rows `r0` .. of section s's effective matrices changed (at both step sizes).
+    fn invalidate_from(&mut self, s: usize, r0: usize) {
+        for sd in &mut self.sd {
+            sd.stale_from[s] = sd.stale_from[s].min(r0);
+        }
+    }
+
     fn invalidate(&mut self, s: usize) {
-        self.sd[0].valid[s] = false;
-        self.sd[1].valid[s] = false;
+        self.invalidate_from(s, 0);
     }
 
     fn save(&mut self) {
@@ -1239,8 +1266,8 @@ impl<'m> FeTrack<'m> {
     /// After the first solve of section s (in lane `lane` of `rhs`): commit it, or, when its
     /// one-sided springs switch, continue its iterations alone.
     fn settle_section(&mut self, s: usize, lane: usize) {
-        let settled = if self.section_springs_switch(s, lane) {
-            self.invalidate(s);
+        let settled = if let Some(r0) = self.section_springs_switch(s, lane) {
+            self.invalidate_from(s, r0);
             self.iterate_section(s, lane, 1)
         } else {
             self.commit_section(s, lane);
@@ -1288,11 +1315,13 @@ impl<'m> FeTrack<'m> {
             self.ensure_keff(s);
             self.section_rhs(s, lane);
             self.sd[self.cur].keff[s].solve(&mut self.rhs[lane * nd..(lane + 1) * nd]);
-            if !self.section_springs_switch(s, lane) {
-                self.commit_section(s, lane);
-                return true;
+            match self.section_springs_switch(s, lane) {
+                None => {
+                    self.commit_section(s, lane);
+                    return true;
+                }
+                Some(r0) => self.invalidate_from(s, r0),
             }
-            self.invalidate(s);
         }
         self.commit_section(s, lane);
         false
@@ -1383,9 +1412,10 @@ impl<'m> FeTrack<'m> {
     }
 
     /// With the solution d_{n+1} of section s in lane `lane` of `rhs`: switch every one-sided
-    /// spring whose state at the end of the step differs from the one assumed. Returns
-    /// whether any switched.
-    fn section_springs_switch(&mut self, s: usize, lane: usize) -> bool {
+    /// spring whose state at the end of the step differs from the one assumed. Returns the
+    /// smallest dof of the springs that switched (the first row of the section's matrix that
+    /// changed), None when none did.
+    fn section_springs_switch(&mut self, s: usize, lane: usize) -> Option<usize> {
         let m = self.model;
         let mesh = &self.fe.mesh;
         let nd = self.nd;
@@ -1396,7 +1426,7 @@ impl<'m> FeTrack<'m> {
         let o = s * nd;
         let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
         let r = &self.rhs[lane * nd..(lane + 1) * nd];
-        let mut changed = false;
+        let mut first: Option<usize> = None;
         let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r[i] - u[i]) - a2 * v[i] - a[i])) };
         if self.ca_one_sided {
             for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
@@ -1405,7 +1435,7 @@ impl<'m> FeTrack<'m> {
                 let act = gap > 0.0 && f > 0.0;
                 if act != self.ca_active[s * nca + c] {
                     self.ca_active[s * nca + c] = act;
-                    changed = true;
+                    first = Some(first.map_or(ds.min(db), |f| f.min(ds.min(db))));
                     self.ca_flips += 1;
                 }
             }
@@ -1418,11 +1448,11 @@ impl<'m> FeTrack<'m> {
                 let act = e > 0.0 && f > 0.0;
                 if act != self.sg_active[jj] {
                     self.sg_active[jj] = act;
-                    changed = true;
+                    first = Some(first.map_or(db, |f| f.min(db)));
                 }
             }
         }
-        changed
+        first
     }
 
     /// Newmark update of section s from the solution in lane `lane` of `rhs`.
@@ -1495,23 +1525,24 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
-    /// The sections stepped in groups of four give the bits of the sections stepped one at a
-    /// time (the order of the code before the grouping), at every step of a deep trough at a
+    /// The sections stepped in groups of four, and refactorised from the first row a spring
+    /// switch changes, give the bits of the sections stepped one at a time and refactorised
+    /// whole (the code before either), at every step of a deep trough at a
     /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
     /// sections, and the number of sections the train has reached leaves a partial group or
     /// a single section part of the time).
     #[test]
-    fn paired_sections_are_bit_identical_to_one_at_a_time() {
+    fn grouped_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
         let fe = model.fe.as_ref().expect("the default is finite elements");
         let x0 = model.layout.trough_start_for_position(1).unwrap();
         let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
         let v = 350.0 / 3.6;
         let dt = model.default_dt(true);
-        let start = |pair: bool| {
+        let start = |grouped: bool| {
             let cfg = FeConfig { self_weight: true, vehicle: true };
             let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
-            t.group_sections = pair;
+            (t.group_sections, t.partial_refactor) = (grouped, grouped);
             t.solve_static().unwrap();
             t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
             t
