@@ -223,14 +223,15 @@ impl Band4 {
         Self { n, w, l: vec![[0.0; 4]; n * (w + 1)], u: vec![[0.0; 4]; n * (w + 1)] }
     }
 
-    /// Copy the factorised matrix `f` into lane `lane`.
+    /// Copy the factorised matrix `f` into lane `lane`. The slots outside the matrix (row i's
+    /// columns before 0, and Lᵀ's columns after n − 1) are set to +0, which the fixed-width
+    /// sweeps of [`Band4::solve`] rely on.
     pub fn set_lane(&mut self, lane: usize, f: &Band) {
-        let wp = self.w + 1;
+        let (n, w) = (self.n, self.w);
+        let wp = w + 1;
         assert!(
-            f.n == self.n && f.w == self.w && f.ut.len() == self.n * wp && lane < 4,
-            "Band4 lane {lane} needs a factorised matrix of order {} and half bandwidth {}",
-            self.n,
-            self.w
+            f.n == n && f.w == w && f.ut.len() == n * wp && lane < 4,
+            "Band4 lane {lane} needs a factorised matrix of order {n} and half bandwidth {w}"
         );
         for (d, &v) in self.l.iter_mut().zip(&f.a) {
             d[lane] = v;
@@ -238,14 +239,84 @@ impl Band4 {
         for (d, &v) in self.u.iter_mut().zip(&f.ut) {
             d[lane] = v;
         }
+        for i in 0..w.min(n) {
+            for k in 0..w - i {
+                self.l[i * wp + k][lane] = 0.0;
+            }
+        }
+        for i in n.saturating_sub(w)..n {
+            for k in n - i..=w {
+                self.u[i * wp + k][lane] = 0.0;
+            }
+        }
     }
 
     /// Solve the four systems in place: `x[i][l]` is entry i of lane l's right-hand side, then
-    /// of its solution.
+    /// of its solution. Each lane gets the operations of [`Band::solve`] in the same order;
+    /// for the usual half bandwidths the sweeps run at a fixed width with the last w values
+    /// in registers (a value is not stored and reloaded before the next row can use it),
+    /// where the terms outside the matrix subtract +0 · +0 (x − (+0) = x exactly).
     pub fn solve(&self, x: &mut [[f64; 4]]) {
+        assert!(
+            x.len() == self.n && self.l.len() == self.n * (self.w + 1) && self.u.len() == self.n * (self.w + 1),
+            "Band4 solve of order {}",
+            self.n
+        );
+        match self.w {
+            1 => self.solve_fixed::<1>(x),
+            3 => self.solve_fixed::<3>(x),
+            5 => self.solve_fixed::<5>(x),
+            7 => self.solve_fixed::<7>(x),
+            9 => self.solve_fixed::<9>(x),
+            11 => self.solve_fixed::<11>(x),
+            _ => self.solve_any(x),
+        }
+    }
+
+    /// [`Band4::solve`] with the half bandwidth W known at compile time.
+    fn solve_fixed<const W: usize>(&self, x: &mut [[f64; 4]]) {
+        let n = x.len();
+        let wp = W + 1;
+        let mut win = [[0.0f64; 4]; W];
+        for i in 0..n {
+            let row: &[[f64; 4]; W] = self.l[i * wp..i * wp + W].try_into().expect("band row");
+            let mut s = x[i];
+            for k in 0..W {
+                for c in 0..4 {
+                    s[c] -= row[k][c] * win[k][c];
+                }
+            }
+            let d = self.u[i * wp];
+            let xi = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
+            x[i] = xi;
+            for k in 0..W - 1 {
+                win[k] = win[k + 1];
+            }
+            win[W - 1] = xi;
+        }
+        let mut win = [[0.0f64; 4]; W];
+        for i in (0..n).rev() {
+            let row: &[[f64; 4]; W] = self.u[i * wp + 1..i * wp + 1 + W].try_into().expect("band row");
+            let mut s = x[i];
+            for k in 0..W {
+                for c in 0..4 {
+                    s[c] -= row[k][c] * win[k][c];
+                }
+            }
+            let d = self.u[i * wp];
+            let xi = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
+            x[i] = xi;
+            for k in (1..W).rev() {
+                win[k] = win[k - 1];
+            }
+            win[0] = xi;
+        }
+    }
+
+    /// [`Band4::solve`] for any half bandwidth (the terms of the matrix only).
+    fn solve_any(&self, x: &mut [[f64; 4]]) {
         let (n, w) = (self.n, self.w);
         let wp = w + 1;
-        assert!(x.len() == n && self.l.len() == n * wp && self.u.len() == n * wp, "Band4 solve of order {n}");
         for i in 0..n {
             let j0 = i.saturating_sub(w);
             let row = &self.l[i * wp + (j0 + w - i)..i * wp + w];
@@ -485,18 +556,18 @@ impl SectionMesh {
         }
     }
 
-    /// [`Self::consistent_mass_mul_add`] of two vectors at once (`ya += M xa`, `yb += M xb`):
-    /// for each exactly the operations of the single product in the same order (the same
-    /// bits), interleaved element by element so that the two chains of updates of the shared
-    /// nodes overlap.
+    /// [`Self::consistent_mass_mul_add`] of four vectors side by side (`y[i][l] += (M x_l)_i`
+    /// for lanes l = 0..4): for each lane exactly the operations of the single product in the
+    /// same order (the same bits), in packed arithmetic.
     #[inline]
-    pub fn consistent_mass_mul_add2(&self, xa: &[f64], ya: &mut [f64], xb: &[f64], yb: &mut [f64]) {
+    pub fn consistent_mass_mul_add4(&self, x: &[[f64; 4]], y: &mut [[f64; 4]]) {
         for (d, me) in &self.m_elements {
-            let ea = [xa[d[0]], xa[d[1]], xa[d[2]], xa[d[3]]];
-            let eb = [xb[d[0]], xb[d[1]], xb[d[2]], xb[d[3]]];
+            let e = [x[d[0]], x[d[1]], x[d[2]], x[d[3]]];
             for r in 0..4 {
-                ya[d[r]] += me[r][0] * ea[0] + me[r][1] * ea[1] + me[r][2] * ea[2] + me[r][3] * ea[3];
-                yb[d[r]] += me[r][0] * eb[0] + me[r][1] * eb[1] + me[r][2] * eb[2] + me[r][3] * eb[3];
+                let yr = &mut y[d[r]];
+                for l in 0..4 {
+                    yr[l] += me[r][0] * e[0][l] + me[r][1] * e[1][l] + me[r][2] * e[2][l] + me[r][3] * e[3][l];
+                }
             }
         }
     }
@@ -670,46 +741,61 @@ mod tests {
     }
 
     /// Four systems solved in one [`Band4`] give the bits of four single solves, whatever the
-    /// lane each matrix sits in and after a lane is replaced.
+    /// lane each matrix sits in, after a lane is replaced, for fixed-width and general half
+    /// bandwidths (one wider than the order), and whatever the source holds outside the band.
     #[test]
     fn four_lane_solve_is_bit_identical_to_four_solves() {
-        let (n, w) = (41, 7);
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let mut m: Vec<Band> = (0..5).map(|_| Band::zeros(n, w)).collect();
-        for k in &mut m {
-            for i in 0..n {
-                for j in i.saturating_sub(w)..i {
-                    k.add(i, j, rnd());
+        for (n, w) in [(41, 7), (30, 5), (23, 4), (9, 11)] {
+            let mut seed = 11u64 + n as u64;
+            let mut rnd = || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let mut m: Vec<Band> = (0..5).map(|_| Band::zeros(n, w)).collect();
+            for k in &mut m {
+                for i in 0..n {
+                    for j in i.saturating_sub(w)..i {
+                        k.add(i, j, rnd());
+                    }
+                    k.add(i, i, 4.0 + rnd());
                 }
-                k.add(i, i, 4.0 + rnd());
+                k.factor().unwrap();
             }
-            k.factor().unwrap();
-        }
-        let b: Vec<Vec<f64>> = (0..5).map(|l| (0..n).map(|_| 10f64.powi(l) * rnd()).collect()).collect();
-        let single = |k: &Band, r: &[f64]| {
-            let mut x = r.to_vec();
-            k.solve(&mut x);
-            x
-        };
-        let mut q = Band4::zeros(n, w);
-        for (lane, k) in [3, 0, 2, 1].into_iter().enumerate() {
-            q.set_lane(lane, &m[k]);
-        }
-        let check = |q: &Band4, order: [usize; 4]| {
-            let mut x: Vec<[f64; 4]> = (0..n).map(|i| order.map(|k| b[k][i])).collect();
-            q.solve(&mut x);
-            for (lane, &k) in order.iter().enumerate() {
-                let want = single(&m[k], &b[k]);
-                assert!((0..n).all(|i| x[i][lane].to_bits() == want[i].to_bits()), "lane {lane} (matrix {k})");
+            let b: Vec<Vec<f64>> = (0..5).map(|l| (0..n).map(|_| 10f64.powi(l) * rnd()).collect()).collect();
+            let single = |k: &Band, r: &[f64]| {
+                let mut x = r.to_vec();
+                k.solve(&mut x);
+                x
+            };
+            let mut q = Band4::zeros(n, w);
+            for (lane, k) in [3, 0, 2, 1].into_iter().enumerate() {
+                q.set_lane(lane, &m[k]);
             }
-        };
-        check(&q, [3, 0, 2, 1]);
-        q.set_lane(2, &m[4]);
-        check(&q, [3, 0, 4, 1]);
+            let check = |q: &Band4, order: [usize; 4]| {
+                let mut x: Vec<[f64; 4]> = (0..n).map(|i| order.map(|k| b[k][i])).collect();
+                q.solve(&mut x);
+                for (lane, &k) in order.iter().enumerate() {
+                    let want = single(&m[k], &b[k]);
+                    assert!((0..n).all(|i| x[i][lane].to_bits() == want[i].to_bits()), "n {n}, w {w}, lane {lane}");
+                }
+            };
+            check(&q, [3, 0, 2, 1]);
+            // Garbage outside the band of the source must not reach the solution.
+            let mut g = m[4].clone();
+            let wp = w + 1;
+            for i in 0..w.min(n) {
+                for k in 0..w - i {
+                    g.a[i * wp + k] = f64::NAN;
+                }
+            }
+            for i in n.saturating_sub(w)..n {
+                for k in n - i..=w {
+                    g.ut[i * wp + k] = f64::INFINITY;
+                }
+            }
+            q.set_lane(2, &g);
+            check(&q, [3, 0, 4, 1]);
+        }
     }
 
     /// A cantilever-free check of the element: a simply supported span of 4 elements under a
@@ -812,16 +898,17 @@ mod tests {
         for i in 0..m.n {
             assert!((a[i] - b[i]).abs() <= 1e-12 * scale, "{i}: {} vs {}", a[i], b[i]);
         }
-        // Two products at once: the bits of each single product.
-        let x2: Vec<f64> = x.iter().map(|v| 3.0 * v + 1e-4).collect();
-        let mut b2 = vec![0.0; m.n];
-        m.consistent_mass_mul_add(&x2, &mut b2);
-        let (mut ya, mut yb) = (vec![1.0; m.n], vec![0.0; m.n]);
-        m.consistent_mass_mul_add2(&x, &mut ya[..], &x2, &mut yb[..]);
-        let mut b1 = vec![1.0; m.n];
-        m.consistent_mass_mul_add(&x, &mut b1);
-        assert!(b1.iter().zip(&ya).all(|(p, q)| p.to_bits() == q.to_bits()));
-        assert!(b2.iter().zip(&yb).all(|(p, q)| p.to_bits() == q.to_bits()));
+        // Four products side by side: the bits of each single product.
+        let xs: Vec<Vec<f64>> =
+            (0..4).map(|l| x.iter().map(|v| (l as f64 + 1.0) * v + 1e-4 * l as f64).collect()).collect();
+        let mut y4 = vec![[1.0, 0.0, -2.0, 0.5]; m.n];
+        let x4: Vec<[f64; 4]> = (0..m.n).map(|i| [xs[0][i], xs[1][i], xs[2][i], xs[3][i]]).collect();
+        m.consistent_mass_mul_add4(&x4, &mut y4);
+        for (l, y0) in [1.0, 0.0, -2.0, 0.5].into_iter().enumerate() {
+            let mut want = vec![y0; m.n];
+            m.consistent_mass_mul_add(&xs[l], &mut want);
+            assert!((0..m.n).all(|i| y4[i][l].to_bits() == want[i].to_bits()), "lane {l}");
+        }
     }
 
     #[test]

@@ -212,6 +212,10 @@ pub struct FeTrack<'m> {
     mtmp: Vec<f64>,
     /// Scratch: the four lanes of `rhs` side by side, for [`Band4::solve`].
     rhs4: Vec<[f64; 4]>,
+    /// Scratch: a4 u + a2 v + a of four sections side by side, for the mass products.
+    mtmp4: Vec<[f64; 4]>,
+    /// Scratch: the four lanes of `rhs0` side by side, for the mass products.
+    rhs04: Vec<[f64; 4]>,
     /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
     group_sections: bool,
@@ -349,6 +353,8 @@ impl<'m> FeTrack<'m> {
             rhs0: vec![0.0; 4 * nd],
             mtmp: vec![0.0; 4 * nd],
             rhs4: vec![[0.0; 4]; nd],
+            mtmp4: vec![[0.0; 4]; nd],
+            rhs04: vec![[0.0; 4]; nd],
             group_sections: true,
             partial_refactor: true,
             k_changed: Band::zeros(0, 0),
@@ -1239,12 +1245,7 @@ impl<'m> FeTrack<'m> {
         // the last group may fill only two or three of its lanes.
         while self.group_sections && s + 1 < n {
             let lanes = (n - s).min(4);
-            self.section_rhs0_pair(s, 0);
-            match lanes {
-                4 => self.section_rhs0_pair(s + 2, 2),
-                3 => self.section_rhs0(s + 2, 2),
-                _ => {}
-            }
+            self.section_rhs0_four(s, lanes);
             for lane in 0..lanes {
                 self.ensure_keff(s + lane);
                 self.section_rhs(s + lane, lane);
@@ -1348,20 +1349,34 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// [`Self::section_rhs0`] of sections s (lane `lane`) and s + 1 (lane `lane` + 1), the
-    /// consistent mass products of both interleaved (the same bits as one after the other).
-    fn section_rhs0_pair(&mut self, s: usize, lane: usize) {
+    /// [`Self::section_rhs0`] of sections s .. s + `lanes` into lanes 0..`lanes`, with the
+    /// consistent mass products of all of them side by side
+    /// ([`SectionMesh::consistent_mass_mul_add4`]: the same bits as one after the other).
+    fn section_rhs0_four(&mut self, s: usize, lanes: usize) {
         if self.model.solver.fe_mass != FeMass::Consistent {
-            self.section_rhs0(s, lane);
-            self.section_rhs0(s + 1, lane + 1);
+            for lane in 0..lanes {
+                self.section_rhs0(s + lane, lane);
+            }
             return;
         }
-        self.predictor_lane(s, lane);
-        self.predictor_lane(s + 1, lane + 1);
         let nd = self.nd;
-        let (xa, xb) = self.mtmp[lane * nd..(lane + 2) * nd].split_at(nd);
-        let (ra, rb) = self.rhs0[lane * nd..(lane + 2) * nd].split_at_mut(nd);
-        self.fe.mesh.consistent_mass_mul_add2(xa, ra, xb, rb);
+        let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
+        for (i, x) in self.mtmp4.iter_mut().enumerate() {
+            *x = [0.0; 4];
+            for (lane, v) in x.iter_mut().enumerate().take(lanes) {
+                let o = (s + lane) * nd + i;
+                *v = a4 * self.u[o] + a2 * self.uv[o] + self.ua[o];
+            }
+        }
+        for (y, &w) in self.rhs04.iter_mut().zip(&self.weight_load_n) {
+            *y = [w; 4];
+        }
+        self.fe.mesh.consistent_mass_mul_add4(&self.mtmp4, &mut self.rhs04);
+        for (i, y) in self.rhs04.iter().enumerate() {
+            for (lane, &v) in y.iter().enumerate().take(lanes) {
+                self.rhs0[lane * nd + i] = v;
+            }
+        }
     }
 
     /// For the consistent mass: a4 u + a2 v + a of section s into lane `lane` of `mtmp`, and
