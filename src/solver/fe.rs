@@ -277,39 +277,25 @@ impl Band4 {
     fn solve_fixed<const W: usize>(&self, x: &mut [[f64; 4]]) {
         let n = x.len();
         let wp = W + 1;
+        // Forward: `win` holds x_{i−W} … x_{i−1}, the columns of row i's slots in L.
         let mut win = [[0.0f64; 4]; W];
         for i in 0..n {
-            let row: &[[f64; 4]; W] = self.l[i * wp..i * wp + W].try_into().expect("band row");
-            let mut s = x[i];
-            for k in 0..W {
-                for c in 0..4 {
-                    s[c] -= row[k][c] * win[k][c];
-                }
-            }
-            let d = self.u[i * wp];
-            let xi = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
-            x[i] = xi;
+            let row = self.l[i * wp..i * wp + W].try_into().expect("band row");
+            x[i] = sweep_row(x[i], row, &win, self.u[i * wp]);
             for k in 0..W - 1 {
                 win[k] = win[k + 1];
             }
-            win[W - 1] = xi;
+            win[W - 1] = x[i];
         }
+        // Backward: `win` holds x_{i+1} … x_{i+W}, the columns of row i's slots in Lᵀ.
         let mut win = [[0.0f64; 4]; W];
         for i in (0..n).rev() {
-            let row: &[[f64; 4]; W] = self.u[i * wp + 1..i * wp + 1 + W].try_into().expect("band row");
-            let mut s = x[i];
-            for k in 0..W {
-                for c in 0..4 {
-                    s[c] -= row[k][c] * win[k][c];
-                }
-            }
-            let d = self.u[i * wp];
-            let xi = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
-            x[i] = xi;
+            let row = self.u[i * wp + 1..i * wp + 1 + W].try_into().expect("band row");
+            x[i] = sweep_row(x[i], row, &win, self.u[i * wp]);
             for k in (1..W).rev() {
                 win[k] = win[k - 1];
             }
-            win[0] = xi;
+            win[0] = x[i];
         }
     }
 
@@ -342,6 +328,19 @@ impl Band4 {
             x[i] = [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]];
         }
     }
+}
+
+/// One row of a four-lane sweep: (b − Σ_k row_k · win_k) · d in every lane, the terms in
+/// slot order (the order of [`Band::solve`]).
+#[inline(always)]
+fn sweep_row<const W: usize>(b: [f64; 4], row: &[[f64; 4]; W], win: &[[f64; 4]; W], d: [f64; 4]) -> [f64; 4] {
+    let mut s = b;
+    for k in 0..W {
+        for c in 0..4 {
+            s[c] -= row[k][c] * win[k][c];
+        }
+    }
+    [s[0] * d[0], s[1] * d[1], s[2] * d[2], s[3] * d[3]]
 }
 
 /// Stiffness of a Hermite beam element of length h (dofs w1, θ1, w2, θ2).
