@@ -546,7 +546,8 @@ impl SectionMesh {
 
     /// y += M x with the consistent mass matrix, element by element.
     #[inline]
-    pub fn consistent_mass_mul_add(&self, x: &[f64], y: &mut [f64]) {
+    #[cfg(test)]
+    fn consistent_mass_mul_add(&self, x: &[f64], y: &mut [f64]) {
         for (d, me) in &self.m_elements {
             let xe = [x[d[0]], x[d[1]], x[d[2]], x[d[3]]];
             for r in 0..4 {
@@ -555,9 +556,9 @@ impl SectionMesh {
         }
     }
 
-    /// [`Self::consistent_mass_mul_add`] of four vectors side by side (`y[i][l] += (M x_l)_i`
-    /// for lanes l = 0..4): for each lane exactly the operations of the single product in the
-    /// same order (the same bits), in packed arithmetic.
+    /// y += M x element by element for four vectors side by side (`y[i][l] += (M x_l)_i`
+    /// for lanes l = 0..4), in packed arithmetic; each lane gets exactly the operations of a
+    /// single product in the same order (the same bits; unit-tested against one).
     #[inline]
     pub fn consistent_mass_mul_add4(&self, x: &[[f64; 4]], y: &mut [[f64; 4]]) {
         for (d, me) in &self.m_elements {

@@ -208,8 +208,6 @@ pub struct FeTrack<'m> {
     rhs: Vec<f64>,
     /// The step's right-hand sides before the spring dampers and fastener forces (4 lanes).
     rhs0: Vec<f64>,
-    /// Scratch: a4 u + a2 v + a of up to four sections (4 lanes).
-    mtmp: Vec<f64>,
     /// Scratch: the four lanes of `rhs` side by side, for [`Band4::solve`].
     rhs4: Vec<[f64; 4]>,
     /// Scratch: a4 u + a2 v + a of four sections side by side, for the mass products.
@@ -351,7 +349,6 @@ impl<'m> FeTrack<'m> {
             tmp_qv: vec![0.0; nm],
             rhs: vec![0.0; 4 * nd],
             rhs0: vec![0.0; 4 * nd],
-            mtmp: vec![0.0; 4 * nd],
             rhs4: vec![[0.0; 4]; nd],
             mtmp4: vec![[0.0; 4]; nd],
             rhs04: vec![[0.0; 4]; nd],
@@ -1257,7 +1254,7 @@ impl<'m> FeTrack<'m> {
             s += lanes;
         }
         for s in s..n {
-            self.section_rhs0(s, 0);
+            self.section_rhs0_four(s, 1);
             if !self.iterate_section(s, 0, 0) {
                 self.unsettled_steps += 1;
             }
@@ -1328,34 +1325,28 @@ impl<'m> FeTrack<'m> {
         false
     }
 
-    /// Weight and inertia of the Newmark predictor of section s, g w + M (a4 u + a2 v + a),
-    /// into lane `lane` of `rhs0`.
-    fn section_rhs0(&mut self, s: usize, lane: usize) {
+    /// Weight and inertia of the Newmark predictor of section s with the lumped mass,
+    /// g w + M (a4 u + a2 v + a), into lane `lane` of `rhs0`.
+    fn section_rhs0_lumped(&mut self, s: usize, lane: usize) {
         let nd = self.nd;
-        if self.model.solver.fe_mass == FeMass::Consistent {
-            self.predictor_lane(s, lane);
-            let mesh = &self.fe.mesh;
-            let lane_of = lane * nd..(lane + 1) * nd;
-            mesh.consistent_mass_mul_add(&self.mtmp[lane_of.clone()], &mut self.rhs0[lane_of]);
-        } else {
-            let mesh = &self.fe.mesh;
-            let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
-            let o = s * nd;
-            let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-            let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
-            for i in 0..nd {
-                r0[i] = self.weight_load_n[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
-            }
+        let mesh = &self.fe.mesh;
+        let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
+        let o = s * nd;
+        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
+        let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
+        for i in 0..nd {
+            r0[i] = self.weight_load_n[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
         }
     }
 
-    /// [`Self::section_rhs0`] of sections s .. s + `lanes` into lanes 0..`lanes`, with the
-    /// consistent mass products of all of them side by side
+    /// Weight and inertia of the Newmark predictor, g w + M (a4 u + a2 v + a), of sections
+    /// s .. s + `lanes` (1 ≤ `lanes` ≤ 4) into lanes 0..`lanes` of `rhs0`; the consistent
+    /// mass products of all of them side by side
     /// ([`SectionMesh::consistent_mass_mul_add4`]: the same bits as one after the other).
     fn section_rhs0_four(&mut self, s: usize, lanes: usize) {
         if self.model.solver.fe_mass != FeMass::Consistent {
             for lane in 0..lanes {
-                self.section_rhs0(s + lane, lane);
+                self.section_rhs0_lumped(s + lane, lane);
             }
             return;
         }
@@ -1377,20 +1368,6 @@ impl<'m> FeTrack<'m> {
                 self.rhs0[lane * nd + i] = v;
             }
         }
-    }
-
-    /// For the consistent mass: a4 u + a2 v + a of section s into lane `lane` of `mtmp`, and
-    /// its weight into that lane of `rhs0` (the mass product is added by the caller).
-    fn predictor_lane(&mut self, s: usize, lane: usize) {
-        let nd = self.nd;
-        let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
-        let o = s * nd;
-        let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-        let x = &mut self.mtmp[lane * nd..(lane + 1) * nd];
-        for i in 0..nd {
-            x[i] = a4 * u[i] + a2 * v[i] + a[i];
-        }
-        self.rhs0[lane * nd..(lane + 1) * nd].copy_from_slice(&self.weight_load_n);
     }
 
     /// The right-hand side of section s for its current active set, into lane `lane` of
