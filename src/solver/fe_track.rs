@@ -107,6 +107,32 @@ pub struct FeStaticInfo {
     pub iterations: usize,
 }
 
+/// Where a section's right-hand side, then its solution, is during a step: lane `l` of the
+/// group's side-by-side `rhs4` (its first solve, [`Band4::solve`]) or the single-section
+/// `rhs` (its further iterations alone). Entry i is at `i * stride + offset` of the flat
+/// buffer.
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    Four(usize),
+    Single,
+}
+
+impl Slot {
+    fn of<'b>(self, rhs4: &'b mut [[f64; 4]], rhs: &'b mut [f64]) -> (&'b mut [f64], usize, usize) {
+        match self {
+            Slot::Four(lane) => (rhs4.as_flattened_mut(), lane, 4),
+            Slot::Single => (rhs, 0, 1),
+        }
+    }
+
+    fn of_ref<'b>(self, rhs4: &'b [[f64; 4]], rhs: &'b [f64]) -> (&'b [f64], usize, usize) {
+        match self {
+            Slot::Four(lane) => (rhs4.as_flattened(), lane, 4),
+            Slot::Single => (rhs, 0, 1),
+        }
+    }
+}
+
 /// One scenario on the finite-element track: state, scratch buffers and outputs.
 #[derive(Debug, Clone)]
 pub struct FeTrack<'m> {
@@ -204,15 +230,15 @@ pub struct FeTrack<'m> {
     yw: Vec<f64>,
     tmp_q: Vec<f64>,
     tmp_qv: Vec<f64>,
-    /// Right-hand sides (then solutions) of up to four sections, one per lane of nd entries.
+    /// Right-hand side (then solution) of a section iterating alone ([`Slot::Single`]).
     rhs: Vec<f64>,
-    /// The step's right-hand sides before the spring dampers and fastener forces (4 lanes).
-    rhs0: Vec<f64>,
-    /// Scratch: the four lanes of `rhs` side by side, for [`Band4::solve`].
+    /// Right-hand sides (then solutions) of a group's first solve, four sections side by
+    /// side (`rhs4[i][lane]`, [`Slot::Four`]), for [`Band4::solve`].
     rhs4: Vec<[f64; 4]>,
     /// Scratch: a4 u + a2 v + a of four sections side by side, for the mass products.
     mtmp4: Vec<[f64; 4]>,
-    /// Scratch: the four lanes of `rhs0` side by side, for the mass products.
+    /// The step's right-hand sides of up to four sections before the spring dampers and
+    /// fastener forces, side by side (`rhs04[i][lane]`).
     rhs04: Vec<[f64; 4]>,
     /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
@@ -347,8 +373,7 @@ impl<'m> FeTrack<'m> {
             yw: vec![0.0; 4 * nm],
             tmp_q: vec![0.0; nm],
             tmp_qv: vec![0.0; nm],
-            rhs: vec![0.0; 4 * nd],
-            rhs0: vec![0.0; 4 * nd],
+            rhs: vec![0.0; nd],
             rhs4: vec![[0.0; 4]; nd],
             mtmp4: vec![[0.0; 4]; nd],
             rhs04: vec![[0.0; 4]; nd],
@@ -1222,8 +1247,8 @@ impl<'m> FeTrack<'m> {
         self.tmp_q = tqv;
         self.tmp_qv = tvv;
         // 6. Sections (implicit, with the fastener forces as loads).
+        // (each commit updates its section's spring outputs)
         self.step_sections();
-        self.update_support_outputs(0..self.active_sections);
         self.steps += 1;
         self.ticks = ticks;
         self.t = t;
@@ -1243,9 +1268,12 @@ impl<'m> FeTrack<'m> {
         while self.group_sections && s + 1 < n {
             let lanes = (n - s).min(4);
             self.section_rhs0_four(s, lanes);
+            // Every lane at once (the unused ones hold finite values, solved against zero
+            // factors: their results are never read).
+            self.rhs4.copy_from_slice(&self.rhs04);
             for lane in 0..lanes {
                 self.ensure_keff(s + lane);
-                self.section_rhs(s + lane, lane);
+                self.section_rhs_add(s + lane, Slot::Four(lane));
             }
             self.solve_four(s, lanes);
             for lane in 0..lanes {
@@ -1261,14 +1289,14 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// After the first solve of section s (in lane `lane` of `rhs`): commit it, or, when its
+    /// After the first solve of section s (in lane `lane` of `rhs4`): commit it, or, when its
     /// one-sided springs switch, continue its iterations alone.
     fn settle_section(&mut self, s: usize, lane: usize) {
-        let settled = if let Some(r0) = self.section_springs_switch(s, lane) {
+        let settled = if let Some(r0) = self.section_springs_switch(s, Slot::Four(lane)) {
             self.invalidate_from(s, r0);
             self.iterate_section(s, lane, 1)
         } else {
-            self.commit_section(s, lane);
+            self.commit_section(s, Slot::Four(lane));
             true
         };
         if !settled {
@@ -1276,12 +1304,10 @@ impl<'m> FeTrack<'m> {
         }
     }
 
-    /// Solve lanes 0..`lanes` of `rhs` with the factors of sections s .. s + `lanes` (s a
-    /// multiple of 4, 2 ≤ `lanes` ≤ 4): the group's out-of-date lanes are refreshed, the
-    /// right-hand sides put side by side (zero in the unused lanes), solved in one
-    /// [`Band4::solve`] and put back.
+    /// Solve lanes 0..`lanes` of `rhs4` in place with the factors of sections s .. s +
+    /// `lanes` (s a multiple of 4, 2 ≤ `lanes` ≤ 4) in one [`Band4::solve`], the group's
+    /// out-of-date lanes refreshed first.
     fn solve_four(&mut self, s: usize, lanes: usize) {
-        let nd = self.nd;
         let sd = &mut self.sd[self.cur];
         let g = &mut sd.keff4[s / 4];
         for lane in 0..lanes {
@@ -1290,57 +1316,49 @@ impl<'m> FeTrack<'m> {
                 sd.stale4[s + lane] = false;
             }
         }
-        for (i, x) in self.rhs4.iter_mut().enumerate() {
-            *x = [0.0; 4];
-            for (lane, v) in x.iter_mut().enumerate().take(lanes) {
-                *v = self.rhs[lane * nd + i];
-            }
-        }
         g.solve(&mut self.rhs4);
-        for (i, x) in self.rhs4.iter().enumerate() {
-            for (lane, &v) in x.iter().enumerate().take(lanes) {
-                self.rhs[lane * nd + i] = v;
-            }
-        }
     }
 
-    /// The Newmark step of section s from its active-set iteration `first` on (right-hand
-    /// side in lane `lane`): solve, switch the one-sided springs until consistent (at most 10
-    /// iterations in all), commit. Returns whether the active set settled.
+    /// The Newmark step of section s from its active-set iteration `first` on (the step's
+    /// weight and inertia in lane `lane` of `rhs04`), alone in `rhs`: solve, switch the
+    /// one-sided springs until consistent (at most 10 iterations in all), commit. Returns
+    /// whether the active set settled.
     fn iterate_section(&mut self, s: usize, lane: usize, first: usize) -> bool {
-        let nd = self.nd;
         for _iter in first..10 {
             self.ensure_keff(s);
-            self.section_rhs(s, lane);
-            self.sd[self.cur].keff[s].solve(&mut self.rhs[lane * nd..(lane + 1) * nd]);
-            match self.section_springs_switch(s, lane) {
+            for (r, r0) in self.rhs.iter_mut().zip(&self.rhs04) {
+                *r = r0[lane];
+            }
+            self.section_rhs_add(s, Slot::Single);
+            self.sd[self.cur].keff[s].solve(&mut self.rhs);
+            match self.section_springs_switch(s, Slot::Single) {
                 None => {
-                    self.commit_section(s, lane);
+                    self.commit_section(s, Slot::Single);
                     return true;
                 }
                 Some(r0) => self.invalidate_from(s, r0),
             }
         }
-        self.commit_section(s, lane);
+        self.commit_section(s, Slot::Single);
         false
     }
 
     /// Weight and inertia of the Newmark predictor of section s with the lumped mass,
-    /// g w + M (a4 u + a2 v + a), into lane `lane` of `rhs0`.
+    /// g w + M (a4 u + a2 v + a), into lane `lane` of `rhs04`.
     fn section_rhs0_lumped(&mut self, s: usize, lane: usize) {
         let nd = self.nd;
         let mesh = &self.fe.mesh;
         let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
         let o = s * nd;
         let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-        let r0 = &mut self.rhs0[lane * nd..(lane + 1) * nd];
+        let r0 = &mut self.rhs04[..nd];
         for i in 0..nd {
-            r0[i] = self.weight_load_n[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
+            r0[i][lane] = self.weight_load_n[i] + mesh.mass[i] * (a4 * u[i] + a2 * v[i] + a[i]);
         }
     }
 
     /// Weight and inertia of the Newmark predictor, g w + M (a4 u + a2 v + a), of sections
-    /// s .. s + `lanes` (1 ≤ `lanes` ≤ 4) into lanes 0..`lanes` of `rhs0`; the consistent
+    /// s .. s + `lanes` (1 ≤ `lanes` ≤ 4) into lanes 0..`lanes` of `rhs04`; the consistent
     /// mass products of all of them side by side
     /// ([`SectionMesh::consistent_mass_mul_add4`]: the same bits as one after the other).
     fn section_rhs0_four(&mut self, s: usize, lanes: usize) {
@@ -1363,17 +1381,12 @@ impl<'m> FeTrack<'m> {
             *y = [w; 4];
         }
         self.fe.mesh.consistent_mass_mul_add4(&self.mtmp4, &mut self.rhs04);
-        for (i, y) in self.rhs04.iter().enumerate() {
-            for (lane, &v) in y.iter().enumerate().take(lanes) {
-                self.rhs0[lane * nd + i] = v;
-            }
-        }
     }
 
-    /// The right-hand side of section s for its current active set, into lane `lane` of
-    /// `rhs`: `rhs0` plus the fastener forces and the dampers and settlement of the springs
-    /// in contact.
-    fn section_rhs(&mut self, s: usize, lane: usize) {
+    /// The right-hand side of section s for its current active set, in its slot: add to the
+    /// step's weight and inertia already there the fastener forces and the dampers and
+    /// settlement of the springs in contact.
+    fn section_rhs_add(&mut self, s: usize, slot: Slot) {
         let m = self.model;
         let mesh = &self.fe.mesh;
         let nd = self.nd;
@@ -1383,31 +1396,30 @@ impl<'m> FeTrack<'m> {
         let nsg = mesh.sg_dof.len();
         let o = s * nd;
         let (u, v) = (&self.u[o..o + nd], &self.uv[o..o + nd]);
-        let r = &mut self.rhs[lane * nd..(lane + 1) * nd];
-        r.copy_from_slice(&self.rhs0[lane * nd..(lane + 1) * nd]);
+        let (r, off, st) = slot.of(&mut self.rhs4, &mut self.rhs);
         for j in 0..per {
-            r[mesh.fastener_dof[j]] += self.f_f[s * per + j];
+            r[mesh.fastener_dof[j] * st + off] += self.f_f[s * per + j];
         }
         for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
             if self.ca_active[s * nca + c] {
                 let x = m.cca * (c2 * (u[ds] - u[db]) + (v[ds] - v[db]));
-                r[ds] += x;
-                r[db] -= x;
+                r[ds * st + off] += x;
+                r[db * st + off] -= x;
             }
         }
         for (j, &db) in mesh.sg_dof.iter().enumerate() {
             let jj = s * nsg + j;
             if self.sg_active[jj] {
-                r[db] += m.csg * (c2 * u[db] + v[db]) + m.ksg * self.z_set_sg[jj];
+                r[db * st + off] += m.csg * (c2 * u[db] + v[db]) + m.ksg * self.z_set_sg[jj];
             }
         }
     }
 
-    /// With the solution d_{n+1} of section s in lane `lane` of `rhs`: switch every one-sided
+    /// With the solution d_{n+1} of section s in its slot: switch every one-sided
     /// spring whose state at the end of the step differs from the one assumed. Returns the
     /// smallest dof of the springs that switched (the first row of the section's matrix that
     /// changed), None when none did.
-    fn section_springs_switch(&mut self, s: usize, lane: usize) -> Option<usize> {
+    fn section_springs_switch(&mut self, s: usize, slot: Slot) -> Option<usize> {
         let m = self.model;
         let mesh = &self.fe.mesh;
         let nd = self.nd;
@@ -1417,12 +1429,13 @@ impl<'m> FeTrack<'m> {
         let nsg = mesh.sg_dof.len();
         let o = s * nd;
         let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-        let r = &self.rhs[lane * nd..(lane + 1) * nd];
+        let (r, off, st) = slot.of_ref(&self.rhs4, &self.rhs);
+        let r = |i: usize| r[i * st + off];
         let mut first: Option<usize> = None;
-        let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r[i] - u[i]) - a2 * v[i] - a[i])) };
+        let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r(i) - u[i]) - a2 * v[i] - a[i])) };
         if self.ca_one_sided {
             for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
-                let gap = r[ds] - r[db];
+                let gap = r(ds) - r(db);
                 let f = m.kca * gap + m.cca * (vnew(ds) - vnew(db));
                 let act = gap > 0.0 && f > 0.0;
                 if act != self.ca_active[s * nca + c] {
@@ -1435,7 +1448,7 @@ impl<'m> FeTrack<'m> {
         for (j, &db) in mesh.sg_dof.iter().enumerate() {
             let jj = s * nsg + j;
             if self.sg_one_sided[jj] {
-                let e = r[db] - self.z_set_sg[jj];
+                let e = r(db) - self.z_set_sg[jj];
                 let f = m.ksg * e + m.csg * vnew(db);
                 let act = e > 0.0 && f > 0.0;
                 if act != self.sg_active[jj] {
@@ -1447,19 +1460,22 @@ impl<'m> FeTrack<'m> {
         first
     }
 
-    /// Newmark update of section s from the solution in lane `lane` of `rhs`.
-    fn commit_section(&mut self, s: usize, lane: usize) {
+    /// Newmark update of section s from the solution in its slot, and the section's spring
+    /// outputs from the new state.
+    fn commit_section(&mut self, s: usize, slot: Slot) {
         let nd = self.nd;
         let dt = self.dt;
         let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
         let o = s * nd;
+        let (r, off, st) = slot.of_ref(&self.rhs4, &self.rhs);
         for i in 0..nd {
-            let dn = self.rhs[lane * nd + i];
+            let dn = r[i * st + off];
             let an = a4 * (dn - self.u[o + i]) - a2 * self.uv[o + i] - self.ua[o + i];
             self.uv[o + i] += 0.5 * dt * (self.ua[o + i] + an);
             self.ua[o + i] = an;
             self.u[o + i] = dn;
         }
+        self.update_support_outputs(s..s + 1);
     }
 
     /// Car body vertical acceleration at the centre and above the two bogies (m/s²).
