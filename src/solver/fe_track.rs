@@ -1112,10 +1112,14 @@ impl<'m> FeTrack<'m> {
             self.t = t;
             self.update_active_sections();
         }
-        // 1. Predictors of the rail (in tmp) and the slab nodes at the fasteners.
+        // 1. Predictors of the rail (in tmp) and the slab nodes at the fasteners; in the same
+        //    pass, the rail's accelerations start from its weight and stiffness (step 3).
+        let mut a0 = std::mem::take(&mut self.qa);
         for k in 0..nm {
-            self.tmp_q[k] = self.q[k] + dt * self.qv[k] + h4 * self.qa[k];
-            self.tmp_qv[k] = self.qv[k] + h2 * self.qa[k];
+            let qk = self.q[k] + dt * self.qv[k] + h4 * a0[k];
+            self.tmp_q[k] = qk;
+            self.tmp_qv[k] = self.qv[k] + h2 * a0[k];
+            a0[k] = self.rail_weight_load[k] - m.rail_omega2[k] * qk;
         }
         let (tq, tv) = (std::mem::take(&mut self.tmp_q), std::mem::take(&mut self.tmp_qv));
         self.rail_at_fasteners(&tq, &tv);
@@ -1134,11 +1138,8 @@ impl<'m> FeTrack<'m> {
         for i in 0..self.f_f.len() {
             self.f_f[i] = m.kp * (self.zr_f[i] - self.zs_f[i]) + m.cp * (self.vr_f[i] - self.vs_f[i]);
         }
-        // 3. Rail accelerations without the wheels: (1 + ω²dt²/4) a = g_k − Σ f Y − ω² q̃.
-        let mut a0 = std::mem::take(&mut self.qa);
-        for k in 0..nm {
-            a0[k] = self.rail_weight_load[k] - m.rail_omega2[k] * tq[k];
-        }
+        // 3. Rail accelerations without the wheels: (1 + ω²dt²/4) a = g_k − Σ f Y − ω² q̃
+        //    (the last two terms from step 1).
         self.rail_loads_add(-1.0, &mut a0);
         let (mut a0v, tqv, tvv) = (a0, tq, tv);
         let (a0, tq, tv) = (&mut a0v[..nm], &tqv[..nm], &tvv[..nm]);
@@ -1437,7 +1438,7 @@ impl<'m> FeTrack<'m> {
             for (c, &(ds, db)) in mesh.ca_dofs.iter().enumerate() {
                 let gap = r(ds) - r(db);
                 let f = m.kca * gap + m.cca * (vnew(ds) - vnew(db));
-                let act = gap > 0.0 && f > 0.0;
+                let act = (gap > 0.0) & (f > 0.0);
                 if act != self.ca_active[s * nca + c] {
                     self.ca_active[s * nca + c] = act;
                     first = Some(first.map_or(ds.min(db), |f| f.min(ds.min(db))));
@@ -1450,7 +1451,7 @@ impl<'m> FeTrack<'m> {
             if self.sg_one_sided[jj] {
                 let e = r(db) - self.z_set_sg[jj];
                 let f = m.ksg * e + m.csg * vnew(db);
-                let act = e > 0.0 && f > 0.0;
+                let act = (e > 0.0) & (f > 0.0);
                 if act != self.sg_active[jj] {
                     self.sg_active[jj] = act;
                     first = Some(first.map_or(db, |f| f.min(db)));
