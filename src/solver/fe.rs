@@ -174,80 +174,14 @@ impl Band {
         }
     }
 
-    /// Solve A x = b in place with the factorised matrix (two sweeps of dot products). For
-    /// the usual odd half bandwidths 1–11 the rows whose band lies wholly inside the matrix
-    /// are swept at a compile-time width with the last w values in registers
-    /// ([`Band::solve_fixed`]); each row gets the same operations in the same order either
-    /// way (the same bits; unit-tested).
+    /// Solve A x = b in place with the factorised matrix (two sweeps of dot products).
     #[inline]
     pub fn solve(&self, b: &mut [f64]) {
-        let n = self.n;
-        assert!(b.len() == n && self.ut.len() == n * (self.w + 1), "solve needs a factorised matrix of order {n}");
-        match self.w {
-            1 => self.solve_fixed::<1>(b),
-            3 => self.solve_fixed::<3>(b),
-            5 => self.solve_fixed::<5>(b),
-            7 => self.solve_fixed::<7>(b),
-            9 => self.solve_fixed::<9>(b),
-            11 => self.solve_fixed::<11>(b),
-            _ => self.solve_rows(b, 0..n, (0..n).rev()),
-        }
-    }
-
-    /// [`Band::solve`] with the half bandwidth W known at compile time: the edge rows (the
-    /// first and last W) by [`Band::solve_rows`], the others with a window of W values.
-    fn solve_fixed<const W: usize>(&self, b: &mut [f64]) {
-        let n = self.n;
-        if n <= 2 * W {
-            return self.solve_rows(b, 0..n, (0..n).rev());
-        }
-        let wp = W + 1;
-        // Forward: rows 0..W at the edge, then rows W..n with `win` = b_{i−W} … b_{i−1}.
-        self.solve_rows(b, 0..W, 0..0);
-        let mut win: [f64; W] = b[..W].try_into().expect("window");
-        for i in W..n {
-            let row: &[f64; W] = self.a[i * wp..i * wp + W].try_into().expect("band row");
-            let mut s = b[i];
-            for k in 0..W {
-                s -= row[k] * win[k];
-            }
-            let x = s * self.ut[i * wp];
-            b[i] = x;
-            for k in 0..W - 1 {
-                win[k] = win[k + 1];
-            }
-            win[W - 1] = x;
-        }
-        // Backward: rows n−1 … n−W at the edge, then down to 0 with `win` = b_{i+1} … b_{i+W}.
-        self.solve_rows(b, 0..0, (n - W..n).rev());
-        let mut win: [f64; W] = b[n - W..].try_into().expect("window");
-        for i in (0..n - W).rev() {
-            let row: &[f64; W] = self.ut[i * wp + 1..i * wp + 1 + W].try_into().expect("band row");
-            let mut s = b[i];
-            for k in 0..W {
-                s -= row[k] * win[k];
-            }
-            let x = s * self.ut[i * wp];
-            b[i] = x;
-            for k in (1..W).rev() {
-                win[k] = win[k - 1];
-            }
-            win[0] = x;
-        }
-    }
-
-    /// The forward sweep over rows `fwd` (in order), then the backward sweep over rows `bwd`
-    /// (in order), each row over the part of its band inside the matrix.
-    fn solve_rows(
-        &self,
-        b: &mut [f64],
-        fwd: impl Iterator<Item = usize>,
-        bwd: impl Iterator<Item = usize>,
-    ) {
         let w = self.w;
         let wp = w + 1;
         let n = self.n;
-        for i in fwd {
+        assert!(b.len() == n && self.ut.len() == n * wp, "solve needs a factorised matrix of order {n}");
+        for i in 0..n {
             let j0 = i.saturating_sub(w);
             let row = &self.a[i * wp + (j0 + w - i)..i * wp + w];
             let mut s = b[i];
@@ -256,7 +190,7 @@ impl Band {
             }
             b[i] = s * self.ut[i * wp];
         }
-        for i in bwd {
+        for i in (0..n).rev() {
             let k1 = w.min(n - 1 - i);
             let row = &self.ut[i * wp + 1..i * wp + 1 + k1];
             let mut s = b[i];
@@ -809,45 +743,6 @@ mod tests {
     /// Four systems solved in one [`Band4`] give the bits of four single solves, whatever the
     /// lane each matrix sits in, after a lane is replaced, for fixed-width and general half
     /// bandwidths (one wider than the order), and whatever the source holds outside the band.
-    #[test]
-    fn fixed_width_solve_is_bit_identical_to_the_row_by_row_sweeps() {
-        // The fixed-width sweeps of `Band::solve` (odd w 1-11, n > 2w) against the row-by-row
-        // sweeps over each row's band inside the matrix (`solve_rows`, the path of every other
-        // width); NaN and infinity outside the band must not reach the solution.
-        for (n, w) in [(41, 7), (30, 5), (10, 5), (23, 3), (50, 1), (40, 11), (30, 9), (7, 9)] {
-            let mut seed = 5u64 + (n * w) as u64;
-            let mut rnd = || {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
-            let mut k = Band::zeros(n, w);
-            for i in 0..n {
-                for j in i.saturating_sub(w)..i {
-                    k.add(i, j, rnd());
-                }
-                k.add(i, i, 4.0 + rnd());
-            }
-            k.factor().unwrap();
-            let wp = w + 1;
-            for i in 0..w.min(n) {
-                for c in 0..w - i {
-                    k.a[i * wp + c] = f64::NAN;
-                }
-            }
-            for i in n.saturating_sub(w)..n {
-                for c in n - i..=w {
-                    k.ut[i * wp + c] = f64::INFINITY;
-                }
-            }
-            let b: Vec<f64> = (0..n).map(|_| 100.0 * rnd()).collect();
-            let (mut x, mut want) = (b.clone(), b.clone());
-            k.solve(&mut x);
-            k.solve_rows(&mut want, 0..n, (0..n).rev());
-            assert!(want.iter().all(|v| v.is_finite()), "n {n}, w {w}");
-            assert!(x.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "n {n}, w {w}");
-        }
-    }
-
     #[test]
     fn four_lane_solve_is_bit_identical_to_four_solves() {
         for (n, w) in [(41, 7), (30, 5), (23, 4), (9, 11)] {
