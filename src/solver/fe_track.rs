@@ -1371,15 +1371,13 @@ impl<'m> FeTrack<'m> {
         }
         let nd = self.nd;
         let (a4, a2) = (4.0 / (self.dt * self.dt), 4.0 / self.dt);
-        for (i, x) in self.mtmp4.iter_mut().enumerate() {
+        for (i, (x, y)) in self.mtmp4.iter_mut().zip(&mut self.rhs04).enumerate() {
             *x = [0.0; 4];
             for (lane, v) in x.iter_mut().enumerate().take(lanes) {
                 let o = (s + lane) * nd + i;
                 *v = a4 * self.u[o] + a2 * self.uv[o] + self.ua[o];
             }
-        }
-        for (y, &w) in self.rhs04.iter_mut().zip(&self.weight_load_n) {
-            *y = [w; 4];
+            *y = [self.weight_load_n[i]; 4];
         }
         self.fe.mesh.consistent_mass_mul_add4(&self.mtmp4, &mut self.rhs04);
     }
