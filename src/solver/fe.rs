@@ -175,7 +175,7 @@ impl Band {
     }
 
     /// Solve A x = b in place with the factorised matrix (two sweeps of dot products).
-    #[inline]
+    #[inline(always)]
     pub fn solve(&self, b: &mut [f64]) {
         let w = self.w;
         let wp = w + 1;
@@ -256,6 +256,7 @@ impl Band4 {
     /// for the usual half bandwidths the sweeps run at a fixed width with the last w values
     /// in registers (a value is not stored and reloaded before the next row can use it),
     /// where the terms outside the matrix subtract +0 · +0 (x − (+0) = x exactly).
+    #[inline(always)]
     pub fn solve(&self, x: &mut [[f64; 4]]) {
         assert!(
             x.len() == self.n && self.l.len() == self.n * (self.w + 1) && self.u.len() == self.n * (self.w + 1),
@@ -274,6 +275,7 @@ impl Band4 {
     }
 
     /// [`Band4::solve`] with the half bandwidth W known at compile time.
+    #[inline(always)]
     fn solve_fixed<const W: usize>(&self, x: &mut [[f64; 4]]) {
         let n = x.len();
         let wp = W + 1;
@@ -300,6 +302,7 @@ impl Band4 {
     }
 
     /// [`Band4::solve`] for any half bandwidth (the terms of the matrix only).
+    #[inline(always)]
     fn solve_any(&self, x: &mut [[f64; 4]]) {
         let (n, w) = (self.n, self.w);
         let wp = w + 1;
@@ -559,7 +562,7 @@ impl SectionMesh {
     /// y += M x element by element for four vectors side by side (`y[i][l] += (M x_l)_i`
     /// for lanes l = 0..4), in packed arithmetic; each lane gets exactly the operations of a
     /// single product in the same order (the same bits; unit-tested against one).
-    #[inline]
+    #[inline(always)]
     pub fn consistent_mass_mul_add4(&self, x: &[[f64; 4]], y: &mut [[f64; 4]]) {
         for (d, me) in &self.m_elements {
             let e = [x[d[0]], x[d[1]], x[d[2]], x[d[3]]];

@@ -243,6 +243,9 @@ pub struct FeTrack<'m> {
     /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
     group_sections: bool,
+    /// Step with the AVX2 build of the step ([`Self::step_raw_avx2`]; true where the processor
+    /// has AVX2, false elsewhere and for the test that compares the two builds).
+    wide_simd: bool,
     /// Refactorise a section from the first row a spring switch changed (true; false always
     /// refactorises whole, for the test that compares the two).
     partial_refactor: bool,
@@ -378,6 +381,7 @@ impl<'m> FeTrack<'m> {
             mtmp4: vec![[0.0; 4]; nd],
             rhs04: vec![[0.0; 4]; nd],
             group_sections: true,
+            wide_simd: has_avx2(),
             partial_refactor: true,
             k_changed: Band::zeros(0, 0),
             unsettled_steps: 0,
@@ -395,6 +399,7 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Rail at the fasteners from rail coordinates (dense or FFT).
+    #[inline(always)]
     fn rail_at_fasteners(&mut self, q: &[f64], qd: &[f64]) {
         let m = self.model;
         let nm = m.nm;
@@ -411,6 +416,7 @@ impl<'m> FeTrack<'m> {
     }
 
     /// out += scale Σ_i f_i Y_k(x_i) (rail modal loads of fastener forces).
+    #[inline(always)]
     fn rail_loads_add(&mut self, scale: f64, out: &mut [f64]) {
         let m = self.model;
         let nm = m.nm;
@@ -427,6 +433,7 @@ impl<'m> FeTrack<'m> {
         }
     }
 
+    #[inline(always)]
     fn wheel_positions(&mut self, t: f64) {
         let xc = self.car_x0_m + self.speed_m_s * t;
         for j in 0..4 {
@@ -844,6 +851,7 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Spring displacements and forces of sections in `range` from the state.
+    #[inline(always)]
     fn update_support_outputs(&mut self, range: std::ops::Range<usize>) {
         let m = self.model;
         let mesh = &self.fe.mesh;
@@ -946,6 +954,7 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Use the factors of step size `level`.
+    #[inline(always)]
     fn select(&mut self, level: usize) {
         if self.cur != level || self.dt != self.sd[level].dt {
             let sd = &self.sd[level];
@@ -986,6 +995,7 @@ impl<'m> FeTrack<'m> {
     }
 
     /// Rows `r0` .. of section s's effective matrices changed (at both step sizes).
+    #[inline(always)]
     fn invalidate_from(&mut self, s: usize, r0: usize) {
         for sd in &mut self.sd {
             sd.stale_from[s] = sd.stale_from[s].min(r0);
@@ -1091,6 +1101,7 @@ impl<'m> FeTrack<'m> {
         self.ticks
     }
 
+    #[inline(always)]
     fn update_active_sections(&mut self) {
         let l = &self.model.layout;
         let reach = self.car_x0_m + self.speed_m_s * self.t + self.wheel_offsets_m[0] + self.freeze_ahead_m;
@@ -1098,8 +1109,32 @@ impl<'m> FeTrack<'m> {
         self.active_sections = n.max(self.active_sections).min(self.n_sec);
     }
 
-    /// One step of size `level` (0: dt, 1: dt / substeps).
+    /// One step of size `level` (0: dt, 1: dt / substeps): [`Self::step_raw_body`], built for
+    /// AVX2 where the processor has it (`wide_simd`), else for the x86-64 baseline (SSE2).
     fn step_raw(&mut self, level: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide_simd {
+            // SAFETY: `wide_simd` is true only when the processor reports AVX2
+            // (`FeTrack::new`), the one requirement of `step_raw_avx2`.
+            unsafe { self.step_raw_avx2(level) };
+            return;
+        }
+        self.step_raw_body(level);
+    }
+
+    /// [`Self::step_raw_body`] compiled with AVX2: the step's loops (inlined into it) run four
+    /// f64 lanes per instruction instead of two. Without fused multiply-adds (Rust never
+    /// contracts a multiply and an add, and FMA is not enabled) every operation is the same
+    /// IEEE operation as in the baseline build, so the results are the same bits
+    /// (`avx2_step_is_bit_identical_to_the_baseline_step`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_raw_avx2(&mut self, level: usize) {
+        self.step_raw_body(level);
+    }
+
+    #[inline(always)]
+    fn step_raw_body(&mut self, level: usize) {
         self.select(level);
         let m = self.model;
         let nm = m.nm;
@@ -1261,6 +1296,7 @@ impl<'m> FeTrack<'m> {
     /// side ([`Band4::solve`]: a single solve's operations for each section in the same order,
     /// so the bits of one section at a time, with the dependency chains overlapping). A
     /// section whose one-sided springs switch continues alone ([`Self::iterate_section`]).
+    #[inline(always)]
     fn step_sections(&mut self) {
         let n = self.active_sections;
         let mut s = 0;
@@ -1292,6 +1328,7 @@ impl<'m> FeTrack<'m> {
 
     /// After the first solve of section s (in lane `lane` of `rhs4`): commit it, or, when its
     /// one-sided springs switch, continue its iterations alone.
+    #[inline(always)]
     fn settle_section(&mut self, s: usize, lane: usize) {
         let settled = if let Some(r0) = self.section_springs_switch(s, Slot::Four(lane)) {
             self.invalidate_from(s, r0);
@@ -1308,6 +1345,7 @@ impl<'m> FeTrack<'m> {
     /// Solve lanes 0..`lanes` of `rhs4` in place with the factors of sections s .. s +
     /// `lanes` (s a multiple of 4, 2 ≤ `lanes` ≤ 4) in one [`Band4::solve`], the group's
     /// out-of-date lanes refreshed first.
+    #[inline(always)]
     fn solve_four(&mut self, s: usize, lanes: usize) {
         let sd = &mut self.sd[self.cur];
         let g = &mut sd.keff4[s / 4];
@@ -1324,6 +1362,7 @@ impl<'m> FeTrack<'m> {
     /// weight and inertia in lane `lane` of `rhs04`), alone in `rhs`: solve, switch the
     /// one-sided springs until consistent (at most 10 iterations in all), commit. Returns
     /// whether the active set settled.
+    #[inline(always)]
     fn iterate_section(&mut self, s: usize, lane: usize, first: usize) -> bool {
         for _iter in first..10 {
             self.ensure_keff(s);
@@ -1346,6 +1385,7 @@ impl<'m> FeTrack<'m> {
 
     /// Weight and inertia of the Newmark predictor of section s with the lumped mass,
     /// g w + M (a4 u + a2 v + a), into lane `lane` of `rhs04`.
+    #[inline(always)]
     fn section_rhs0_lumped(&mut self, s: usize, lane: usize) {
         let nd = self.nd;
         let mesh = &self.fe.mesh;
@@ -1362,6 +1402,7 @@ impl<'m> FeTrack<'m> {
     /// s .. s + `lanes` (1 ≤ `lanes` ≤ 4) into lanes 0..`lanes` of `rhs04`; the consistent
     /// mass products of all of them side by side
     /// ([`SectionMesh::consistent_mass_mul_add4`]: the same bits as one after the other).
+    #[inline(always)]
     fn section_rhs0_four(&mut self, s: usize, lanes: usize) {
         if self.model.solver.fe_mass != FeMass::Consistent {
             for lane in 0..lanes {
@@ -1385,6 +1426,7 @@ impl<'m> FeTrack<'m> {
     /// The right-hand side of section s for its current active set, in its slot: add to the
     /// step's weight and inertia already there the fastener forces and the dampers and
     /// settlement of the springs in contact.
+    #[inline(always)]
     fn section_rhs_add(&mut self, s: usize, slot: Slot) {
         let m = self.model;
         let mesh = &self.fe.mesh;
@@ -1418,6 +1460,7 @@ impl<'m> FeTrack<'m> {
     /// spring whose state at the end of the step differs from the one assumed. Returns the
     /// smallest dof of the springs that switched (the first row of the section's matrix that
     /// changed), None when none did.
+    #[inline(always)]
     fn section_springs_switch(&mut self, s: usize, slot: Slot) -> Option<usize> {
         let m = self.model;
         let mesh = &self.fe.mesh;
@@ -1461,6 +1504,7 @@ impl<'m> FeTrack<'m> {
 
     /// Newmark update of section s from the solution in its slot, and the section's spring
     /// outputs from the new state.
+    #[inline(always)]
     fn commit_section(&mut self, s: usize, slot: Slot) {
         let nd = self.nd;
         let dt = self.dt;
@@ -1486,11 +1530,25 @@ impl<'m> FeTrack<'m> {
 }
 
 /// The four wheels' rows (n values each) of a wheel-major table.
+/// Whether the processor has AVX2 (for [`FeTrack::step_raw_avx2`]).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[inline(always)]
 fn four_rows(y: &[f64], n: usize) -> [&[f64]; 4] {
     [&y[..n], &y[n..2 * n], &y[2 * n..3 * n], &y[3 * n..4 * n]]
 }
 
 /// Solve δ = δ⁰ − S H(δ) for the four Hertz compressions (Newton, from `start`).
+#[inline(always)]
 fn solve_contacts(h: &super::contact::Hertz, d0: &[f64; 4], s: &[[f64; 4]; 4], start: [f64; 4]) -> [f64; 4] {
     let mut d = start;
     for _ in 0..60 {
@@ -1538,6 +1596,53 @@ mod tests {
     /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
     /// sections, and the number of sections the train has reached leaves a partial group or
     /// a single section part of the time).
+    #[test]
+    fn avx2_step_is_bit_identical_to_the_baseline_step() {
+        // The step built for AVX2 against the baseline (SSE2) build of the same code, at a
+        // deep trough where the mortar opens and closes (350 km/h, λ 8 m, position 1, 20 mm),
+        // with the consistent and with the lumped mass: every state, every step. The results
+        // must not depend on the processor the product runs on.
+        if !has_avx2() {
+            eprintln!("this processor has no AVX2: only the baseline step exists here, nothing to compare");
+            return;
+        }
+        for mass in [FeMass::Consistent, FeMass::Lumped] {
+            let solver = crate::solver::SolverParams { fe_mass: mass, ..Default::default() };
+            let model = Model::new(Default::default(), Default::default(), solver).unwrap();
+            let fe = model.fe.as_ref().expect("finite elements");
+            let x0 = model.layout.trough_start_for_position(1).unwrap();
+            let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
+            let v = 350.0 / 3.6;
+            let dt = model.default_dt(true);
+            let start = |wide: bool| {
+                let cfg = FeConfig { self_weight: true, vehicle: true };
+                let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
+                t.wide_simd = wide;
+                t.solve_static().unwrap();
+                t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
+                t
+            };
+            let (mut a, mut b) = (start(true), start(false));
+            let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
+            // 0.4 s: the whole vehicle over the trough and 10 m past it.
+            for step in 0..(0.4 / dt) as usize {
+                a.step();
+                b.step();
+                assert_eq!(differ(&a.u, &b.u), None, "{mass:?}: slab and base nodes at step {step}");
+                assert_eq!(differ(&a.uv, &b.uv), None, "{mass:?}: their velocities at step {step}");
+                assert_eq!(differ(&a.q, &b.q), None, "{mass:?}: rail modes at step {step}");
+                assert_eq!(differ(&a.xv, &b.xv), None, "{mass:?}: vehicle at step {step}");
+                assert_eq!(differ(&a.p, &b.p), None, "{mass:?}: wheel forces at step {step}");
+                assert_eq!(differ(&a.f_ca, &b.f_ca), None, "{mass:?}: mortar forces at step {step}");
+                assert_eq!(differ(&a.f_sg, &b.f_sg), None, "{mass:?}: subgrade forces at step {step}");
+                assert_eq!(a.ca_active, b.ca_active, "{mass:?}: mortar contact at step {step}");
+            }
+            // What makes the comparison meaningful: the mortar switched (iterations alone,
+            // refactorisations) during the comparison.
+            assert!(a.ca_flips > 10, "{mass:?}: {} mortar switches", a.ca_flips);
+        }
+    }
+
     #[test]
     fn grouped_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();

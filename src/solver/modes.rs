@@ -86,7 +86,7 @@ pub struct Shapes4 {
 
 impl Shapes4 {
     /// Y_k at the four points for the next mode k (1 at the first call).
-    #[inline]
+    #[inline(always)]
     pub fn next_mode(&mut self) -> [f64; 4] {
         let y = [self.amp * self.sm1[0], self.amp * self.sm1[1], self.amp * self.sm1[2], self.amp * self.sm1[3]];
         for j in 0..4 {

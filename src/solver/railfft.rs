@@ -91,6 +91,7 @@ impl RailDft {
     }
 
     /// z_i = Σ_k Y_k(x_i) q_k and ż_i = Σ_k Y_k(x_i) q̇_k.
+    #[inline(always)]
     pub fn forward(&self, b: &mut RailDftBuffers, q: &[f64], qd: &[f64], z: &mut [f64], zd: &mut [f64]) {
         let zero = Complex::new(0.0, 0.0);
         b.c1.fill(zero);
@@ -116,6 +117,7 @@ impl RailDft {
     }
 
     /// out_k += scale × Σ_i F_i Y_k(x_i).
+    #[inline(always)]
     pub fn backward_add(&self, b: &mut RailDftBuffers, f: &[f64], scale: f64, out: &mut [f64]) {
         let zero = Complex::new(0.0, 0.0);
         for (i, bi) in b.buf.iter_mut().enumerate() {
