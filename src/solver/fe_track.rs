@@ -243,8 +243,10 @@ pub struct FeTrack<'m> {
     /// Step the sections in groups of four (true; false steps them one at a time, for the
     /// test that compares the two).
     group_sections: bool,
-    /// Step with the AVX2 build of the step ([`Self::step_raw_avx2`]; true where the processor
-    /// has AVX2, false elsewhere and for the test that compares the two builds).
+    /// Step with the AVX2 build of the step (`step_raw_avx2`; true where the processor has
+    /// AVX2, false elsewhere and for the test that compares the two builds; never read on
+    /// other targets than x86-64).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     wide_simd: bool,
     /// Refactorise a section from the first row a spring switch changed (true; false always
     /// refactorises whole, for the test that compares the two).
@@ -1109,13 +1111,15 @@ impl<'m> FeTrack<'m> {
         self.active_sections = n.max(self.active_sections).min(self.n_sec);
     }
 
-    /// One step of size `level` (0: dt, 1: dt / substeps): [`Self::step_raw_body`], built for
-    /// AVX2 where the processor has it (`wide_simd`), else for the x86-64 baseline (SSE2).
+    /// One step of size `level` (0: dt, 1: dt / substeps): [`Self::step_raw_body`], on x86-64
+    /// built for AVX2 where the processor has it (`wide_simd`), else for the target's
+    /// baseline (SSE2 on x86-64).
     fn step_raw(&mut self, level: usize) {
         #[cfg(target_arch = "x86_64")]
         if self.wide_simd {
-            // SAFETY: `wide_simd` is true only when the processor reports AVX2
-            // (`FeTrack::new`), the one requirement of `step_raw_avx2`.
+            // SAFETY: `wide_simd` is true only when the processor reports AVX2 (set in
+            // `FeTrack::new` from `has_avx2`; the test that compares the builds sets it only
+            // after the same check), the one requirement of `step_raw_avx2`.
             unsafe { self.step_raw_avx2(level) };
             return;
         }
@@ -1305,8 +1309,8 @@ impl<'m> FeTrack<'m> {
         while self.group_sections && s + 1 < n {
             let lanes = (n - s).min(4);
             self.section_rhs0_four(s, lanes);
-            // Every lane at once (the unused ones hold finite values, solved against zero
-            // factors: their results are never read).
+            // Every lane at once: the unused lanes of a group of two or three hold leftover
+            // values; each lane is solved on its own and theirs are never read.
             self.rhs4.copy_from_slice(&self.rhs04);
             for lane in 0..lanes {
                 self.ensure_keff(s + lane);
@@ -1529,8 +1533,7 @@ impl<'m> FeTrack<'m> {
     }
 }
 
-/// The four wheels' rows (n values each) of a wheel-major table.
-/// Whether the processor has AVX2 (for [`FeTrack::step_raw_avx2`]).
+/// Whether the processor has AVX2 (for the AVX2 build of the time step, `step_raw_avx2`).
 fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -1542,6 +1545,7 @@ fn has_avx2() -> bool {
     }
 }
 
+/// The four wheels' rows (n values each) of a wheel-major table.
 #[inline(always)]
 fn four_rows(y: &[f64], n: usize) -> [&[f64]; 4] {
     [&y[..n], &y[n..2 * n], &y[2 * n..3 * n], &y[3 * n..4 * n]]
@@ -1590,12 +1594,6 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
-    /// The sections stepped in groups of four, and refactorised from the first row a spring
-    /// switch changes, give the bits of the sections stepped one at a time and refactorised
-    /// whole (the code before either), at every step of a deep trough at a
-    /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
-    /// sections, and the number of sections the train has reached leaves a partial group or
-    /// a single section part of the time).
     #[test]
     fn avx2_step_is_bit_identical_to_the_baseline_step() {
         // The step built for AVX2 against the baseline (SSE2) build of the same code, at a
@@ -1636,13 +1634,30 @@ mod tests {
                 assert_eq!(differ(&a.f_ca, &b.f_ca), None, "{mass:?}: mortar forces at step {step}");
                 assert_eq!(differ(&a.f_sg, &b.f_sg), None, "{mass:?}: subgrade forces at step {step}");
                 assert_eq!(a.ca_active, b.ca_active, "{mass:?}: mortar contact at step {step}");
+                assert_eq!(a.sg_active, b.sg_active, "{mass:?}: subgrade contact at step {step}");
             }
+            for (what, x, y) in [
+                ("node accelerations", &a.ua, &b.ua),
+                ("rail velocities", &a.qv, &b.qv),
+                ("rail accelerations", &a.qa, &b.qa),
+                ("vehicle velocities", &a.vv.to_vec(), &b.vv.to_vec()),
+                ("vehicle accelerations", &a.av.to_vec(), &b.av.to_vec()),
+            ] {
+                assert_eq!(differ(x, y), None, "{mass:?}: {what} at the end");
+            }
+            assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps), "{mass:?}");
             // What makes the comparison meaningful: the mortar switched (iterations alone,
             // refactorisations) during the comparison.
             assert!(a.ca_flips > 10, "{mass:?}: {} mortar switches", a.ca_flips);
         }
     }
 
+    /// The sections stepped in groups of four, and refactorised from the first row a spring
+    /// switch changes, give the bits of the sections stepped one at a time and refactorised
+    /// whole (the code before either), at every step of a deep trough at a
+    /// slab joint (350 km/h, λ 8 m, A 20 mm, position 1: mortar springs switch in many
+    /// sections, and the number of sections the train has reached leaves a partial group or
+    /// a single section part of the time).
     #[test]
     fn grouped_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
