@@ -1594,6 +1594,22 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
+    /// The track of `model` at rest under the vehicle before a deep trough at a slab joint
+    /// (350 km/h, λ 8 m, A 20 mm, position 1), with `set` applied before its statics, ready to
+    /// step; and its time step.
+    fn deep_trough_track<'m>(model: &'m Model, set: impl FnOnce(&mut FeTrack<'m>)) -> (FeTrack<'m>, f64) {
+        let fe = model.fe.as_ref().expect("finite elements");
+        let x0 = model.layout.trough_start_for_position(1).unwrap();
+        let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
+        let dt = model.default_dt(true);
+        let cfg = FeConfig { self_weight: true, vehicle: true };
+        let mut t = FeTrack::new(model, fe, cfg, 350.0 / 3.6, 25.0, &settlement);
+        set(&mut t);
+        t.solve_static().unwrap();
+        t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
+        (t, dt)
+    }
+
     #[test]
     fn avx2_step_is_bit_identical_to_the_baseline_step() {
         // The step built for AVX2 against the baseline (SSE2) build of the same code, at a
@@ -1607,20 +1623,8 @@ mod tests {
         for mass in [FeMass::Consistent, FeMass::Lumped] {
             let solver = crate::solver::SolverParams { fe_mass: mass, ..Default::default() };
             let model = Model::new(Default::default(), Default::default(), solver).unwrap();
-            let fe = model.fe.as_ref().expect("finite elements");
-            let x0 = model.layout.trough_start_for_position(1).unwrap();
-            let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
-            let v = 350.0 / 3.6;
-            let dt = model.default_dt(true);
-            let start = |wide: bool| {
-                let cfg = FeConfig { self_weight: true, vehicle: true };
-                let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
-                t.wide_simd = wide;
-                t.solve_static().unwrap();
-                t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
-                t
-            };
-            let (mut a, mut b) = (start(true), start(false));
+            let (mut a, dt) = deep_trough_track(&model, |t| t.wide_simd = true);
+            let (mut b, _) = deep_trough_track(&model, |t| t.wide_simd = false);
             let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
             // 0.4 s: the whole vehicle over the trough and 10 m past it.
             for step in 0..(0.4 / dt) as usize {
@@ -1662,19 +1666,10 @@ mod tests {
     fn grouped_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
         let fe = model.fe.as_ref().expect("the default is finite elements");
-        let x0 = model.layout.trough_start_for_position(1).unwrap();
-        let settlement = Settlement::Cosine(CosineTrough { start_m: x0, wavelength_m: 8.0, amplitude_m: 0.02 });
-        let v = 350.0 / 3.6;
-        let dt = model.default_dt(true);
         let start = |grouped: bool| {
-            let cfg = FeConfig { self_weight: true, vehicle: true };
-            let mut t = FeTrack::new(&model, fe, cfg, v, 25.0, &settlement);
-            (t.group_sections, t.partial_refactor) = (grouped, grouped);
-            t.solve_static().unwrap();
-            t.start_dynamics(dt, model.solver.ca_substeps, model.solver.freeze_ahead_m).unwrap();
-            t
+            deep_trough_track(&model, |t| (t.group_sections, t.partial_refactor) = (grouped, grouped))
         };
-        let (mut a, mut b) = (start(true), start(false));
+        let ((mut a, dt), (mut b, _)) = (start(true), start(false));
         // The first entry whose bits differ, if any.
         let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
         let (mut odd, mut pair, mut four, mut flips_later_lanes) = (0, 0, 0, 0);
