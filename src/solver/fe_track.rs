@@ -1594,6 +1594,34 @@ mod tests {
     use super::*;
     use crate::model::CosineTrough;
 
+    /// Every state of two tracks, bit for bit: nodes, rail modes and vehicle (displacements,
+    /// velocities, accelerations), wheel, mortar and subgrade forces, contact states, counts.
+    fn assert_same_state(a: &FeTrack, b: &FeTrack, at: &str) {
+        let same = |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        let arrays: [(&str, &[f64], &[f64]); 14] = [
+            ("slab and base nodes", &a.u, &b.u),
+            ("their velocities", &a.uv, &b.uv),
+            ("their accelerations", &a.ua, &b.ua),
+            ("rail modes", &a.q, &b.q),
+            ("rail velocities", &a.qv, &b.qv),
+            ("rail accelerations", &a.qa, &b.qa),
+            ("vehicle", &a.xv, &b.xv),
+            ("vehicle velocities", &a.vv, &b.vv),
+            ("vehicle accelerations", &a.av, &b.av),
+            ("wheel forces", &a.p, &b.p),
+            ("mortar forces", &a.f_ca, &b.f_ca),
+            ("subgrade forces", &a.f_sg, &b.f_sg),
+            ("slab at the fasteners", &a.zs_f, &b.zs_f),
+            ("rail at the fasteners", &a.zr_f, &b.zr_f),
+        ];
+        for (what, x, y) in arrays {
+            assert!(same(x, y), "{what} differ at {at}");
+        }
+        assert_eq!(a.ca_active, b.ca_active, "mortar contact at {at}");
+        assert_eq!(a.sg_active, b.sg_active, "subgrade contact at {at}");
+        assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps), "switch counts at {at}");
+    }
+
     /// The track of `model` at rest under the vehicle before a deep trough at a slab joint
     /// (350 km/h, λ 8 m, A 20 mm, position 1), with `set` applied before its statics, ready to
     /// step; and its time step.
@@ -1625,31 +1653,12 @@ mod tests {
             let model = Model::new(Default::default(), Default::default(), solver).unwrap();
             let (mut a, dt) = deep_trough_track(&model, |t| t.wide_simd = true);
             let (mut b, _) = deep_trough_track(&model, |t| t.wide_simd = false);
-            let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
             // 0.4 s: the whole vehicle over the trough and 10 m past it.
             for step in 0..(0.4 / dt) as usize {
                 a.step();
                 b.step();
-                assert_eq!(differ(&a.u, &b.u), None, "{mass:?}: slab and base nodes at step {step}");
-                assert_eq!(differ(&a.uv, &b.uv), None, "{mass:?}: their velocities at step {step}");
-                assert_eq!(differ(&a.q, &b.q), None, "{mass:?}: rail modes at step {step}");
-                assert_eq!(differ(&a.xv, &b.xv), None, "{mass:?}: vehicle at step {step}");
-                assert_eq!(differ(&a.p, &b.p), None, "{mass:?}: wheel forces at step {step}");
-                assert_eq!(differ(&a.f_ca, &b.f_ca), None, "{mass:?}: mortar forces at step {step}");
-                assert_eq!(differ(&a.f_sg, &b.f_sg), None, "{mass:?}: subgrade forces at step {step}");
-                assert_eq!(a.ca_active, b.ca_active, "{mass:?}: mortar contact at step {step}");
-                assert_eq!(a.sg_active, b.sg_active, "{mass:?}: subgrade contact at step {step}");
+                assert_same_state(&a, &b, &format!("{mass:?}, step {step}"));
             }
-            for (what, x, y) in [
-                ("node accelerations", &a.ua, &b.ua),
-                ("rail velocities", &a.qv, &b.qv),
-                ("rail accelerations", &a.qa, &b.qa),
-                ("vehicle velocities", &a.vv.to_vec(), &b.vv.to_vec()),
-                ("vehicle accelerations", &a.av.to_vec(), &b.av.to_vec()),
-            ] {
-                assert_eq!(differ(x, y), None, "{mass:?}: {what} at the end");
-            }
-            assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps), "{mass:?}");
             // What makes the comparison meaningful: the mortar switched (iterations alone,
             // refactorisations) during the comparison.
             assert!(a.ca_flips > 10, "{mass:?}: {} mortar switches", a.ca_flips);
@@ -1670,8 +1679,6 @@ mod tests {
             deep_trough_track(&model, |t| (t.group_sections, t.partial_refactor) = (grouped, grouped))
         };
         let ((mut a, dt), (mut b, _)) = (start(true), start(false));
-        // The first entry whose bits differ, if any.
-        let differ = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
         let (mut odd, mut pair, mut four, mut flips_later_lanes) = (0, 0, 0, 0);
         let nca = fe.mesh.ca_dofs.len();
         // 0.4 s: the whole vehicle over the trough and 10 m past it.
@@ -1679,12 +1686,7 @@ mod tests {
             let before: Vec<bool> = b.ca_active.clone();
             a.step();
             b.step();
-            assert_eq!(differ(&a.u, &b.u), None, "slab and base nodes at step {step}");
-            assert_eq!(differ(&a.q, &b.q), None, "rail modes at step {step}");
-            assert_eq!(differ(&a.p, &b.p), None, "wheel forces at step {step}");
-            assert_eq!(differ(&a.f_ca, &b.f_ca), None, "mortar forces at step {step}");
-            assert_eq!(a.ca_active, b.ca_active, "mortar contact at step {step}");
-            assert_eq!((a.ca_flips, a.unsettled_steps), (b.ca_flips, b.unsettled_steps));
+            assert_same_state(&a, &b, &format!("step {step}"));
             let n = a.active_sections;
             odd += usize::from(n % 4 == 1);
             pair += usize::from(n % 4 >= 2);
