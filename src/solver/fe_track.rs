@@ -1597,7 +1597,8 @@ mod tests {
     /// Every state of two tracks, bit for bit: nodes, rail modes and vehicle (displacements,
     /// velocities, accelerations), wheel, mortar and subgrade forces, contact states, counts.
     fn assert_same_state(a: &FeTrack, b: &FeTrack, at: &str) {
-        let same = |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        let same =
+            |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
         let arrays: [(&str, &[f64], &[f64]); 14] = [
             ("slab and base nodes", &a.u, &b.u),
             ("their velocities", &a.uv, &b.uv),
@@ -1675,9 +1676,8 @@ mod tests {
     fn grouped_sections_are_bit_identical_to_one_at_a_time() {
         let model = Model::default_model();
         let fe = model.fe.as_ref().expect("the default is finite elements");
-        let start = |grouped: bool| {
-            deep_trough_track(&model, |t| (t.group_sections, t.partial_refactor) = (grouped, grouped))
-        };
+        let start =
+            |grouped: bool| deep_trough_track(&model, |t| (t.group_sections, t.partial_refactor) = (grouped, grouped));
         let ((mut a, dt), (mut b, _)) = (start(true), start(false));
         let (mut odd, mut pair, mut four, mut flips_later_lanes) = (0, 0, 0, 0);
         let nca = fe.mesh.ca_dofs.len();
