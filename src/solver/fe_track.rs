@@ -118,16 +118,10 @@ enum Slot {
 }
 
 impl Slot {
+    /// The flat buffer the slot lies in, its offset and its stride.
     fn of<'b>(self, rhs4: &'b mut [[f64; 4]], rhs: &'b mut [f64]) -> (&'b mut [f64], usize, usize) {
         match self {
             Slot::Four(lane) => (rhs4.as_flattened_mut(), lane, 4),
-            Slot::Single => (rhs, 0, 1),
-        }
-    }
-
-    fn of_ref<'b>(self, rhs4: &'b [[f64; 4]], rhs: &'b [f64]) -> (&'b [f64], usize, usize) {
-        match self {
-            Slot::Four(lane) => (rhs4.as_flattened(), lane, 4),
             Slot::Single => (rhs, 0, 1),
         }
     }
@@ -1475,7 +1469,7 @@ impl<'m> FeTrack<'m> {
         let nsg = mesh.sg_dof.len();
         let o = s * nd;
         let (u, v, a) = (&self.u[o..o + nd], &self.uv[o..o + nd], &self.ua[o..o + nd]);
-        let (r, off, st) = slot.of_ref(&self.rhs4, &self.rhs);
+        let (r, off, st) = slot.of(&mut self.rhs4, &mut self.rhs);
         let r = |i: usize| r[i * st + off];
         let mut first: Option<usize> = None;
         let vnew = |i: usize| -> f64 { v[i] + 0.5 * dt * (a[i] + (a4 * (r(i) - u[i]) - a2 * v[i] - a[i])) };
@@ -1514,7 +1508,7 @@ impl<'m> FeTrack<'m> {
         let dt = self.dt;
         let (a4, a2) = (4.0 / (dt * dt), 4.0 / dt);
         let o = s * nd;
-        let (r, off, st) = slot.of_ref(&self.rhs4, &self.rhs);
+        let (r, off, st) = slot.of(&mut self.rhs4, &mut self.rhs);
         for i in 0..nd {
             let dn = r[i * st + off];
             let an = a4 * (dn - self.u[o + i]) - a2 * self.uv[o + i] - self.ua[o + i];
