@@ -137,6 +137,27 @@ fn exit_codes_pass_and_fail() {
     assert!(stdout.contains("none of the speeds checked"), "{stdout}");
 }
 
+/// A reader that goes away (`slabsettle check … | head -1`, or a closed pipe) must not turn a
+/// failing check into a success or keep its results from the folder: the exit code stays 1
+/// and check.json is written. The read end of the pipe is closed before the check starts, so
+/// every write to stdout fails with a broken pipe.
+#[test]
+fn a_closed_stdout_keeps_the_verdict_and_the_files() {
+    let out = tmp("closed_stdout");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["check", &data("cosine_trough.csv"), "--standard", "japan-slab", "--out", out.to_str().unwrap()])
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();
+    assert_eq!(json["all_pass"], false);
+    assert!(out.join("check.md").exists() && out.join("exceedances.csv").exists());
+}
+
 /// The 8 alignments at one speed run in parallel; the result set is bit-identical on 1 and 2
 /// threads (determinism: the order of completion must not reach the outputs).
 #[test]

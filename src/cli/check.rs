@@ -230,16 +230,12 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
     let json = serde_json::to_string_pretty(&CheckJson { result: &r, provenance: &provenance })?;
-    if a.json {
-        println!("{json}");
-    } else {
-        print!("{md}");
-    }
-    // One set, check.json last as its commit (super::io::write_set).
+    // One set, check.json last as its commit (super::io::write_set). Written before the
+    // verdict is printed, so that a closed stdout cannot keep it from the folder.
     let files = [
-        ("check.md", md.into_bytes()),
+        ("check.md", md.clone().into_bytes()),
         ("exceedances.csv", slabsettle::files::check::exceedances_csv(&r.exceedances)),
-        ("check.json", json.into_bytes()),
+        ("check.json", json.clone().into_bytes()),
     ];
     // The report of an earlier check goes with its set (see simulate).
     write_set_with_charts(
@@ -251,6 +247,11 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     if a.report {
         let n = super::report::build(&a.out)?;
         status!("report: {n} pages in {}", a.out.join("report.pdf").display());
+    }
+    if a.json {
+        println!("{json}");
+    } else {
+        print!("{md}");
     }
     status!("wrote {}", a.out.display());
     Ok(ExitCode::from(if r.all_pass { 0 } else { 1 }))

@@ -11,15 +11,19 @@ use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::solver::{Model, SolverParams};
 use slabsettle::{ParamError, SimError};
 
-/// `print!`/`println!` for the command-line faces: results go to stdout, and a closed pipe
-/// (`slabsettle check p.csv | head -2`) ends the program quietly with success, as ripgrep does,
-/// instead of std's panic. Status lines use `eprintln!` (stderr).
+/// `print!`/`println!` for the command-line faces: results go to stdout. A closed pipe
+/// (`slabsettle check p.csv | head -2`) silences stdout for the rest of the program instead of
+/// std's panic, and the command goes on: its result files are written and its exit code is
+/// its verdict (1 when `check` fails), which a pipeline with `pipefail` sees. Status lines use
+/// `eprintln!` (stderr).
 macro_rules! print {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        if let Err(e) = write!(out, $($arg)*).and_then(|_| out.flush()) {
-            $crate::cli::stdout_failed(e);
+        if !$crate::cli::stdout_closed() {
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = write!(out, $($arg)*).and_then(|_| out.flush()) {
+                $crate::cli::stdout_failed(e);
+            }
         }
     }};
 }
@@ -28,9 +32,11 @@ macro_rules! println {
     () => { print!("\n") };
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        if let Err(e) = writeln!(out, $($arg)*) {
-            $crate::cli::stdout_failed(e);
+        if !$crate::cli::stdout_closed() {
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = writeln!(out, $($arg)*) {
+                $crate::cli::stdout_failed(e);
+            }
         }
     }};
 }
@@ -55,11 +61,21 @@ pub(crate) fn quiet() -> bool {
 /// Most worker threads `--jobs` accepts.
 const MAX_JOBS: usize = 1024;
 
-/// A write to stdout failed: a closed pipe ends the program quietly (exit 0), anything else
-/// with a message (exit 2: the output target is unusable).
-pub(crate) fn stdout_failed(e: std::io::Error) -> ! {
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The reader of stdout has gone (a closed pipe): nothing more is written there.
+pub(crate) fn stdout_closed() -> bool {
+    STDOUT_CLOSED.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// A write to stdout failed. A closed pipe silences stdout and the command goes on (its files
+/// and its exit code still count); anything else ends it with a message (exit 2: the output
+/// target is unusable). Commands write their result files before printing, so those are
+/// already in place then.
+pub(crate) fn stdout_failed(e: std::io::Error) {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
-        std::process::exit(0);
+        STDOUT_CLOSED.store(true, std::sync::atomic::Ordering::Relaxed);
+        return;
     }
     eprintln!("error: cannot write to standard output: {e}");
     std::process::exit(2);

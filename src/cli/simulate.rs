@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use serde::Serialize;
 
@@ -232,7 +232,11 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         print_criteria(&standard.name, &criteria);
     }
     status!("wrote {}", out.display());
-    std::io::Write::flush(&mut std::io::stdout()).context("stdout")?;
+    if !super::stdout_closed() {
+        if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {
+            super::stdout_failed(e);
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 
