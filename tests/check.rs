@@ -195,7 +195,13 @@ fn check_replaces_its_result_set_whole() {
     std::fs::write(out.join("check.md"), "old").unwrap();
     std::fs::write(out.join("check.json"), "old").unwrap();
     std::fs::write(out.join(".check.json.99999.tmp"), "half").unwrap();
-    let o = check(&[&data("cosine_trough.csv"), "--standard", "china-hsr", "--speeds", "200", "--offset", "0"], &out);
+    // check.json there: an earlier check's results, replaced only when asked (--force).
+    let args = [&data("cosine_trough.csv"), "--standard", "china-hsr", "--speeds", "200", "--offset", "0"];
+    let o = check(&args, &out);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(out.join("check.json")).unwrap(), "old", "refused: nothing replaced");
+    let o = check(&[&args[..], &["--force"]].concat(), &out);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("check.md")).unwrap();
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();

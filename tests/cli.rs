@@ -182,6 +182,20 @@ fn simulate_replaces_its_result_set_whole() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["rigid_track"], true);
+    // Its results are not replaced unasked: refused before the run, nothing changed; --force
+    // replaces them.
+    let again = ["simulate", "--rigid-track", "--amplitude", "10", "--record-every", "50", "--out", out.to_str().unwrap()];
+    let before = common::files(&out);
+    let r = run(&again);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("already holds the results of an earlier `slabsettle simulate`") && stderr(&r).contains("--force"));
+    assert!(common::files(&out) == before, "refused: nothing changed");
+    let r = run(&[&again[..], &["--force"]].concat());
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    // A study or a sweep does not share the folder (their charts would replace its report's).
+    let r = run(&["study", "verify", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("cannot share a folder"), "{}", stderr(&r));
 }
 
 /// An unusable --out is a usage error (exit 2) found before the computation, which leaves
@@ -343,8 +357,9 @@ fn simulate_is_deterministic() {
 }
 
 /// A closed pipe ends the program quietly (`slabsettle check p.csv | head -2` used to panic
-/// with "failed printing to stdout: Broken pipe", exit 101), and the status line goes to
-/// stderr so that stdout holds only the results.
+/// with "failed printing to stdout: Broken pipe", exit 101) and with the verdict's exit code
+/// (it used to exit 0 whatever the verdict: this check fails with the coarse solver), and the
+/// status line goes to stderr so that stdout holds only the results.
 #[test]
 fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     use std::io::Read;
@@ -364,9 +379,10 @@ fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     let status = child.wait().unwrap();
     assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{err}");
-    assert_eq!(status.code(), Some(0), "exit {:?}: {err}", status.code());
 
-    let r = run(&["check", profile, "--speeds", "200", "--solver", COARSE_SOLVER, "--out", out.to_str().unwrap()]);
+    let r = run(&["check", profile, "--speeds", "200", "--solver", COARSE_SOLVER, "--force", "--out", out.to_str().unwrap()]);
+    assert!(matches!(r.status.code(), Some(0 | 1)), "{}", stderr(&r));
+    assert_eq!(status.code(), r.status.code(), "exit {:?} into a closed pipe: {err}", status.code());
     let so = String::from_utf8_lossy(&r.stdout);
     assert!(!so.contains("wrote "), "status lines belong on stderr: {so}");
     assert!(stderr(&r).contains("wrote "), "{}", stderr(&r));
@@ -524,7 +540,7 @@ fn short_flags_quiet_and_json() {
     assert_eq!(printed, file, "--json prints summary.json");
     assert!(printed["wheel_load_reduction_max"].as_f64().unwrap() > 0.0);
     // Without --quiet the status line goes to stderr, the table to stdout.
-    let o = run(&["simulate", "--amplitude", "5", "--record-every", "50", "-o", out.to_str().unwrap()]);
+    let o = run(&["simulate", "--amplitude", "5", "--record-every", "50", "--force", "-o", out.to_str().unwrap()]);
     assert!(stderr(&o).contains("wrote "), "{}", stderr(&o));
     assert!(stdout_of(&o).contains("wheel load reduction rate PD"));
     assert_bad_input(&["-j", "0", "simulate"], "--jobs");

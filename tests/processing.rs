@@ -150,7 +150,7 @@ fn simulate_reports_raw_and_processed_side_by_side() {
     assert!(crit[2].get("raw_value").is_none(), "PD is not processed");
     // The terminal table shows both.
     let o = bin()
-        .args(["simulate", "--standard", "en14363", "--amplitude", "20", "--wavelength", "8", "-o"])
+        .args(["simulate", "--standard", "en14363", "--amplitude", "20", "--wavelength", "8", "--force", "-o"])
         .arg(&out)
         .output()
         .unwrap();

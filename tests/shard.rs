@@ -94,6 +94,19 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     refused(&run(&["merge", a, d.to_str().unwrap(), c], &[], &o), "a shard folder?", &o);
     let o = d.join("x5");
     refused(&run(&["envelope", "--shard", "4/3"], GRID, &o), "--shard must be I/N", &o);
+    // A shard file whose shard count was edited (it once panicked at usize::MAX, and listed a
+    // million missing shards in 7.9 MB at 1 000 000).
+    for count in ["18446744073709551615", "1000000", "0"] {
+        let edited = d.join(format!("edited-{count}"));
+        std::fs::create_dir_all(&edited).unwrap();
+        let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(s[0].join("shard.json")).unwrap()).unwrap();
+        j["shard_count"] = serde_json::from_str(count).unwrap();
+        std::fs::write(edited.join("shard.json"), serde_json::to_string(&j).unwrap()).unwrap();
+        let o = d.join(format!("x6-{count}"));
+        let r = run(&["merge", edited.to_str().unwrap()], &[], &o);
+        refused(&r, &format!("shard_count {count} must be 1..=4"), &o);
+        assert!(r.stderr.len() < 2000, "{} bytes of message", r.stderr.len());
+    }
     // A merge does not replace past results unasked.
     let o = run(&args, &[], &merged);
     assert_eq!(o.status.code(), Some(2));
@@ -124,4 +137,16 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
         assert!(after == before, "{extra:?}: the merged results must be untouched");
         assert!(!merged.join("journal.jsonl").exists() && !merged.join("shard.json").exists());
     }
+    // Merged with --force over an envelope that has a journal: the journal goes with the
+    // results it replaces (a --resume once continued it over the merged set).
+    assert!(full.join("journal.jsonl").exists());
+    ok(&run(&args, &["--force"], &full));
+    assert!(!full.join("journal.jsonl").exists(), "a stale journal stays beside the merged results");
+    // Nor does a merge go, unasked, into a folder holding only a shard file.
+    let lone = d.join("lone");
+    std::fs::create_dir_all(&lone).unwrap();
+    std::fs::copy(s[1].join("shard.json"), lone.join("shard.json")).unwrap();
+    let o = run(&args, &[], &lone);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("(shard.json)"), "{}", String::from_utf8_lossy(&o.stderr));
 }

@@ -130,4 +130,35 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("combination 001") && e.contains("no journal.jsonl"), "{e}");
     assert!(dir.join("sharded/sweep.csv").exists() && dir.join("sharded/001/envelope.json").exists());
+
+    // A resume with a changed campaign is refused before anything changes: a varied value
+    // (its track.toml would differ) or the grid (the journals belong to other inputs). It once
+    // removed the summary and rewrote a combination's track.toml, then refused.
+    let files = |d: &str| -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join(d))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_file())
+            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+            .collect();
+        v.sort();
+        v
+    };
+    let subfiles = |d: &str| [files(d), files(&format!("{d}/001")), files(&format!("{d}/002"))];
+    let before = subfiles("out");
+    for (name, changed) in [
+        ("c2.toml", campaign().replace("[4e7, 6e7]", "[4e7, 5e7]")),
+        ("c3.toml", campaign().replace("amp_max_mm = 30", "amp_max_mm = 25")),
+    ] {
+        std::fs::write(dir.join(name), changed).unwrap();
+        let o = run(&["sweep", name, "-o", "out", "--resume", "-q"], &dir);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains("combination 00"), "{name}: {e}");
+        assert!(subfiles("out") == before, "{name}: the sweep was changed before the refusal");
+    }
+    // Nor does a sweep share a folder with another command's results.
+    let o = run(&["sweep", "c.toml", "-o", "out/001", "--force", "-q"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot share a folder"));
 }

@@ -78,6 +78,10 @@ pub struct CheckArgs {
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
+    /// Replace the results of an earlier run in the output folder (refused without it: past
+    /// results are never replaced unasked).
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub files: ModelArgs,
     #[command(flatten)]
@@ -150,7 +154,8 @@ fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 
 /// Run `check`.
 pub fn run(a: CheckArgs) -> Result<ExitCode> {
-    super::io::check_out(&a.out, "--out")?;
+    super::io::check_out(&a.out, "--out", "check")?;
+    super::io::check_replace(&a.out, "check", a.force)?;
     let standards: Vec<Standard> = a.standard.iter().map(|s| load_standard(s)).collect::<Result<_>>()?;
     if !(a.max_spacing.is_finite() && a.max_spacing > 0.0) {
         return Err(InputError(format!("--max-spacing must be > 0 m, got {}", a.max_spacing)).into());

@@ -395,6 +395,17 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
 
 /// Run `envelope`.
 pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
+    run_or_check(a, false)
+}
+
+/// Every check `envelope` makes before it changes anything in its folder (the flags, the
+/// inputs, the folder and, with `--resume`, that its journal belongs to these inputs), and
+/// nothing else: `sweep --resume` checks every combination so before it touches any.
+pub fn check_only(a: EnvelopeArgs) -> Result<()> {
+    run_or_check(a, true).map(|_| ())
+}
+
+fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let standard = load_standard(&a.standard)?;
     if let Some(path) = &a.expect {
         return run_expect(&a, path, &standard);
@@ -408,7 +419,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     cfg.validate()?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
-    super::io::check_out(&out, "--out")?;
+    super::io::check_out(&out, "--out", "envelope")?;
     let journal_path = out.join("journal.jsonl");
     // Past results are never replaced without being asked.
     if !a.resume && !a.force {
@@ -458,6 +469,9 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         None => config_hash.clone(),
     };
     let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg)? } else { None };
+    if check_only {
+        return Ok(ExitCode::SUCCESS);
+    }
     // From here on the folder is being computed into: the results of an earlier run go first
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.

@@ -57,11 +57,65 @@ pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 
+/// The result sets a folder may hold, by the file each command writes last (its commit file:
+/// the set is complete when it is there), and the command that writes it. `envelope` writes
+/// its journal first and `envelope --shard` a shard file; `merge` writes an envelope's set.
+const RESULT_SETS: [(&str, &str); 7] = [
+    ("summary.json", "simulate"),
+    ("envelope.json", "envelope"),
+    ("journal.jsonl", "envelope"),
+    ("shard.json", "envelope"),
+    ("check.json", "check"),
+    ("study.json", "study"),
+    ("sweep.json", "sweep"),
+];
+
+/// Refuse to replace the result set of `command` in `dir` without `--force` (`simulate`,
+/// `check`, `study`; `envelope`, `merge` and `sweep` check their own sets, with `--resume`).
+pub fn check_replace(dir: &Path, command: &str, force: bool) -> Result<()> {
+    match RESULT_SETS.iter().find(|(f, c)| *c == command && dir.join(f).exists()) {
+        Some((file, _)) if !force => Err(InputError(format!(
+            "--out {} already holds the results of an earlier `slabsettle {command}` ({file}): replace them with \
+             --force, or choose another --out folder",
+            dir.display()
+        ))
+        .into()),
+        _ => Ok(()),
+    }
+}
+
+/// Whether the results of `a` and `b` may share a folder: `simulate`, `envelope` (and
+/// `merge`, which writes an envelope) and `check` may, as one report covers them (`report`
+/// refuses them if their inputs disagree; a new set removes the report of the folder, made
+/// from the sets before it); a study and a sweep have charts of their own and need a folder
+/// of their own.
+fn may_share(a: &str, b: &str) -> bool {
+    let reported = |c: &str| matches!(c, "simulate" | "envelope" | "merge" | "check");
+    a == b || (reported(a) && reported(b))
+}
+
 /// Check an output folder before any work: it must be a folder (or not exist yet, below a
-/// folder) that can be written. A probe file is created and removed; nothing else is created.
-/// A problem is a usage error (exit code 2), naming `flag`.
-pub fn check_out(path: &Path, flag: &str) -> Result<()> {
+/// folder) that can be written, and hold no results that `command`'s may not share it with
+/// ([`may_share`]: their charts and report would be mixed or removed). A probe file is
+/// created and removed; nothing else is created. A problem is a usage error (exit code 2),
+/// naming `flag`.
+pub fn check_out(path: &Path, flag: &str, command: &str) -> Result<()> {
     let bad = |msg: String| InputError(format!("{flag} {}: {msg}", path.display()));
+    if let Ok(m) = fs::symlink_metadata(path) {
+        if m.file_type().is_symlink() && fs::metadata(path).is_err() {
+            return Err(bad("is a symbolic link to nothing (a dangling link): remove it or point it at a folder".into()).into());
+        }
+    }
+    if path.is_dir() {
+        let theirs = RESULT_SETS.iter().find(|(f, c)| !may_share(command, c) && path.join(f).exists());
+        if let Some((file, other)) = theirs {
+            return Err(bad(format!(
+                "holds the results of `slabsettle {other}` ({file}), which the results of `slabsettle {command}` cannot \
+                 share a folder with: choose another folder"
+            ))
+            .into());
+        }
+    }
     // The folder itself, or the nearest existing ancestor that would hold it.
     let mut probe_dir = path.to_path_buf();
     loop {
@@ -218,13 +272,58 @@ mod tests {
     fn check_out_refuses_a_file_and_creates_nothing() {
         let d = tempdir("out");
         fs::write(d.join("f"), "x").unwrap();
-        let e = check_out(&d.join("f"), "--out").unwrap_err();
+        let e = check_out(&d.join("f"), "--out", "simulate").unwrap_err();
         assert!(e.downcast_ref::<InputError>().is_some() && e.to_string().contains("is a file"), "{e}");
-        let e = check_out(&d.join("f").join("sub"), "--out").unwrap_err();
+        let e = check_out(&d.join("f").join("sub"), "--out", "simulate").unwrap_err();
         assert!(e.to_string().contains("is a file"), "{e}");
-        check_out(&d.join("new").join("deeper"), "--out").unwrap();
+        check_out(&d.join("new").join("deeper"), "--out", "simulate").unwrap();
         assert!(!d.join("new").exists(), "the check creates nothing");
         assert_eq!(fs::read_dir(&d).unwrap().count(), 1);
         fs::remove_dir_all(&d).ok();
+    }
+
+    /// A folder with results that the command's may not share it with is refused (before any
+    /// work, nothing changed); the command's own results are its own rule's (`check_replace`);
+    /// a dangling symbolic link is named as such.
+    #[test]
+    fn check_out_refuses_results_that_cannot_share_and_a_dangling_link() {
+        let d = tempdir("foreign");
+        fs::write(d.join("summary.json"), "{}").unwrap();
+        fs::write(d.join("report.pdf"), "pdf").unwrap();
+        for command in ["study", "sweep"] {
+            let e = check_out(&d, "--out", command).unwrap_err();
+            assert!(e.downcast_ref::<InputError>().is_some(), "{e}");
+            assert!(e.to_string().contains("`slabsettle simulate` (summary.json)"), "{e}");
+        }
+        // One report covers a simulation, an envelope and a check side by side.
+        for command in ["simulate", "envelope", "merge", "check"] {
+            check_out(&d, "--out", command).unwrap();
+        }
+        let e = check_replace(&d, "simulate", false).unwrap_err();
+        assert!(e.to_string().contains("--force"), "{e}");
+        check_replace(&d, "simulate", true).unwrap();
+        check_replace(&d, "check", false).unwrap();
+        // A study's folder is its own, and a study goes into no other.
+        let st = tempdir("foreign-study");
+        fs::write(st.join("study.json"), "{}").unwrap();
+        for command in ["simulate", "envelope", "merge", "check", "sweep"] {
+            assert!(check_out(&st, "--out", command).is_err(), "{command}");
+        }
+        check_out(&st, "--out", "study").unwrap();
+        let env = tempdir("foreign-env");
+        fs::write(env.join("envelope.json"), "{}").unwrap();
+        assert!(check_out(&env, "--out", "study").is_err());
+        let names: Vec<String> = fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        assert_eq!(names.len(), 2, "nothing created or removed: {names:?}");
+        #[cfg(unix)]
+        {
+            let link = d.join("dangling");
+            std::os::unix::fs::symlink(d.join("nowhere"), &link).unwrap();
+            let e = check_out(&link, "--out", "simulate").unwrap_err();
+            assert!(e.to_string().contains("dangling"), "{e}");
+        }
+        fs::remove_dir_all(&d).ok();
+        fs::remove_dir_all(&env).ok();
+        fs::remove_dir_all(&st).ok();
     }
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
@@ -38,7 +38,7 @@ fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str,
 
 /// Run `merge`.
 pub fn run(a: MergeArgs) -> Result<ExitCode> {
-    super::io::check_out(&a.out, "--out")?;
+    super::io::check_out(&a.out, "--out", "merge")?;
     // The merged envelope goes into a folder of its own, never into one of its shards (it would
     // then be both, and read as either).
     if let Ok(out) = a.out.canonicalize() {
@@ -82,7 +82,20 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
             .into());
         }
     }
+    // The envelope's inputs, as the shards recorded them: the grid bounds the shard count.
+    let inputs = &first.inputs;
+    let standard: Standard = read_value(&inputs["standard"], "standard", name0)?;
+    standard.validate(name0)?;
+    let cfg: EnvelopeConfig = read_value(&inputs["grid"], "grid", name0)?;
+    cfg.validate().map_err(|e| InputError(format!("{name0}: its grid: {e}")))?;
+    let n_points = cfg.points().len();
     let n = first.shard_count;
+    if !(1..=n_points).contains(&n) {
+        return Err(InputError(format!(
+            "{name0}: shard_count {n} must be 1..={n_points} (the grid's points; `envelope --shard I/N` writes no other)"
+        ))
+        .into());
+    }
     let mut by_index: Vec<Option<&str>> = vec![None; n + 1];
     for (name, s) in &shards {
         if !(1..=n).contains(&s.shard_index) {
@@ -97,26 +110,24 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         }
         by_index[s.shard_index] = Some(name);
     }
-    let missing: Vec<String> = (1..=n).filter(|&i| by_index[i].is_none()).map(|i| i.to_string()).collect();
+    let missing: Vec<usize> = (1..=n).filter(|&i| by_index[i].is_none()).collect();
     if !missing.is_empty() {
+        // The first ten named, and how many in all (an envelope may have hundreds of shards).
+        let mut list: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
+        if missing.len() > 10 {
+            list.push(format!("… ({} missing)", missing.len()));
+        }
         return Err(InputError(format!(
             "missing shard(s) {} of {n}: merge needs every shard of the envelope",
-            missing.join(", ")
+            list.join(", ")
         ))
         .into());
     }
-    // The envelope's inputs, as the shards recorded them.
-    let inputs = &first.inputs;
-    let standard: Standard = read_value(&inputs["standard"], "standard", name0)?;
-    standard.validate(name0)?;
-    let cfg: EnvelopeConfig = read_value(&inputs["grid"], "grid", name0)?;
-    cfg.validate()?;
     let vehicle: VehicleParams = read_value(&inputs["vehicle"], "vehicle", name0)?;
     let track: TrackParams = read_value(&inputs["track"], "track", name0)?;
     let solver: SolverParams = read_value(&inputs["solver"], "solver", name0)?;
     let model = Model::new(vehicle, track, solver)?;
     // Every grid point exactly once, each from the shard it belongs to.
-    let n_points = cfg.points().len();
     let mut points: Vec<Option<PointResult>> = vec![None; n_points];
     for (name, s) in &shards {
         let mine = shard_indices(n_points, s.shard_index, n);
@@ -145,7 +156,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
     // Past results are never replaced without being asked.
     if !a.force {
-        if let Some(f) = ["envelope.json", "envelope.csv", "design_table.csv", "journal.jsonl"]
+        if let Some(f) = ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "journal.jsonl", "shard.json"]
             .iter()
             .find(|f| a.out.join(f).exists())
         {
@@ -161,6 +172,15 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         return Err(InputError(format!("{name0}: its inputs do not match their recorded hash")).into());
     }
     std::fs::create_dir_all(&a.out)?;
+    // Replaced with --force: the journal or shard file of an earlier envelope there goes with
+    // its results (a later --resume would otherwise continue the old journal over the merged
+    // set, and the folder would read as a shard too).
+    for f in ["journal.jsonl", "shard.json"] {
+        let p = a.out.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).with_context(|| format!("cannot remove {}", p.display()))?;
+        }
+    }
     write_results(&a.out, &provenance, &standard, &cfg, (&model, first.base_sections_added), &points, None, a.report)?;
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     println!(

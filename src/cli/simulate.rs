@@ -53,6 +53,10 @@ pub struct SimulateArgs {
     /// Also write the charts and the report (report.svg, report.pdf) into the output folder.
     #[arg(long)]
     pub report: bool,
+    /// Replace the results of an earlier run in the output folder (refused without it: past
+    /// results are never replaced unasked).
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON (the content of summary.json) on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -111,7 +115,8 @@ fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
 
 /// Run `simulate`.
 pub fn run(a: SimulateArgs) -> Result<ExitCode> {
-    super::io::check_out(&a.out, "--out")?;
+    super::io::check_out(&a.out, "--out", "simulate")?;
+    super::io::check_replace(&a.out, "simulate", a.force)?;
     let model = a.files.model()?;
     let speed = a.speed;
     slabsettle::solver::config::check_speed_km_h("--speed", speed)?;

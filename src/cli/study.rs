@@ -25,6 +25,10 @@ pub struct StudyArgs {
     /// Output folder (default `reports/studies/NAME`).
     #[arg(short, long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Replace the results of an earlier run in the output folder (refused without it: past
+    /// results are never replaced unasked).
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub files: ModelArgs,
 }
@@ -42,7 +46,8 @@ struct StudyInputs<'a> {
 /// Run `study`.
 pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/studies").join(&a.name));
-    super::io::check_out(&out, "--out")?;
+    super::io::check_out(&out, "--out", "study")?;
+    super::io::check_replace(&out, "study", a.force)?;
     let model = a.files.model()?;
     model.stability(true);
     let Rendered { csv, md, charts } = match a.name.as_str() {

@@ -283,7 +283,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let shard = a.shard.as_deref().map(|s| parse_shard(s, combos.len())).transpose()?;
     let stem = a.campaign.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/sweeps").join(stem));
-    super::io::check_out(&out, "--out")?;
+    super::io::check_out(&out, "--out", "sweep")?;
     let mine: Vec<&Resolved> =
         combos.iter().filter(|c| shard.is_none_or(|(i, n)| (c.combination.index - 1) % n == i - 1)).collect();
     // Past results are never replaced unasked (a shard looks at its own combinations only).
@@ -336,6 +336,57 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             .into());
         }
     }
+    // Each combination's input files and envelope flags. A resume continues the same
+    // campaign: a combination whose recorded input files differ from this campaign's is
+    // refused before anything is written.
+    let mut files: Vec<Vec<(&str, &str, String)>> = Vec::new();
+    for c in &mine {
+        let f = vec![
+            ("--vehicle", "vehicle.toml", toml::to_string(&c.vehicle)?),
+            ("--track", "track.toml", toml::to_string(&c.track)?),
+            ("--solver", "solver.toml", toml::to_string(&c.solver)?),
+        ];
+        if a.resume && !a.force {
+            let dir = out.join(&c.folder);
+            if let Some((_, name, _)) = f.iter().find(|(_, name, text)| {
+                std::fs::read(dir.join(name)).is_ok_and(|old| old != text.as_bytes())
+            }) {
+                return Err(InputError(format!(
+                    "--resume: combination {} in {} was computed with another {name} than this campaign gives: the \
+                     campaign changed; replace the sweep with --force, or choose another --out folder",
+                    c.folder,
+                    out.display()
+                ))
+                .into());
+            }
+        }
+        files.push(f);
+    }
+    let argv_of = |c: &Resolved, dir: &Path| -> Vec<String> {
+        // The program name, then the envelope's flags (argv[0] of `c.argv` is the subcommand).
+        let mut argv: Vec<String> = vec!["slabsettle".into()];
+        argv.extend(c.argv[1..].iter().cloned());
+        for (flag, name) in [("--vehicle", "vehicle.toml"), ("--track", "track.toml"), ("--solver", "solver.toml")] {
+            argv.extend([flag.to_string(), dir.join(name).display().to_string()]);
+        }
+        argv.extend(["--out".to_string(), dir.display().to_string()]);
+        argv.push(if a.resume { "--resume" } else { "--force" }.into());
+        argv
+    };
+    let parse = |argv: &[String]| {
+        EnvelopeOnly::try_parse_from(argv).map_err(|e| anyhow::anyhow!("internal: envelope arguments: {e}"))
+    };
+    // A resume checks every combination's journal against its inputs (and every other check
+    // of `envelope`) before the summary is removed or any folder changed.
+    if a.resume {
+        for c in &mine {
+            let dir = out.join(&c.folder);
+            if dir.join("journal.jsonl").exists() {
+                super::envelope::check_only(parse(&argv_of(c, &dir))?.a)
+                    .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
+            }
+        }
+    }
     // The summary of an earlier run goes first (its commit file first), so that it never
     // describes folders that are being recomputed.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -348,26 +399,13 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         }
     }
     let mut commands: Vec<String> = Vec::new();
-    for (k, c) in mine.iter().enumerate() {
+    for (k, (c, f)) in mine.iter().zip(&files).enumerate() {
         let dir = out.join(&c.folder);
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        // The program name, then the envelope's flags (argv[0] of `c.argv` is the subcommand).
-        let mut argv: Vec<String> = vec!["slabsettle".into()];
-        argv.extend(c.argv[1..].iter().cloned());
-        for (flag, name, text) in [
-            ("--vehicle", "vehicle.toml", toml::to_string(&c.vehicle)?),
-            ("--track", "track.toml", toml::to_string(&c.track)?),
-            ("--solver", "solver.toml", toml::to_string(&c.solver)?),
-        ] {
-            super::io::write_set(&dir, &[(name, text.into_bytes())], &[name])?;
-            argv.extend([flag.to_string(), dir.join(name).display().to_string()]);
+        for (_, name, text) in f {
+            super::io::write_set(&dir, &[(name, text.clone().into_bytes())], &[name])?;
         }
-        argv.extend(["--out".to_string(), dir.display().to_string()]);
-        if a.resume {
-            argv.push("--resume".into());
-        } else {
-            argv.push("--force".into());
-        }
+        let argv = argv_of(c, &dir);
         commands.push(
             std::iter::once("slabsettle envelope".to_string())
                 .chain(argv[1..].iter().filter(|x| *x != "--resume" && *x != "--force").cloned())
@@ -375,8 +413,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
                 .join(" "),
         );
         status!("combination {} ({}/{}): {}", c.folder, k + 1, mine.len(), c.combination.label());
-        let e =
-            EnvelopeOnly::try_parse_from(&argv).map_err(|e| anyhow::anyhow!("internal: envelope arguments: {e}"))?;
+        let e = parse(&argv)?;
         // Errors keep their kind (an input error exits 2), named by the combination.
         let code = super::envelope::run(e.a)
             .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
