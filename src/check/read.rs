@@ -61,7 +61,18 @@ pub fn read_profile_csv(
             if s.is_empty() {
                 return Err(bad(line, format!("missing value in column `{name}`")));
             }
-            let v: f64 = s.parse().map_err(|_| bad(line, format!("`{s}` in column `{name}` is not a number")))?;
+            if s.contains(['\n', '\r']) {
+                return Err(bad(
+                    line,
+                    format!(
+                        "the value in column `{name}` runs over {} lines (`{}`): a quote (\") opened here is not closed",
+                        s.lines().count(),
+                        shown(s)
+                    ),
+                ));
+            }
+            let v: f64 =
+                s.parse().map_err(|_| bad(line, format!("`{}` in column `{name}` is not a number", shown(s))))?;
             if !v.is_finite() {
                 return Err(bad(line, format!("`{s}` in column `{name}` is not a finite number")));
             }
@@ -77,10 +88,36 @@ pub fn read_profile_csv(
     Ok(out)
 }
 
+/// A field as quoted in a message: its first 40 characters, then how many more there are.
+fn shown(s: &str) -> String {
+    let first: String = s.chars().take(40).collect::<String>().replace(['\n', '\r'], "⏎");
+    match s.chars().count() {
+        n if n > 40 => format!("{first}… ({} more characters)", n - 40),
+        _ => first,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// An unclosed quote swallows the rest of the file into one field: the message says so
+    /// and quotes 40 characters of it, not the whole file (it once quoted 218 kB).
+    #[test]
+    fn an_unclosed_quote_is_named_and_the_field_shortened() {
+        let mut text = String::from("chainage_m,settlement_mm\n0,0\n0.5,\"0.6699\n");
+        for i in 2..20_000 {
+            text.push_str(&format!("{}.0,0.0\n", i));
+        }
+        let e = read_profile_csv(text.as_bytes(), "chainage_m", "settlement_mm", b',').unwrap_err();
+        assert_eq!(e.line, 3, "{e}");
+        assert!(e.message.contains("quote (\") opened here is not closed"), "{e}");
+        assert!(e.message.len() < 300, "{} bytes", e.message.len());
+        let long = format!("chainage_m,settlement_mm\n0,{}\n", "x".repeat(5000));
+        let e = read_profile_csv(long.as_bytes(), "chainage_m", "settlement_mm", b',').unwrap_err();
+        assert!(e.message.contains("4960 more characters") && e.message.len() < 300, "{e}");
+    }
 
     #[test]
     fn a_column_named_twice_or_both_roles_in_one_column_is_refused() {
