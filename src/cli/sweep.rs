@@ -148,6 +148,14 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
         ("scan_step_mm", "--scan-step", num(e.scan_step_mm)),
         ("scan_margin", "--scan-margin", num(e.scan_margin)),
     ];
+    // An empty list is the campaign's error, not a flag's (it would reach clap as `--speeds ''`).
+    if let Some((k, _, _)) = grid.iter().find(|(_, _, v)| v.as_deref() == Some("")) {
+        return Err(InputError(format!(
+            "campaign {}: envelope.{k}: the list is empty: give at least one value, or leave the key out for the default",
+            path.display()
+        ))
+        .into());
+    }
     let grid_flags: Vec<String> =
         grid.iter().filter_map(|(_, flag, v)| v.as_ref().map(|v| [flag.to_string(), v.clone()])).flatten().collect();
     let key = |flag: &str| grid.iter().find(|g| g.1 == flag).map_or(flag, |g| g.0).to_string();
