@@ -184,11 +184,15 @@ fn simulate_replaces_its_result_set_whole() {
     assert_eq!(summary["rigid_track"], true);
     // Its results are not replaced unasked: refused before the run, nothing changed; --force
     // replaces them.
-    let again = ["simulate", "--rigid-track", "--amplitude", "10", "--record-every", "50", "--out", out.to_str().unwrap()];
+    let again =
+        ["simulate", "--rigid-track", "--amplitude", "10", "--record-every", "50", "--out", out.to_str().unwrap()];
     let before = common::files(&out);
     let r = run(&again);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
-    assert!(stderr(&r).contains("already holds the results of an earlier `slabsettle simulate`") && stderr(&r).contains("--force"));
+    assert!(
+        stderr(&r).contains("already holds the results of an earlier `slabsettle simulate`")
+            && stderr(&r).contains("--force")
+    );
     assert!(common::files(&out) == before, "refused: nothing changed");
     let r = run(&[&again[..], &["--force"]].concat());
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
@@ -380,7 +384,17 @@ fn closed_pipe_ends_quietly_and_status_goes_to_stderr() {
     let status = child.wait().unwrap();
     assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{err}");
 
-    let r = run(&["check", profile, "--speeds", "200", "--solver", COARSE_SOLVER, "--force", "--out", out.to_str().unwrap()]);
+    let r = run(&[
+        "check",
+        profile,
+        "--speeds",
+        "200",
+        "--solver",
+        COARSE_SOLVER,
+        "--force",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(matches!(r.status.code(), Some(0 | 1)), "{}", stderr(&r));
     assert_eq!(status.code(), r.status.code(), "exit {:?} into a closed pipe: {err}", status.code());
     let so = String::from_utf8_lossy(&r.stdout);

@@ -297,6 +297,28 @@ fn mismatched_folders_are_refused() {
     let same = copy("same");
     simulate(&same, None);
     run_ok(&["report", same.to_str().unwrap()], 0);
+    // `--report` with inputs that disagree with the folder's is refused before the run, and
+    // nothing is written (it once computed and wrote the results, then refused the report).
+    let before = common::files(&same);
+    let o = slabsettle(&[
+        "simulate",
+        "--amplitude",
+        "10",
+        "--record-every",
+        "20",
+        "--solver",
+        COARSE_SOLVER,
+        "--track",
+        t.to_str().unwrap(),
+        "--report",
+        "--force",
+        "--out",
+        same.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("--report") && e.contains("track.base.thickness_m: 0.3 vs 0.35"), "{e}");
+    assert!(common::files(&same) == before, "refused: nothing written");
 
     // envelope.csv of another run: one row's A* differs from envelope.json.
     let csvd = copy("csv");

@@ -99,7 +99,8 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     for count in ["18446744073709551615", "1000000", "0"] {
         let edited = d.join(format!("edited-{count}"));
         std::fs::create_dir_all(&edited).unwrap();
-        let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(s[0].join("shard.json")).unwrap()).unwrap();
+        let mut j: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(s[0].join("shard.json")).unwrap()).unwrap();
         j["shard_count"] = serde_json::from_str(count).unwrap();
         std::fs::write(edited.join("shard.json"), serde_json::to_string(&j).unwrap()).unwrap();
         let o = d.join(format!("x6-{count}"));

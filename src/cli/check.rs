@@ -218,6 +218,9 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
         },
     };
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    if a.report {
+        super::report::check_agrees(&a.out, ("check.json", serde_json::json!({ "provenance": &provenance })))?;
+    }
     let bar = if std::io::stderr().is_terminal() && !super::quiet() {
         ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
     } else {

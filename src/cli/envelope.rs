@@ -460,6 +460,15 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         rail: a.rail.settings(),
     };
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    if a.report {
+        let own = serde_json::json!({
+            "provenance": &provenance,
+            "standard": &standard,
+            "grid": &cfg,
+            "model": { "base_sections_added": added },
+        });
+        super::report::check_agrees(&out, ("envelope.json", own))?;
+    }
     // The journal belongs to these inputs and this build: a journal of another build is not
     // resumed (its points could differ).
     let config_hash = fnv1a(format!("{}/{}", provenance.inputs_hash, build_id()).as_bytes());

@@ -103,7 +103,10 @@ pub fn check_out(path: &Path, flag: &str, command: &str) -> Result<()> {
     let bad = |msg: String| InputError(format!("{flag} {}: {msg}", path.display()));
     if let Ok(m) = fs::symlink_metadata(path) {
         if m.file_type().is_symlink() && fs::metadata(path).is_err() {
-            return Err(bad("is a symbolic link to nothing (a dangling link): remove it or point it at a folder".into()).into());
+            return Err(bad(
+                "is a symbolic link to nothing (a dangling link): remove it or point it at a folder".into()
+            )
+            .into());
         }
     }
     if path.is_dir() {
@@ -313,7 +316,8 @@ mod tests {
         let env = tempdir("foreign-env");
         fs::write(env.join("envelope.json"), "{}").unwrap();
         assert!(check_out(&env, "--out", "study").is_err());
-        let names: Vec<String> = fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        let names: Vec<String> =
+            fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
         assert_eq!(names.len(), 2, "nothing created or removed: {names:?}");
         #[cfg(unix)]
         {

@@ -156,9 +156,10 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
     // Past results are never replaced without being asked.
     if !a.force {
-        if let Some(f) = ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "journal.jsonl", "shard.json"]
-            .iter()
-            .find(|f| a.out.join(f).exists())
+        if let Some(f) =
+            ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "journal.jsonl", "shard.json"]
+                .iter()
+                .find(|f| a.out.join(f).exists())
         {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): replace them with --force or choose another folder",

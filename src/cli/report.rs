@@ -80,6 +80,27 @@ fn today() -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
+/// Before any work, for `--report`: the results already in `dir` (other than `own.0`, which
+/// the command replaces) must agree with the inputs of the command's own (`own.1`: its result
+/// file as far as the check reads it, i.e. its provenance, and for an envelope its standard,
+/// grid and added base sections), or the report would be refused after the computation, with
+/// the new results already written.
+pub fn check_agrees(dir: &Path, own: (&str, Value)) -> Result<()> {
+    let others: Vec<&str> = ["envelope.json", "summary.json", "check.json"]
+        .into_iter()
+        .filter(|n| *n != own.0 && dir.join(n).exists())
+        .collect();
+    if others.is_empty() {
+        return Ok(());
+    }
+    let mut jsons: Vec<(&str, Value)> =
+        others.iter().map(|&n| Ok((n, read_json::<Value>(&dir.join(n))?))).collect::<Result<_>>()?;
+    jsons.push(own);
+    let files: Vec<(&str, &Value)> = jsons.iter().map(|(n, v)| (*n, v)).collect();
+    folder_inputs(&files).map_err(|e| InputError(format!("--report: {}: {}", dir.display(), e.0)))?;
+    Ok(())
+}
+
 /// Build the report in `dir` from the result files there; returns the number of pages. The
 /// inputs stated and the model drawn come from the files' provenance; a folder whose files
 /// lack it or disagree with each other is refused (exit 2).

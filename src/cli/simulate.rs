@@ -200,6 +200,9 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     };
     model.check_processing(&standard, Some(a.dt.unwrap_or_else(|| model.default_dt(!sc.rigid_track))))?;
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    if a.report {
+        super::report::check_agrees(&a.out, ("summary.json", serde_json::json!({ "provenance": &provenance })))?;
+    }
     let mut obs = (TimeSeriesRecorder::new(a.record_every), VehicleHistory::new());
     let r = simulate(&model, &sc, &mut obs)?;
     let (rec, history) = obs;

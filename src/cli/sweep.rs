@@ -356,9 +356,9 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         ];
         if a.resume && !a.force {
             let dir = out.join(&c.folder);
-            if let Some((_, name, _)) = f.iter().find(|(_, name, text)| {
-                std::fs::read(dir.join(name)).is_ok_and(|old| old != text.as_bytes())
-            }) {
+            if let Some((_, name, _)) =
+                f.iter().find(|(_, name, text)| std::fs::read(dir.join(name)).is_ok_and(|old| old != text.as_bytes()))
+            {
                 return Err(InputError(format!(
                     "--resume: combination {} in {} was computed with another {name} than this campaign gives: the \
                      campaign changed; replace the sweep with --force, or choose another --out folder",
