@@ -89,8 +89,13 @@ fn run_case(bad: &Path, c: &Case) -> Option<String> {
 #[test]
 fn every_bad_input_is_refused_with_its_culprit_named() {
     let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad");
-    let m: Manifest = toml::from_str(&std::fs::read_to_string(bad.join("cases.toml")).unwrap()).unwrap();
+    let mut m: Manifest = toml::from_str(&std::fs::read_to_string(bad.join("cases.toml")).unwrap()).unwrap();
     assert!(m.case.len() >= 40, "the corpus holds at least 40 cases, found {}", m.case.len());
+    // `BAD_CASES=word`: only the cases whose name contains it (to try a new case alone).
+    if let Ok(only) = std::env::var("BAD_CASES") {
+        m.case.retain(|c| c.name.contains(only.as_str()));
+        assert!(!m.case.is_empty(), "no case name contains `{only}`");
+    }
     let mut names = std::collections::HashSet::new();
     for c in &m.case {
         assert!(names.insert(c.name.as_str()), "case name {} twice", c.name);

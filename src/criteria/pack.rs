@@ -12,6 +12,37 @@ use crate::error::ParamError;
 /// Shortest chord of a chord criterion (m): about two fastener bays.
 pub const MIN_CHORD_M: f64 = 1.0;
 
+/// Longest chord of a chord criterion (m): the 300 m chord of the long-wave track geometry
+/// surveys of high-speed lines, the longest any survey uses. The chord offset of a cosine
+/// trough is sampled at λ/4000 over λ + chord ([`super::chord::chord_offset_max`]), so the
+/// bound also bounds that work (about 10⁶ samples for the shortest trough a model resolves).
+pub const MAX_CHORD_M: f64 = 300.0;
+
+/// The id that means "no criterion" (`governing` of a point that passes up to the bracket
+/// maximum, `envelope --expect`): no criterion may be called so.
+pub const NO_CRITERION: &str = "none";
+
+/// Check a criterion's or chord's id: non-empty, of letters, digits, '-', '_' and '.' (it
+/// names the governing criterion in CSV columns and tables), and not [`NO_CRITERION`].
+fn check_id(id: &str, field: impl Fn() -> String) -> Result<(), ParamError> {
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')) {
+        return Err(ParamError::new(
+            field(),
+            format!(
+                "must be non-empty and made of letters, digits, '-', '_' or '.' (it names the governing criterion in \
+                 the CSV files and tables), got {id:?}"
+            ),
+        ));
+    }
+    if id.eq_ignore_ascii_case(NO_CRITERION) {
+        return Err(ParamError::new(
+            field(),
+            format!("`{id}` is reserved: `none` is the governing criterion of a point that passes every criterion"),
+        ));
+    }
+    Ok(())
+}
+
 /// The packs shipped with the program: (file name, TOML text).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("china-hsr", include_str!("../../standards/china-hsr.toml")),
@@ -305,13 +336,24 @@ impl Standard {
                     format!("a chord offset is a length; valid units: m, mm (got `{}`)", ch.unit.symbol()),
                 ));
             }
+            check_id(&ch.id, || f("id"))?;
             if !(ch.chord_m.is_finite() && ch.chord_m >= MIN_CHORD_M) {
                 return Err(ParamError::new(
                     f("chord_m"),
                     format!(
                         "must be a finite length of at least {MIN_CHORD_M} m (a chord shorter than a fastener bay or \
                          two says nothing about a settlement), got {}",
-                        ch.chord_m
+                        crate::error::show(ch.chord_m)
+                    ),
+                ));
+            }
+            if ch.chord_m > MAX_CHORD_M {
+                return Err(ParamError::new(
+                    f("chord_m"),
+                    format!(
+                        "must be at most {MAX_CHORD_M} m (the long-wave chord of high-speed track surveys, the longest \
+                         in use), got {} m",
+                        crate::error::show(ch.chord_m)
                     ),
                 ));
             }
@@ -323,6 +365,7 @@ impl Standard {
             }
         }
         for (i, c) in self.criteria.iter().enumerate() {
+            check_id(&c.id, || field(i, "id"))?;
             if c.unit.si().0 != c.metric.quantity() {
                 return Err(ParamError::new(
                     field(i, "unit"),
@@ -444,5 +487,30 @@ mod tests {
         let t = "name='x'\n[[criteria]]\nid='a'\nmetric='wheel_force_max'\nlimit=1.0\nunit='mm'\n";
         let e = Standard::from_toml(t, "x.toml").unwrap_err();
         assert!(e.message.contains("valid units: N, kN"), "{e}");
+    }
+
+    #[test]
+    fn a_chord_longer_than_any_survey_is_refused() {
+        let t = |c: f64| format!("name='x'\n[[chords]]\nid='c'\nchord_m={c:?}\nlimit=12.5\nunit='mm'\n");
+        let e = Standard::from_toml(&t(1e9), "x.toml").unwrap_err();
+        assert_eq!(e.field, "standard file x.toml: chords[0].chord_m");
+        assert!(e.message.contains("at most 300 m"), "{e}");
+        assert!(Standard::from_toml(&t(MAX_CHORD_M), "x.toml").is_ok());
+    }
+
+    #[test]
+    fn criterion_and_chord_ids_must_be_plain_and_not_none() {
+        let crit = |id: &str| format!("name='x'\n[[criteria]]\nid={id:?}\nmetric='wheel_load_reduction'\nlimit=0.6\nunit='-'\n");
+        let chord = |id: &str| format!("name='x'\n[[chords]]\nid={id:?}\nchord_m=20.0\nlimit=12.5\nunit='mm'\n");
+        for id in ["", "none", "None", "a,b\nc", "a b", "pd\"", "é"] {
+            let e = Standard::from_toml(&crit(id), "x.toml").unwrap_err();
+            assert!(e.field.ends_with("criteria[0].id"), "{id:?}: {e}");
+            let e = Standard::from_toml(&chord(id), "x.toml").unwrap_err();
+            assert_eq!(e.field, "standard file x.toml: chords[0].id", "{id:?}: {e}");
+        }
+        for id in ["pd", "chord-20m", "EN_14363.a", "c2"] {
+            assert!(Standard::from_toml(&crit(id), "x.toml").is_ok(), "{id}");
+            assert!(Standard::from_toml(&chord(id), "x.toml").is_ok(), "{id}");
+        }
     }
 }
