@@ -239,6 +239,21 @@ impl ScreenTable {
         if !(envelope_smooth && smooth_rail) {
             return Err(bad("screening needs smooth rail in both the envelope and the check".into()));
         }
+        // The design values screen windows as they are: every point must be one of the file's
+        // own grid, consistent with its bracket, its standard and the track.
+        let grid: crate::search::EnvelopeConfig = read(&j["grid"], "grid").map_err(bad)?;
+        grid.validate().map_err(|e| bad(format!("its grid: {e}")))?;
+        st.validate(origin).map_err(|e| bad(format!("its standard: {e}")))?;
+        let points = j["points"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
+            .map(|(i, p)| {
+                crate::files::envelope::point_from_json(p.clone()).map_err(|e| bad(format!("points[{i}]: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        crate::files::envelope::check_points(&points, &grid, &st, &model.layout).map_err(bad)?;
         let mut speeds: Vec<ScreenSpeed> = Vec::new();
         for p in j["points"].as_array().into_iter().flatten() {
             let num = |k: &str| p[k].as_f64();
@@ -867,6 +882,33 @@ mod tests {
         assert!(e.message.contains("criteria of `china-hsr`"), "{e:?}");
         let e = ScreenTable::from_envelope_json(&text, "e.json", &model, &china, false, 0.5).unwrap_err();
         assert!(e.message.contains("smooth rail"), "{e:?}");
+    }
+
+    /// A tampered envelope.json (an A* above the bracket maximum, which would screen every
+    /// window, an empty point list, a point of another grid) is refused, naming the point.
+    #[test]
+    fn a_tampered_envelope_json_does_not_screen() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/china-hsr/envelope.json")).unwrap();
+        let model = Model::default_model();
+        let china = vec![Standard::builtin("china-hsr").unwrap().unwrap()];
+        let tamper = |f: &dyn Fn(&mut serde_json::Value)| {
+            let mut j: serde_json::Value = serde_json::from_str(&text).unwrap();
+            f(&mut j);
+            ScreenTable::from_envelope_json(&j.to_string(), "e.json", &model, &china, true, 0.5).unwrap_err()
+        };
+        // points[1] is converged.
+        let e = tamper(&|j| {
+            let p = &mut j["points"][1];
+            p["allowable_amplitude_mm"] = 1e6.into();
+            p["bracket_lo_mm"] = 1e6.into();
+        });
+        assert_eq!(e.field, "--screen e.json");
+        assert!(e.message.contains("points[1]: point 1") && e.message.contains("inconsistent"), "{e}");
+        let e = tamper(&|j| j["points"] = serde_json::json!([]));
+        assert!(e.message.contains("0 points, its grid has 256"), "{e}");
+        let e = tamper(&|j| j["points"][0]["position"] = 99.into());
+        assert!(e.message.contains("points[0]: point 0") && e.message.contains("not a point of this grid"), "{e}");
     }
 
     #[test]

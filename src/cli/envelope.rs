@@ -237,7 +237,13 @@ struct EnvelopeInputs<'a> {
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
 /// while writing it) and rewriting the file without it. `None`: the file has no complete
 /// header line (killed while creating it) and is to be started afresh.
-fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<Vec<PointResult>>> {
+fn read_journal(
+    path: &Path,
+    hash: &str,
+    cfg: &EnvelopeConfig,
+    standard: &Standard,
+    layout: &slabsettle::model::TrackLayout,
+) -> Result<Option<Vec<PointResult>>> {
     let text = super::io::read_capped_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
@@ -268,7 +274,7 @@ fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<
         let line = n + 2;
         let bad = |msg: String| InputError(format!("journal {} line {line}: {msg}", path.display()));
         let p: PointResult = serde_json::from_str(l).map_err(|e| bad(e.to_string()))?;
-        p.validate_record(cfg).map_err(|m| bad(format!("{m}; run with --force to start afresh")))?;
+        p.validate_record(cfg, standard, layout).map_err(|m| bad(format!("{m}; run with --force to start afresh")))?;
         if let Some(&first) = line_of.get(&p.index) {
             let earlier = points.iter().find(|q| q.index == p.index).expect("recorded");
             if *earlier != p {
@@ -457,7 +463,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         Some((i, n)) => fnv1a(format!("{config_hash}/shard {i}/{n}").as_bytes()),
         None => config_hash.clone(),
     };
-    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg)? } else { None };
+    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg, &standard, &model.layout)? } else { None };
     // From here on the folder is being computed into: the results of an earlier run go first
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.

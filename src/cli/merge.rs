@@ -121,7 +121,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     for (name, s) in &shards {
         let mine = shard_indices(n_points, s.shard_index, n);
         for p in &s.points {
-            p.validate_record(&cfg).map_err(|e| InputError(format!("{name}: {e}")))?;
+            p.validate_record(&cfg, &standard, &model.layout).map_err(|e| InputError(format!("{name}: {e}")))?;
             if shard_of(p.index, n) != s.shard_index {
                 return Err(InputError(format!(
                     "{name}: point {} does not belong to shard {}/{n}",

@@ -13,6 +13,7 @@ use slabsettle::report::{
     SimulationFiles,
 };
 use slabsettle::solver::Model;
+use slabsettle::files::envelope::check_points;
 
 use super::io::{read_csv, read_json, write_set_with_charts, InputError};
 
@@ -103,6 +104,14 @@ pub fn build(dir: &Path) -> Result<usize> {
     if let Some(v) = json("envelope.json") {
         let env: slabsettle::report::EnvelopeFile =
             serde_json::from_value(v).map_err(|e| bad(format!("envelope.json: {e}")))?;
+        // The points are drawn as they are: each must be a point of the file's own grid,
+        // consistent with its bracket, its standard and the track.
+        let layout = slabsettle::model::TrackLayout::new(&folder.track)
+            .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
+        env.grid.validate().map_err(|e| bad(format!("envelope.json: its grid: {e}")))?;
+        env.standard.validate("envelope.json").map_err(|e| bad(format!("envelope.json: its standard: {e}")))?;
+        check_points(&env.points, &env.grid, &env.standard, &layout)
+            .map_err(|e| bad(format!("envelope.json: {e}")))?;
         let csv_path = dir.join("envelope.csv");
         if csv_path.exists() {
             let rows: Vec<CsvPoint> = read_csv(&csv_path)?;

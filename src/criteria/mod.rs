@@ -25,6 +25,6 @@ pub use chord::{chord_offset_max, ChordCriterion};
 pub use evaluate::{evaluate, evaluate_chords, CriterionResult};
 pub use history::VehicleHistory;
 pub use metric::{Metric, Quantity, Unit, METRICS};
-pub use pack::{Criterion, Filter, SpeedCap, Standard, BUILTIN};
+pub use pack::{Criterion, Filter, SpeedCap, Standard, BUILTIN, NO_CRITERION};
 pub use processing::Processing;
 pub use watch::LimitWatch;

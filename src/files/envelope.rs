@@ -328,6 +328,43 @@ pub fn point_json(p: &PointResult) -> serde_json::Value {
     v
 }
 
+/// A point of `envelope.json` read back as its journal record: `allowable_amplitude_mm`,
+/// null there unless the search converged, is the bracket end as in the journal (the inverse
+/// of [`point_json`]).
+pub fn point_from_json(mut v: serde_json::Value) -> Result<PointResult, serde_json::Error> {
+    if let Some(m) = v.as_object_mut() {
+        if m.get("allowable_amplitude_mm").is_some_and(serde_json::Value::is_null) {
+            let lo = m.get("bracket_lo_mm").cloned().unwrap_or(serde_json::Value::Null);
+            m.insert("allowable_amplitude_mm".into(), lo);
+        }
+        m.remove("allowable_at_least_mm");
+        m.remove("fails_at_min_mm");
+    }
+    serde_json::from_value(v)
+}
+
+/// Check the points of a finished envelope read back from `envelope.json` against its own
+/// grid `cfg`, its `standard` and the model's `layout`: every grid point once, in grid order,
+/// each consistent ([`PointResult::validate_record`]). The message names the point.
+pub fn check_points(
+    points: &[PointResult],
+    cfg: &EnvelopeConfig,
+    standard: &Standard,
+    layout: &crate::model::TrackLayout,
+) -> Result<(), String> {
+    let n = cfg.points().len();
+    if points.len() != n {
+        return Err(format!("it holds {} points, its grid has {n}", points.len()));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if p.index != i {
+            return Err(format!("points[{i}] is point {} of the grid, not point {i}", p.index));
+        }
+        p.validate_record(cfg, standard, layout).map_err(|e| format!("points[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
 /// A point's result as written: (A* if the search converged, the bracket maximum if every
 /// amplitude passes, the bracket minimum if it already fails), exactly one of them given.
 fn result_columns(p: &PointResult) -> (Option<f64>, Option<f64>, Option<f64>) {

@@ -34,19 +34,7 @@ pub struct EnvelopeFile {
 
 fn points_from_json<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<PointResult>, D::Error> {
     let raw: Vec<serde_json::Value> = Vec::deserialize(d)?;
-    raw.into_iter()
-        .map(|mut v| {
-            if let Some(m) = v.as_object_mut() {
-                if m.get("allowable_amplitude_mm").is_some_and(serde_json::Value::is_null) {
-                    let lo = m.get("bracket_lo_mm").cloned().unwrap_or(serde_json::Value::Null);
-                    m.insert("allowable_amplitude_mm".into(), lo);
-                }
-                m.remove("allowable_at_least_mm");
-                m.remove("fails_at_min_mm");
-            }
-            serde_json::from_value(v).map_err(serde::de::Error::custom)
-        })
-        .collect()
+    raw.into_iter().map(|v| crate::files::envelope::point_from_json(v).map_err(serde::de::Error::custom)).collect()
 }
 
 /// The results of `simulate`.

@@ -494,24 +494,36 @@ pub struct PointResult {
 }
 
 impl PointResult {
-    /// Check a recorded point (read back from a journal) against the grid of `cfg`: it must be
-    /// one of the grid's points at its index, and its A* and bracket consistent with its status
-    /// and the bracket of the search. The message says what is wrong.
-    pub fn validate_record(&self, cfg: &EnvelopeConfig) -> Result<(), String> {
+    /// Check a recorded point (read back from a journal, a shard or an envelope.json) against
+    /// the grid of `cfg`, the `standard` searched against and the model's `layout`: it must be
+    /// one of the grid's points at its index, with the trough start of its position; its A*
+    /// and bracket consistent with its status and the bracket of the search; its governing
+    /// criterion `none` exactly when every amplitude passes and a criterion of the standard
+    /// otherwise; its probes consistent with A* as the search makes them (every probe below
+    /// the first failure passes, the first failure is a failing probe, the probe at the
+    /// bracket minimum fails when the search fails there); its metrics finite. The message
+    /// says what is wrong, starting with the point.
+    pub fn validate_record(
+        &self,
+        cfg: &EnvelopeConfig,
+        standard: &Standard,
+        layout: &crate::model::TrackLayout,
+    ) -> Result<(), String> {
         let points = cfg.points();
         let here = (self.speed_km_h, self.wavelength_m, self.position);
+        let what = format!("point {} ({} km/h, λ {} m, position {})", self.index, here.0, here.1, here.2);
         match points.get(self.index) {
             Some(&p) if p == here => {}
-            _ => {
-                return Err(format!(
-                    "point {} ({} km/h, {} m, position {}) is not a point of this grid ({} points)",
-                    self.index,
-                    here.0,
-                    here.1,
-                    here.2,
-                    points.len()
-                ))
-            }
+            _ => return Err(format!("{what} is not a point of this grid ({} points)", points.len())),
+        }
+        let bad = |m: String| Err(format!("{what}: {m}"));
+        let x0 = layout.trough_start_for_position(self.position).map_err(|e| format!("{what}: {e}"))?;
+        if !((self.trough_start_m - x0).abs() <= 1e-9 * x0.abs().max(1.0)) {
+            return bad(format!(
+                "trough_start_m = {} m is not the start of trough position {} on this track ({x0} m)",
+                crate::error::show(self.trough_start_m),
+                self.position
+            ));
         }
         let (a, lo, hi) = (self.allowable_amplitude_mm, self.bracket_lo_mm, self.bracket_hi_mm);
         let (min, max) = (cfg.amp_min_mm, cfg.amp_max_mm);
@@ -528,10 +540,129 @@ impl PointResult {
                 SearchStatus::Converged => hi > lo && hi - lo <= cfg.tol_mm + slack,
             };
         if !consistent {
+            return bad(format!(
+                "A* = {} mm with bracket [{}, {}] mm ({}) is inconsistent with the search bracket [{min}, {max}] mm and \
+                 --tol {} mm",
+                crate::error::show(a),
+                crate::error::show(lo),
+                crate::error::show(hi),
+                crate::files::envelope::status_name(self.status),
+                cfg.tol_mm
+            ));
+        }
+        let passes = self.status == SearchStatus::PassesAtMax;
+        let known = |g: &str| g == crate::criteria::NO_CRITERION || standard.criterion_index(g).is_some();
+        if !known(&self.governing) || (self.governing == crate::criteria::NO_CRITERION) != passes {
+            return bad(format!(
+                "governing = {:?} must be {} (status {})",
+                self.governing,
+                if passes {
+                    "`none`: every amplitude passes".to_string()
+                } else {
+                    format!("the id of a criterion of standard `{}` that fails above A*", standard.name)
+                },
+                crate::files::envelope::status_name(self.status)
+            ));
+        }
+        self.validate_probes(min, max)?;
+        let metrics = self.at_allowable.iter().flat_map(|m| {
+            [
+                m.car_body_accel_centre_m_s2,
+                m.car_body_accel_bogie_m_s2,
+                m.wheel_load_reduction,
+                m.wheel_force_max_kn,
+                m.wheel_force_min_kn,
+                m.fastener_compression_max_kn,
+                m.fastener_tension_max_kn,
+                m.ca_pressure_max_mpa,
+                m.base_gap_max_mm,
+            ]
+        });
+        let processed = self.processed_at_allowable.iter().flat_map(|c| [c.value, c.raw_value]).flatten();
+        if let Some(v) = metrics.chain(processed).find(|v| !v.is_finite()) {
+            return bad(format!("a metric at A* is not finite ({v})"));
+        }
+        if let Some(s) = &self.samples {
+            let stats = [&s.median, &s.quantile_value];
+            let values = s.per_sample.iter().map(|x| (x.allowable_amplitude_mm, x.governing.as_str())).chain(
+                stats.iter().map(|x| (x.allowable_amplitude_mm, x.governing.as_str())),
+            );
+            for (v, g) in values {
+                // Every sample's search continues from the joint A* (every sample passes up to it).
+                if !(v >= a && v <= max) || !known(g) {
+                    return bad(format!(
+                        "a per-sample A* of {} mm (governing {g:?}) is outside [A*, amp_max] = [{a}, {max}] mm or \
+                         names no criterion of the standard",
+                        crate::error::show(v)
+                    ));
+                }
+            }
+            if s.count != s.per_sample.len() {
+                return bad(format!("{} samples are recorded, {} searches", s.count, s.per_sample.len()));
+            }
+        }
+        Ok(())
+    }
+
+    /// The probes and monotonicity samples of a record against its status and bracket (as
+    /// [`march::first_exceedance`], the monotonicity re-march and [`march::near_limit_scan`]
+    /// make them). A record without probes (written before they were recorded) is not checked.
+    fn validate_probes(&self, min: f64, max: f64) -> Result<(), String> {
+        let (lo, hi) = (self.bracket_lo_mm, self.bracket_hi_mm);
+        let what = || format!("point {}", self.index);
+        let all = self.probes.iter().chain(&self.monotone_samples);
+        if let Some(&(x, _)) = all.clone().find(|(x, _)| !(x.is_finite() && (min..=max).contains(x))) {
             return Err(format!(
-                "A* = {a} mm with bracket [{lo}, {hi}] mm ({:?}) is inconsistent with the search bracket \
-                 [{min}, {max}] mm and --tol {} mm",
-                self.status, cfg.tol_mm
+                "{}: a probe at {} mm lies outside the search bracket [{min}, {max}] mm",
+                what(),
+                crate::error::show(x)
+            ));
+        }
+        // Runs are deterministic: one amplitude, one verdict.
+        for (i, &(x, p)) in self.probes.iter().enumerate() {
+            if self.probes[..i].iter().chain(&self.monotone_samples).any(|&(y, q)| y == x && q != p) {
+                return Err(format!("{}: the probe at {x} mm both passes and fails", what()));
+            }
+        }
+        if self.probes.is_empty() {
+            return Ok(());
+        }
+        let at = |x: f64| self.probes.iter().find(|q| q.0 == x).map(|q| q.1);
+        let first_fail = self.probes.iter().filter(|q| !q.1).map(|q| q.0).fold(f64::INFINITY, f64::min);
+        let wrong = match self.status {
+            SearchStatus::FailsAtMin => (at(min) != Some(false)).then(|| format!("no failing probe at A* = {min} mm")),
+            SearchStatus::PassesAtMax => {
+                if first_fail.is_finite() {
+                    Some(format!("the probe at {first_fail} mm fails, below A* = {max} mm"))
+                } else {
+                    (at(max) != Some(true)).then(|| format!("no passing probe at A* = {max} mm"))
+                }
+            }
+            SearchStatus::Converged => {
+                let lo_passes = at(lo) == Some(true) || self.monotone_samples.contains(&(lo, true));
+                if first_fail < hi {
+                    Some(format!("the probe at {first_fail} mm fails, below A* = {lo} mm or inside its bracket"))
+                } else if first_fail != hi {
+                    Some(format!("no failing probe at the bracket's upper end {hi} mm"))
+                } else if !lo_passes {
+                    Some(format!("no passing probe at A* = {lo} mm"))
+                } else {
+                    None
+                }
+            }
+        };
+        if let Some(w) = wrong {
+            return Err(format!("{}: the probes contradict the result: {w}", what()));
+        }
+        let top = if self.status == SearchStatus::FailsAtMin { min } else { lo };
+        if let Some(&(x, _)) = self.monotone_samples.iter().find(|&&(x, p)| x <= top && !p && x > min) {
+            return Err(format!("{}: the monotonicity sample at {x} mm fails, below A* = {lo} mm", what()));
+        }
+        if let Some(w) = self.scan_window_mm.filter(|&w| !(self.status == SearchStatus::Converged && w == hi)) {
+            return Err(format!(
+                "{}: scan_window_mm = {} mm is not the bracket's upper end {hi} mm",
+                what(),
+                crate::error::show(w)
             ));
         }
         Ok(())
@@ -772,7 +903,7 @@ fn governing_of(b: &MarchResult<Trial>) -> (String, Option<&Trial>) {
             let t = b.at_hi.as_ref().expect("failed trial");
             (t.failed.clone().unwrap_or_default(), Some(t))
         }
-        SearchStatus::PassesAtMax => ("none".to_string(), b.at_lo.as_ref()),
+        SearchStatus::PassesAtMax => (crate::criteria::NO_CRITERION.to_string(), b.at_lo.as_ref()),
         SearchStatus::Converged => {
             (b.at_hi.as_ref().and_then(|t| t.failed.clone()).unwrap_or_default(), b.at_lo.as_ref())
         }
@@ -1108,4 +1239,92 @@ pub fn run_envelope_points(
     fresh.extend(done.into_iter().filter(|p| p.index < points.len() && wanted[p.index]));
     fresh.sort_by_key(|p| p.index);
     Ok(fresh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed envelopes: grid, standard, track layout and points as recorded.
+    fn committed(name: &str) -> (EnvelopeConfig, Standard, crate::model::TrackLayout, Vec<PointResult>) {
+        let path = format!("{}/reports/{name}/envelope.json", env!("CARGO_MANIFEST_DIR"));
+        let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let cfg: EnvelopeConfig = serde_json::from_value(j["grid"].clone()).unwrap();
+        let standard: Standard = serde_json::from_value(j["standard"].clone()).unwrap();
+        let track: crate::model::TrackParams = serde_json::from_value(j["provenance"]["inputs"]["track"].clone()).unwrap();
+        let layout = crate::model::TrackLayout::new(&track).unwrap();
+        let points = j["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| crate::files::envelope::point_from_json(p.clone()).unwrap())
+            .collect();
+        (cfg, standard, layout, points)
+    }
+
+    /// Every point the envelope wrote satisfies the record's invariants.
+    #[test]
+    fn the_committed_envelopes_are_valid_records() {
+        for name in ["china-hsr", "example"] {
+            let (cfg, standard, layout, points) = committed(name);
+            crate::files::envelope::check_points(&points, &cfg, &standard, &layout).unwrap();
+        }
+    }
+
+    /// A record that contradicts the standard, the grid or itself is refused, naming the point.
+    #[test]
+    fn a_record_contradicting_the_standard_the_grid_or_itself_is_refused() {
+        let (cfg, standard, layout, points) = committed("china-hsr");
+        let converged = points.iter().find(|p| p.status == SearchStatus::Converged && p.position == 1).unwrap();
+        let passes = points.iter().find(|p| p.status == SearchStatus::PassesAtMax).unwrap();
+        let check = |p: &PointResult| p.validate_record(&cfg, &standard, &layout);
+        check(converged).unwrap();
+        let with = |p: &PointResult, f: &dyn Fn(&mut PointResult)| {
+            let mut q = p.clone();
+            f(&mut q);
+            check(&q).unwrap_err()
+        };
+        let e = with(converged, &|q| q.governing = "colour".into());
+        assert!(e.starts_with(&format!("point {}", converged.index)) && e.contains("\"colour\""), "{e}");
+        assert!(with(converged, &|q| q.governing = "none".into()).contains("governing"));
+        assert!(with(passes, &|q| q.governing = "wheel-load-reduction".into()).contains("`none`"));
+        assert!(with(converged, &|q| q.governing = String::new()).contains("governing"));
+        let e = with(converged, &|q| q.trough_start_m = 99.0);
+        assert!(e.contains("trough_start_m = 99 m") && e.contains("45.288"), "{e}");
+        // A* moved down below passing probes, the bracket with it.
+        let e = with(converged, &|q| {
+            q.allowable_amplitude_mm = 3.0;
+            q.bracket_lo_mm = 3.0;
+            q.bracket_hi_mm = 3.25;
+        });
+        assert!(e.contains("the probes contradict"), "{e}");
+        // The failing probe at the bracket's upper end flipped to a pass.
+        let e = with(converged, &|q| {
+            let hi = q.bracket_hi_mm;
+            q.probes.iter_mut().filter(|p| p.0 == hi).for_each(|p| p.1 = true);
+        });
+        assert!(e.contains("no failing probe at the bracket's upper end"), "{e}");
+        // A passing probe below A* flipped to a failure.
+        let e = with(converged, &|q| q.probes[1].1 = false);
+        assert!(e.contains("fails, below A*"), "{e}");
+        let e = with(passes, &|q| q.probes[3].1 = false);
+        assert!(e.contains("fails, below A*"), "{e}");
+        let e = with(converged, &|q| q.probes.push((1e6, false)));
+        assert!(e.contains("outside the search bracket"), "{e}");
+        let e = with(converged, &|q| q.probes.push((q.probes[1].0, false)));
+        assert!(e.contains("both passes and fails"), "{e}");
+        let e = with(converged, &|q| q.at_allowable.as_mut().unwrap().wheel_load_reduction = f64::NAN);
+        assert!(e.contains("not finite"), "{e}");
+        let e = with(converged, &|q| q.scan_window_mm = Some(1.0));
+        assert!(e.contains("scan_window_mm"), "{e}");
+        for (a, lo) in [(-50.0, -50.0), (1e308, 1e308)] {
+            let e = with(converged, &|q| {
+                q.allowable_amplitude_mm = a;
+                q.bracket_lo_mm = lo;
+            });
+            assert!(e.contains("inconsistent"), "{e}");
+        }
+        assert!(with(converged, &|q| q.speed_km_h = -1.0).contains("not a point of this grid"));
+        assert!(with(converged, &|q| q.position = 99).contains("not a point of this grid"));
+    }
 }
