@@ -380,12 +380,23 @@ fn journal_is_guarded_and_checked() {
     refused(&r, &["line 2", "not a point of this grid"]);
     assert!(!d.join("envelope.csv").exists());
 
-    // Two different records of one point (A* moved down one bracket, still consistent in itself).
+    // Two different records of one point (A* moved down one bracket, still consistent in
+    // itself: its probe at the old A* made the failure, the probes above it dropped).
     let other = edit(lines[1], &|v| {
         let lo = v["bracket_lo_mm"].as_f64().unwrap();
         v["allowable_amplitude_mm"] = (lo - 2.0).into();
         v["bracket_lo_mm"] = (lo - 2.0).into();
         v["bracket_hi_mm"] = lo.into();
+        let probes: Vec<serde_json::Value> = v["probes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p[0].as_f64().unwrap() < lo)
+            .cloned()
+            .chain([serde_json::json!([lo, false])])
+            .collect();
+        v["probes"] = probes.into();
+        v["scan_window_mm"] = serde_json::Value::Null;
     });
     let (r, _) = resume_with("conflict", &[lines[0].into(), lines[1].into(), lines[2].into(), other]);
     refused(&r, &["line 4", "recorded twice with different results (lines 2 and 4)"]);
@@ -395,6 +406,43 @@ fn journal_is_guarded_and_checked() {
         let bad = edit(lines[2], &|v| v["allowable_amplitude_mm"] = a_star.into());
         let (r, _) = resume_with(name, &[lines[0].into(), lines[1].into(), bad]);
         refused(&r, &["line 3", "inconsistent"]);
+    }
+
+    // A record that contradicts the standard, the grid or itself.
+    let converged = |v: &serde_json::Value| v["status"] == "converged";
+    let (i, line) = lines.iter().enumerate().skip(1).find(|(_, l)| converged(&serde_json::from_str(l).unwrap())).unwrap();
+    let line_no = format!("line {}", i + 1);
+    let tampered: [(&str, &dyn Fn(&mut serde_json::Value), &str); 4] = [
+        ("colour", &|v| v["governing"] = "colour".into(), "governing = \"colour\""),
+        ("x0", &|v| v["trough_start_m"] = 99.0.into(), "trough_start_m = 99 m"),
+        (
+            "low",
+            &|v| {
+                v["allowable_amplitude_mm"] = 3.0.into();
+                v["bracket_lo_mm"] = 3.0.into();
+                v["bracket_hi_mm"] = 4.0.into();
+            },
+            "the probes contradict the result",
+        ),
+        (
+            "flipped",
+            &|v| {
+                let hi = v["bracket_hi_mm"].clone();
+                for p in v["probes"].as_array_mut().unwrap() {
+                    if p[0] == hi {
+                        p[1] = true.into();
+                    }
+                }
+            },
+            "no failing probe at the bracket's upper end",
+        ),
+    ];
+    for (name, f, needle) in tampered {
+        let mut body = own(&lines);
+        body[i] = edit(line, f);
+        let (r, d) = resume_with(name, &body);
+        refused(&r, &[&line_no, needle, "--force"]);
+        assert!(!d.join("envelope.csv").exists());
     }
 }
 

@@ -341,3 +341,58 @@ fn envelope_and_check_reports() {
         ],
     );
 }
+
+/// `report` and `check --screen` take the points of envelope.json as they are: a tampered
+/// point (an A* below the bracket, above it, a position or a speed off the grid) or an empty
+/// point list is refused with exit 2, naming the file and the point, before any page is drawn
+/// or any window screened.
+#[test]
+fn a_tampered_envelope_json_gets_no_report_and_screens_nothing() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/china-hsr/envelope.json")).unwrap();
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/bad/profile_ok_base.csv");
+    type Tamper = fn(&mut serde_json::Value);
+    let cases: [(&str, Tamper, &str); 6] = [
+        ("negative", |p| p["points"][0]["allowable_at_least_mm"] = (-50.0).into(), "allowable_at_least_mm -50"),
+        (
+            "huge",
+            |p| {
+                p["points"][1]["allowable_amplitude_mm"] = 1e308.into();
+                p["points"][1]["bracket_lo_mm"] = 1e308.into();
+            },
+            "point 1",
+        ),
+        ("position", |p| p["points"][0]["position"] = 99.into(), "points[0]: point 0"),
+        ("speed", |p| p["points"][0]["speed_km_h"] = (-1.0).into(), "not a point of this grid"),
+        ("empty", |p| p["points"] = serde_json::json!([]), "holds 0 points, its grid has 256"),
+        (
+            "screens-all",
+            |p| {
+                p["points"][0]["allowable_at_least_mm"] = 1e6.into();
+                p["points"][0]["bracket_lo_mm"] = 1e6.into();
+            },
+            "inconsistent",
+        ),
+    ];
+    for (name, tamper, needle) in cases {
+        let d = tmp(&format!("tampered-{name}"));
+        let mut j: serde_json::Value = serde_json::from_str(&text).unwrap();
+        tamper(&mut j);
+        let file = d.join("envelope.json");
+        std::fs::write(&file, j.to_string()).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["report", d.to_str().unwrap()]).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "report {name}: {e}");
+        assert!(e.contains("envelope.json") && e.contains(needle) && !e.contains("panicked"), "report {name}: {e}");
+        assert!(!d.join("report.pdf").exists());
+        let out = d.join("check");
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .args(["check", profile, "--speeds", "350", "--standard", "china-hsr", "--joint-chainage", "0"])
+            .args(["--screen", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "check --screen {name}: {e}");
+        assert!(e.contains("--screen") && e.contains("envelope.json") && e.contains(needle), "check {name}: {e}");
+        assert!(!out.exists());
+    }
+}

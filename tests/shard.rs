@@ -94,6 +94,17 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     refused(&run(&["merge", a, d.to_str().unwrap(), c], &[], &o), "a shard folder?", &o);
     let o = d.join("x5");
     refused(&run(&["envelope", "--shard", "4/3"], GRID, &o), "--shard must be I/N", &o);
+    // A shard whose point contradicts the standard (a governing criterion the pack lacks).
+    let spoiled = d.join("spoiled");
+    std::fs::create_dir_all(&spoiled).unwrap();
+    let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(s[0].join("shard.json")).unwrap()).unwrap();
+    j["points"][0]["governing"] = "colour".into();
+    std::fs::write(spoiled.join("shard.json"), j.to_string()).unwrap();
+    let o = d.join("x6");
+    let out = run(&["merge", spoiled.to_str().unwrap(), b, c], &[], &o);
+    refused(&out, "governing = \"colour\"", &o);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("spoiled") && e.contains("shard.json") && e.contains("point 0"), "{e}");
     // A merge does not replace past results unasked.
     let o = run(&args, &[], &merged);
     assert_eq!(o.status.code(), Some(2));

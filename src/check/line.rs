@@ -897,14 +897,18 @@ mod tests {
             f(&mut j);
             ScreenTable::from_envelope_json(&j.to_string(), "e.json", &model, &china, true, 0.5).unwrap_err()
         };
-        // points[1] is converged.
+        let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let c = j["points"].as_array().unwrap().iter().position(|p| p["status"] == "converged").unwrap();
         let e = tamper(&|j| {
-            let p = &mut j["points"][1];
+            let p = &mut j["points"][c];
             p["allowable_amplitude_mm"] = 1e6.into();
             p["bracket_lo_mm"] = 1e6.into();
         });
         assert_eq!(e.field, "--screen e.json");
-        assert!(e.message.contains("points[1]: point 1") && e.message.contains("inconsistent"), "{e}");
+        assert!(e.message.contains(&format!("points[{c}]: point {c} ")) && e.message.contains("inconsistent"), "{e}");
+        // points[0] passes at the maximum: its bound screens as the design value.
+        let e = tamper(&|j| j["points"][0]["allowable_at_least_mm"] = 1e6.into());
+        assert!(e.message.contains("points[0]: point 0: allowable_amplitude_mm null, allowable_at_least_mm 1000000"), "{e}");
         let e = tamper(&|j| j["points"] = serde_json::json!([]));
         assert!(e.message.contains("0 points, its grid has 256"), "{e}");
         let e = tamper(&|j| j["points"][0]["position"] = 99.into());

@@ -330,9 +330,15 @@ pub fn point_json(p: &PointResult) -> serde_json::Value {
 
 /// A point of `envelope.json` read back as its journal record: `allowable_amplitude_mm`,
 /// null there unless the search converged, is the bracket end as in the journal (the inverse
-/// of [`point_json`]).
-pub fn point_from_json(mut v: serde_json::Value) -> Result<PointResult, serde_json::Error> {
+/// of [`point_json`]). The result columns must be those [`point_json`] writes for the
+/// point's status and bracket (a file that lacks them is read without).
+pub fn point_from_json(mut v: serde_json::Value) -> Result<PointResult, String> {
+    let mut given: [Option<Option<f64>>; 3] = [None; 3];
+    let keys = ["allowable_amplitude_mm", "allowable_at_least_mm", "fails_at_min_mm"];
     if let Some(m) = v.as_object_mut() {
+        for (g, k) in given.iter_mut().zip(keys) {
+            *g = m.get(k).map(serde_json::Value::as_f64);
+        }
         if m.get("allowable_amplitude_mm").is_some_and(serde_json::Value::is_null) {
             let lo = m.get("bracket_lo_mm").cloned().unwrap_or(serde_json::Value::Null);
             m.insert("allowable_amplitude_mm".into(), lo);
@@ -340,7 +346,29 @@ pub fn point_from_json(mut v: serde_json::Value) -> Result<PointResult, serde_js
         m.remove("allowable_at_least_mm");
         m.remove("fails_at_min_mm");
     }
-    serde_json::from_value(v)
+    let p: PointResult = serde_json::from_value(v).map_err(|e| e.to_string())?;
+    let (a_star, at_least, fails_at) = result_columns(&p);
+    // allowable_amplitude_mm may be given beside the bound (older files): it is checked
+    // against the bracket with the record.
+    let a_star_ok = match given[0] {
+        Some(None) => a_star.is_none(),
+        _ => true,
+    };
+    if !a_star_ok || given[1].is_some_and(|g| g != at_least) || given[2].is_some_and(|g| g != fails_at) {
+        let show = |v: Option<f64>| v.map_or("null".to_string(), crate::error::show);
+        return Err(format!(
+            "point {}: allowable_amplitude_mm {}, allowable_at_least_mm {}, fails_at_min_mm {} contradict status {} \
+             with bracket [{}, {}] mm",
+            p.index,
+            given[0].map_or("absent".into(), show),
+            given[1].map_or("absent".into(), show),
+            given[2].map_or("absent".into(), show),
+            status_name(p.status),
+            crate::error::show(p.bracket_lo_mm),
+            crate::error::show(p.bracket_hi_mm)
+        ));
+    }
+    Ok(p)
 }
 
 /// Check the points of a finished envelope read back from `envelope.json` against its own
