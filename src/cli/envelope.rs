@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use rayon::prelude::*;
 use slabsettle::criteria::Standard;
+use slabsettle::ParamError;
 use slabsettle::files::envelope::{
     certificate_markdown, certificate_summary, design_table, design_table_csv, markdown, EnvelopeJson, EnvelopeRow,
 };
@@ -84,8 +85,9 @@ pub struct EnvelopeArgs {
     pub scan_step: Option<f64>,
     /// Relative margin (0-1) below which a probe is near its limit, for --scan-step (0: no
     /// interval is scanned).
-    #[arg(long, default_value_t = 0.03, value_name = "FRACTION", allow_hyphen_values = true)]
-    pub scan_margin: f64,
+    /// Default 0.03.
+    #[arg(long, value_name = "FRACTION", allow_hyphen_values = true)]
+    pub scan_margin: Option<f64>,
     /// With --irregularity and --seeds K >= 2: the quantile q (0-1) of the per-sample A*
     /// reported beside the worst and the median. Default 0.05: the A* that 95 % of rail
     /// samples tolerate.
@@ -379,6 +381,19 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     Ok(ExitCode::from(if moved.is_empty() { 0 } else { 1 }))
 }
 
+/// Refuse a search flag without effect (and that would still be recorded in the provenance
+/// as if applied): `--scan-margin` with the near-limit scan off (`--scan-step 0`).
+pub(crate) fn check_search_flags(a: &EnvelopeArgs, cfg: &EnvelopeConfig) -> Result<(), ParamError> {
+    if a.scan_margin.is_some() && cfg.scan_step_mm == 0.0 {
+        return Err(ParamError::new(
+            "--scan-margin",
+            "applies to the near-limit scan (--scan-step > 0) only, which --scan-step 0 turns off: give a scan \
+             step, or leave --scan-margin out",
+        ));
+    }
+    Ok(())
+}
+
 /// The grid and search settings of the flags.
 pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
     EnvelopeConfig {
@@ -391,7 +406,7 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
         max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
         scan_step_mm: a.scan_step.unwrap_or(EnvelopeConfig::default().scan_step_mm.min(a.tol)),
-        scan_margin: a.scan_margin,
+        scan_margin: a.scan_margin.unwrap_or(EnvelopeConfig::default().scan_margin),
         quantile: a.quantile.unwrap_or(EnvelopeConfig::default().quantile),
         design: a.design.statistic(),
         rail_profiles: Vec::new(),
@@ -412,6 +427,7 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     }
     let cfg = grid_config(&a);
     cfg.validate()?;
+    check_search_flags(&a, &cfg)?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     super::io::check_out(&out, "--out")?;

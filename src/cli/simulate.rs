@@ -25,9 +25,9 @@ pub struct SimulateArgs {
     /// Train speed (km/h).
     #[arg(long, default_value_t = 300.0, value_name = "KMH", allow_hyphen_values = true)]
     pub speed: f64,
-    /// Settlement wavelength λ = trough length (m).
-    #[arg(long, default_value_t = 20.0, value_name = "M", allow_hyphen_values = true)]
-    pub wavelength: f64,
+    /// Settlement wavelength λ = trough length (m), with --amplitude. Default 20.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub wavelength: Option<f64>,
     /// Settlement amplitude A = maximum depth (mm); omitted or 0 = no settlement.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub amplitude: Option<f64>,
@@ -101,6 +101,35 @@ struct ScenarioInputs {
     record_every: u64,
 }
 
+/// Wavelength λ of the trough without --wavelength (m).
+const DEFAULT_WAVELENGTH_M: f64 = 20.0;
+
+/// Refuse flags that a rigid track ignores (and that would still be recorded in the
+/// provenance as if applied): the self-weight of the track layers (`--no-self-weight`), which
+/// only the flexible track's statics and dynamics weigh. A `--track` file is not refused: its
+/// layout still places the trough (`--position`) and sets the rail length; a note says that
+/// its stiffnesses and masses are not used.
+fn check_rigid_track(a: &SimulateArgs) -> Result<(), ParamError> {
+    if !a.rigid_track {
+        return Ok(());
+    }
+    if a.no_self_weight {
+        return Err(ParamError::new(
+            "--no-self-weight",
+            "applies to a flexible track only (--rigid-track has no track layers to weigh): leave out \
+             --no-self-weight or --rigid-track",
+        ));
+    }
+    if let Some(t) = &a.files.track {
+        status!(
+            "note: --track {}: on a rigid track (--rigid-track) only its layout is used (trough positions, rail \
+             length); its stiffnesses, masses and damping are not",
+            t.display()
+        );
+    }
+    Ok(())
+}
+
 fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
     if v.is_finite() {
         Ok(v)
@@ -113,6 +142,7 @@ fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
 pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     super::io::check_out(&a.out, "--out")?;
     let model = a.files.model()?;
+    check_rigid_track(&a)?;
     let speed = a.speed;
     slabsettle::solver::config::check_speed_km_h("--speed", speed)?;
     if a.record_every == 0 {
@@ -127,7 +157,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         )
         .into());
     }
-    let wavelength = finite("--wavelength", a.wavelength)?;
+    let wavelength = finite("--wavelength", a.wavelength.unwrap_or(DEFAULT_WAVELENGTH_M))?;
     if wavelength <= 0.0 {
         return Err(ParamError::new("--wavelength", format!("must be > 0 m, got {wavelength}")).into());
     }
@@ -136,6 +166,14 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
             return Err(ParamError::new(
                 "--amplitude",
                 "--x0/--position place a trough, but no --amplitude (depth > 0 mm) was given",
+            )
+            .into());
+        }
+        if a.wavelength.is_some() {
+            return Err(ParamError::new(
+                "--amplitude",
+                "--wavelength shapes a trough, but no --amplitude (depth > 0 mm) was given: give it, or leave \
+                 --wavelength out",
             )
             .into());
         }
@@ -168,6 +206,24 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
         rail_profile: a.rail.profile(&model)?,
         dt_s: a.dt,
     };
+    // Where the run goes, checked before any work: the trough's flag named for its place and
+    // length (the library names `x0` and `wavelength`).
+    slabsettle::solver::run::car_path(&model, &sc).map_err(|e| match e.field.as_str() {
+        "wavelength" => ParamError::new("--wavelength", e.message),
+        // Too long or too far along: the flag given, both if both are.
+        "x0/wavelength" => {
+            let place = if a.x0.is_some() { "--x0" } else { "--position" };
+            let flag = match (a.x0.is_some() || a.position.is_some(), a.wavelength.is_some()) {
+                (true, false) => place.to_string(),
+                (false, true) => "--wavelength".to_string(),
+                _ => format!("{place}/--wavelength"),
+            };
+            ParamError::new(flag, e.message)
+        }
+        "x0" if a.x0.is_some() => ParamError::new("--x0", e.message),
+        "x0" => ParamError::new("--position", e.message),
+        _ => e,
+    })?;
     let standard = super::standards::load_standard(&a.standard)?;
     let (wl, x0) = match &sc.settlement {
         Settlement::Cosine(c) => (Some(c.wavelength_m), Some(c.start_m)),

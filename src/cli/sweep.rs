@@ -157,7 +157,7 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
                 InputError(format!("campaign {}: [envelope]: {}", path.display(), err.to_string().trim()))
             })?;
     let cfg = super::envelope::grid_config(&parsed.a);
-    cfg.validate().map_err(|err| {
+    cfg.validate().and_then(|()| super::envelope::check_search_flags(&parsed.a, &cfg)).map_err(|err| {
         InputError(format!("campaign {}: envelope.{}: {}", path.display(), key(&err.field), err.message))
     })?;
     // A combination's parameter file: its own, else the campaign's base file, else none.

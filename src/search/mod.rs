@@ -695,7 +695,8 @@ pub fn model_for_grid(model: &Model, cfg: &EnvelopeConfig) -> Result<(Model, usi
         }
     }
     let to_flag = |e: ParamError| match e.field.as_str() {
-        "settlement" | "wavelength" => ParamError::new("--wavelengths", e.message),
+        "settlement" | "wavelength" | "x0/wavelength" => ParamError::new("--wavelengths", e.message),
+        "x0" => ParamError::new("--positions", e.message),
         _ => e,
     };
     extend_model_to_fit(model, &scenarios).map_err(to_flag)

@@ -352,8 +352,34 @@ fn config_for(sc: &Scenario, vehicle: bool) -> Config {
     Config { flexible_track: !sc.rigid_track, vehicle, self_weight: sc.self_weight }
 }
 
+/// The parameter that places a settlement, for messages: `x0` (the start of a cosine trough)
+/// or `settlement` (a sampled profile or a uniform settlement).
+fn placed_by(sc: &Scenario) -> &'static str {
+    if matches!(sc.settlement, Settlement::Cosine(_)) {
+        "x0"
+    } else {
+        "settlement"
+    }
+}
+
+/// The leading wheel at the start, spelled out: `L m (solver.car_start_m C m +
+/// vehicle.half_bogie_spacing_m B m + vehicle.half_wheelbase_m W m)`.
+fn leading_wheel_text(model: &Model) -> String {
+    let (s, v) = (&model.solver, &model.vehicle);
+    format!(
+        "{:.3} m (solver.car_start_m {} m + vehicle.half_bogie_spacing_m {} m + vehicle.half_wheelbase_m {} m)",
+        s.car_start_m + v.wheel_offsets_m()[0],
+        s.car_start_m,
+        v.half_bogie_spacing_m,
+        v.half_wheelbase_m
+    )
+}
+
 /// Planned car-body path (start, end) and the rail length the run needs (m): everything is
-/// checked except whether the model is long enough (see [`car_path`]).
+/// checked except whether the model is long enough (see [`car_path`]). An error names the
+/// parameter at fault: `x0` or `wavelength` of a cosine trough (`x0/wavelength` when either
+/// may be, see [`car_path`]), `settlement` for a profile, the vehicle's or the solver's field
+/// where the train or the run is at fault.
 pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamError> {
     let s = &model.solver;
     let offs = model.vehicle.wheel_offsets_m();
@@ -363,7 +389,7 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
         Some((a, b)) => {
             if a < 0.0 {
                 return Err(ParamError::new(
-                    "settlement",
+                    placed_by(sc),
                     format!("the trough [{a:.3}, {b:.3}] m starts before the rail (x = 0)"),
                 ));
             }
@@ -380,12 +406,25 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
                 }
             }
             if a < start + front {
+                // The train is at fault when a train of the default length would start clear of
+                // the trough; otherwise the trough's place.
+                let default_front = crate::model::VehicleParams::default().wheel_offsets_m()[0];
+                let field = if a >= start + default_front {
+                    if model.vehicle.half_bogie_spacing_m > crate::model::VehicleParams::default().half_bogie_spacing_m {
+                        "vehicle.half_bogie_spacing_m"
+                    } else {
+                        "vehicle.half_wheelbase_m"
+                    }
+                } else {
+                    placed_by(sc)
+                };
                 return Err(ParamError::new(
-                    "settlement",
+                    field,
                     format!(
-                        "the trough starts at {a:.3} m, behind or under the train at its start (leading wheel at {:.3} m): \
-                         the train must reach the trough from level track; move the trough (x0) ahead of it",
-                        start + front
+                        "the trough starts at {a:.3} m, behind or under the train at its start (leading wheel at {}): \
+                         the train must reach the trough from level track; move the trough (x0) ahead of the leading \
+                         wheel, or shorten the vehicle or start it further back",
+                        leading_wheel_text(model)
                     ),
                 ));
             }
@@ -397,16 +436,25 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
         return Err(ParamError::new(
             "solver.car_start_m",
             format!(
-                "the rear wheel would start at {:.3} m, closer than {} m to the rail end",
+                "the rear wheel would start at {:.3} m (solver.car_start_m {} m − vehicle.half_bogie_spacing_m {} m − \
+                 vehicle.half_wheelbase_m {} m), closer than {} m to the rail end",
                 start + rear,
+                start,
+                model.vehicle.half_bogie_spacing_m,
+                model.vehicle.half_wheelbase_m,
                 s.rail_end_clearance_m
             ),
         ));
     }
     if end <= start {
+        let field = if sc.settlement.extent_m().is_none() { "solver.end_rear_wheel_without_trough_m" } else { "settlement" };
         return Err(ParamError::new(
-            "settlement",
-            format!("the run would end (car centre {end:.3} m) before it starts ({start:.3} m)"),
+            field,
+            format!(
+                "the run would end (car centre {end:.3} m, rear wheel at solver.end_rear_wheel_without_trough_m = {} m \
+                 without a trough) before it starts (solver.car_start_m = {start:.3} m)",
+                s.end_rear_wheel_without_trough_m
+            ),
         ));
     }
     Ok((start, end, end + front + s.rail_end_clearance_m))
@@ -417,8 +465,14 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
     let (start, end, need) = plan_path(model, sc)?;
     let l = model.layout.rail_length_m;
     if let Some((a, b)) = sc.settlement.extent_m().filter(|e| e.1 > l) {
+        // A cosine trough that starts on the track and ends beyond it is too long or placed
+        // too far along (`x0/wavelength`); one that starts beyond it is misplaced (`x0`).
+        let field = match &sc.settlement {
+            Settlement::Cosine(_) if a < l => "x0/wavelength",
+            _ => placed_by(sc),
+        };
         return Err(ParamError::new(
-            "settlement",
+            field,
             format!("the trough [{a:.3}, {b:.3}] m lies outside the modelled track [0, {l:.3}] m"),
         ));
     }
@@ -442,6 +496,19 @@ pub fn car_path(model: &Model, sc: &Scenario) -> Result<(f64, f64), ParamError> 
     }
     if need > l {
         let s = &model.solver;
+        if sc.settlement.extent_m().is_none() {
+            return Err(ParamError::new(
+                "solver.end_rear_wheel_without_trough_m",
+                format!(
+                    "a run without a trough ends with the rear wheel at {} m, which puts the leading wheel at \
+                     {:.3} m, beyond the modelled rail ({l:.3} m less {} m clearance): lower \
+                     solver.end_rear_wheel_without_trough_m or lengthen the model (track.layout.base_sections)",
+                    s.end_rear_wheel_without_trough_m,
+                    need - s.rail_end_clearance_m,
+                    s.rail_end_clearance_m
+                ),
+            ));
+        }
         return Err(ParamError::new(
             "settlement",
             format!(
@@ -790,4 +857,49 @@ fn simulate_fe<O: Observer>(
         run_time_s: clock.elapsed().as_secs_f64(),
         car_path_m: (x_start, x_end),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{CosineTrough, VehicleParams};
+    use crate::solver::SolverParams;
+
+    fn cosine(start_m: f64, wavelength_m: f64) -> Scenario {
+        Scenario::new(80.0, Settlement::Cosine(CosineTrough { start_m, wavelength_m, amplitude_m: 0.005 }))
+    }
+
+    /// A run that does not fit names its culprit: the trough's place or length, the solver's
+    /// end of a run without a trough, the vehicle's length — not `settlement`.
+    #[test]
+    fn a_run_that_does_not_fit_names_its_culprit() {
+        let m = Model::default_model();
+        let field = |m: &Model, sc: &Scenario| car_path(m, sc).unwrap_err().field;
+        assert_eq!(field(&m, &cosine(45.288, 1e9)), "x0/wavelength");
+        assert_eq!(field(&m, &cosine(110.0, 20.0)), "x0/wavelength");
+        assert_eq!(field(&m, &cosine(200.0, 20.0)), "x0");
+        assert_eq!(field(&m, &cosine(30.0, 20.0)), "x0");
+        assert_eq!(field(&m, &cosine(45.288, 0.5)), "wavelength");
+        let flat = Scenario::new(80.0, Settlement::None);
+        for end in [1e6, -5.0] {
+            let solver = SolverParams { end_rear_wheel_without_trough_m: end, ..SolverParams::default() };
+            let m = Model::new(m.vehicle.clone(), m.track.clone(), solver).unwrap();
+            assert_eq!(field(&m, &flat), "solver.end_rear_wheel_without_trough_m", "{end}");
+        }
+        let vehicle = VehicleParams { half_bogie_spacing_m: 1000.0, ..VehicleParams::default() };
+        let solver = SolverParams { car_start_m: 1100.0, ..SolverParams::default() };
+        let m = Model::new(vehicle, m.track.clone(), solver).unwrap();
+        let e = plan_path(&m, &cosine(45.288, 20.0)).unwrap_err();
+        assert!(e.message.contains("behind or under the train"), "{e}");
+        // Behind the car's start: the trough's place, the vehicle's length mentioned.
+        assert_eq!(e.field, "x0");
+        assert!(e.message.contains("vehicle.half_bogie_spacing_m 1000 m"), "{e}");
+        let m = Model::new(
+            VehicleParams { half_bogie_spacing_m: 1000.0, ..VehicleParams::default() },
+            m.track.clone(),
+            SolverParams::default(),
+        )
+        .unwrap();
+        assert_eq!(plan_path(&m, &cosine(45.288, 20.0)).unwrap_err().field, "vehicle.half_bogie_spacing_m");
+    }
 }
