@@ -410,7 +410,8 @@ fn journal_is_guarded_and_checked() {
 
     // A record that contradicts the standard, the grid or itself.
     let converged = |v: &serde_json::Value| v["status"] == "converged";
-    let (i, line) = lines.iter().enumerate().skip(1).find(|(_, l)| converged(&serde_json::from_str(l).unwrap())).unwrap();
+    let (i, line) =
+        lines.iter().enumerate().skip(1).find(|(_, l)| converged(&serde_json::from_str(l).unwrap())).unwrap();
     let line_no = format!("line {}", i + 1);
     let tampered: [(&str, &dyn Fn(&mut serde_json::Value), &str); 4] = [
         ("colour", &|v| v["governing"] = "colour".into(), "governing = \"colour\""),

@@ -348,7 +348,8 @@ fn envelope_and_check_reports() {
 /// or any window screened.
 #[test]
 fn a_tampered_envelope_json_gets_no_report_and_screens_nothing() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/china-hsr/envelope.json")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/china-hsr/envelope.json")).unwrap();
     let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/bad/profile_ok_base.csv");
     type Tamper = fn(&mut serde_json::Value);
     let cases: [(&str, Tamper, &str); 6] = [

@@ -908,7 +908,10 @@ mod tests {
         assert!(e.message.contains(&format!("points[{c}]: point {c} ")) && e.message.contains("inconsistent"), "{e}");
         // points[0] passes at the maximum: its bound screens as the design value.
         let e = tamper(&|j| j["points"][0]["allowable_at_least_mm"] = 1e6.into());
-        assert!(e.message.contains("points[0]: point 0: allowable_amplitude_mm null, allowable_at_least_mm 1000000"), "{e}");
+        assert!(
+            e.message.contains("points[0]: point 0: allowable_amplitude_mm null, allowable_at_least_mm 1000000"),
+            "{e}"
+        );
         let e = tamper(&|j| j["points"] = serde_json::json!([]));
         assert!(e.message.contains("0 points, its grid has 256"), "{e}");
         let e = tamper(&|j| j["points"][0]["position"] = 99.into());

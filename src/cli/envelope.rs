@@ -14,7 +14,6 @@ use serde::Serialize;
 
 use rayon::prelude::*;
 use slabsettle::criteria::Standard;
-use slabsettle::ParamError;
 use slabsettle::files::envelope::{
     certificate_markdown, certificate_summary, design_table, design_table_csv, markdown, EnvelopeJson, EnvelopeRow,
 };
@@ -25,6 +24,7 @@ use slabsettle::search::verify::{design_points, refined_model, verify_design_val
 use slabsettle::search::{
     model_for_grid, run_envelope_points, search_point, shard_indices, EnvelopeConfig, PointResult,
 };
+use slabsettle::ParamError;
 
 use super::io::{csv_bytes, InputError};
 use super::standards::load_standard;
@@ -479,7 +479,11 @@ pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
         Some((i, n)) => fnv1a(format!("{config_hash}/shard {i}/{n}").as_bytes()),
         None => config_hash.clone(),
     };
-    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg, &standard, &model.layout)? } else { None };
+    let resumed = if a.resume && journal_path.exists() {
+        read_journal(&journal_path, &hash, &cfg, &standard, &model.layout)?
+    } else {
+        None
+    };
     // From here on the folder is being computed into: the results of an earlier run go first
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.

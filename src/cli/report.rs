@@ -8,12 +8,12 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use serde_json::Value;
 
+use slabsettle::files::envelope::check_points;
 use slabsettle::report::{
     assemble, check_envelope_csv, check_simulation_files, document_svg, folder_inputs, pdf, CsvPoint, Inputs,
     SimulationFiles,
 };
 use slabsettle::solver::Model;
-use slabsettle::files::envelope::check_points;
 
 use super::io::{read_csv, read_json, write_set_with_charts, InputError};
 
@@ -110,8 +110,7 @@ pub fn build(dir: &Path) -> Result<usize> {
             .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
         env.grid.validate().map_err(|e| bad(format!("envelope.json: its grid: {e}")))?;
         env.standard.validate("envelope.json").map_err(|e| bad(format!("envelope.json: its standard: {e}")))?;
-        check_points(&env.points, &env.grid, &env.standard, &layout)
-            .map_err(|e| bad(format!("envelope.json: {e}")))?;
+        check_points(&env.points, &env.grid, &env.standard, &layout).map_err(|e| bad(format!("envelope.json: {e}")))?;
         let csv_path = dir.join("envelope.csv");
         if csv_path.exists() {
             let rows: Vec<CsvPoint> = read_csv(&csv_path)?;

@@ -500,7 +500,9 @@ mod tests {
 
     #[test]
     fn criterion_and_chord_ids_must_be_plain_and_not_none() {
-        let crit = |id: &str| format!("name='x'\n[[criteria]]\nid={id:?}\nmetric='wheel_load_reduction'\nlimit=0.6\nunit='-'\n");
+        let crit = |id: &str| {
+            format!("name='x'\n[[criteria]]\nid={id:?}\nmetric='wheel_load_reduction'\nlimit=0.6\nunit='-'\n")
+        };
         let chord = |id: &str| format!("name='x'\n[[chords]]\nid={id:?}\nchord_m=20.0\nlimit=12.5\nunit='mm'\n");
         for id in ["", "none", "None", "a,b\nc", "a b", "pd\"", "é"] {
             let e = Standard::from_toml(&crit(id), "x.toml").unwrap_err();

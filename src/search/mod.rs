@@ -518,7 +518,8 @@ impl PointResult {
         }
         let bad = |m: String| Err(format!("{what}: {m}"));
         let x0 = layout.trough_start_for_position(self.position).map_err(|e| format!("{what}: {e}"))?;
-        if !((self.trough_start_m - x0).abs() <= 1e-9 * x0.abs().max(1.0)) {
+        let off = (self.trough_start_m - x0).abs();
+        if off.is_nan() || off > 1e-9 * x0.abs().max(1.0) {
             return bad(format!(
                 "trough_start_m = {} m is not the start of trough position {} on this track ({x0} m)",
                 crate::error::show(self.trough_start_m),
@@ -584,12 +585,14 @@ impl PointResult {
         }
         if let Some(s) = &self.samples {
             let stats = [&s.median, &s.quantile_value];
-            let values = s.per_sample.iter().map(|x| (x.allowable_amplitude_mm, x.governing.as_str())).chain(
-                stats.iter().map(|x| (x.allowable_amplitude_mm, x.governing.as_str())),
-            );
+            let values = s
+                .per_sample
+                .iter()
+                .map(|x| (x.allowable_amplitude_mm, x.governing.as_str()))
+                .chain(stats.iter().map(|x| (x.allowable_amplitude_mm, x.governing.as_str())));
             for (v, g) in values {
                 // Every sample's search continues from the joint A* (every sample passes up to it).
-                if !(v >= a && v <= max) || !known(g) {
+                if v.is_nan() || v < a || v > max || !known(g) {
                     return bad(format!(
                         "a per-sample A* of {} mm (governing {g:?}) is outside [A*, amp_max] = [{a}, {max}] mm or \
                          names no criterion of the standard",
@@ -1252,7 +1255,8 @@ mod tests {
         let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         let cfg: EnvelopeConfig = serde_json::from_value(j["grid"].clone()).unwrap();
         let standard: Standard = serde_json::from_value(j["standard"].clone()).unwrap();
-        let track: crate::model::TrackParams = serde_json::from_value(j["provenance"]["inputs"]["track"].clone()).unwrap();
+        let track: crate::model::TrackParams =
+            serde_json::from_value(j["provenance"]["inputs"]["track"].clone()).unwrap();
         let layout = crate::model::TrackLayout::new(&track).unwrap();
         let points = j["points"]
             .as_array()

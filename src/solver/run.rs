@@ -410,7 +410,8 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
                 // the trough; otherwise the trough's place.
                 let default_front = crate::model::VehicleParams::default().wheel_offsets_m()[0];
                 let field = if a >= start + default_front {
-                    if model.vehicle.half_bogie_spacing_m > crate::model::VehicleParams::default().half_bogie_spacing_m {
+                    if model.vehicle.half_bogie_spacing_m > crate::model::VehicleParams::default().half_bogie_spacing_m
+                    {
                         "vehicle.half_bogie_spacing_m"
                     } else {
                         "vehicle.half_wheelbase_m"
@@ -447,7 +448,8 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
         ));
     }
     if end <= start {
-        let field = if sc.settlement.extent_m().is_none() { "solver.end_rear_wheel_without_trough_m" } else { "settlement" };
+        let field =
+            if sc.settlement.extent_m().is_none() { "solver.end_rear_wheel_without_trough_m" } else { "settlement" };
         return Err(ParamError::new(
             field,
             format!(
