@@ -24,6 +24,7 @@ use slabsettle::search::verify::{design_points, refined_model, verify_design_val
 use slabsettle::search::{
     model_for_grid, run_envelope_points, search_point, shard_indices, EnvelopeConfig, PointResult,
 };
+use slabsettle::ParamError;
 
 use super::io::{csv_bytes, InputError};
 use super::standards::load_standard;
@@ -84,8 +85,9 @@ pub struct EnvelopeArgs {
     pub scan_step: Option<f64>,
     /// Relative margin (0-1) below which a probe is near its limit, for --scan-step (0: no
     /// interval is scanned).
-    #[arg(long, default_value_t = 0.03, value_name = "FRACTION", allow_hyphen_values = true)]
-    pub scan_margin: f64,
+    /// Default 0.03.
+    #[arg(long, value_name = "FRACTION", allow_hyphen_values = true)]
+    pub scan_margin: Option<f64>,
     /// With --irregularity and --seeds K >= 2: the quantile q (0-1) of the per-sample A*
     /// reported beside the worst and the median. Default 0.05: the A* that 95 % of rail
     /// samples tolerate.
@@ -237,7 +239,13 @@ struct EnvelopeInputs<'a> {
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
 /// while writing it) and rewriting the file without it. `None`: the file has no complete
 /// header line (killed while creating it) and is to be started afresh.
-fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<Vec<PointResult>>> {
+fn read_journal(
+    path: &Path,
+    hash: &str,
+    cfg: &EnvelopeConfig,
+    standard: &Standard,
+    layout: &slabsettle::model::TrackLayout,
+) -> Result<Option<Vec<PointResult>>> {
     let text = super::io::read_capped_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
     let complete = match text.rfind('\n') {
@@ -268,7 +276,7 @@ fn read_journal(path: &Path, hash: &str, cfg: &EnvelopeConfig) -> Result<Option<
         let line = n + 2;
         let bad = |msg: String| InputError(format!("journal {} line {line}: {msg}", path.display()));
         let p: PointResult = serde_json::from_str(l).map_err(|e| bad(e.to_string()))?;
-        p.validate_record(cfg).map_err(|m| bad(format!("{m}; run with --force to start afresh")))?;
+        p.validate_record(cfg, standard, layout).map_err(|m| bad(format!("{m}; run with --force to start afresh")))?;
         if let Some(&first) = line_of.get(&p.index) {
             let earlier = points.iter().find(|q| q.index == p.index).expect("recorded");
             if *earlier != p {
@@ -373,6 +381,19 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     Ok(ExitCode::from(if moved.is_empty() { 0 } else { 1 }))
 }
 
+/// Refuse a search flag without effect (and that would still be recorded in the provenance
+/// as if applied): `--scan-margin` with the near-limit scan off (`--scan-step 0`).
+pub(crate) fn check_search_flags(a: &EnvelopeArgs, cfg: &EnvelopeConfig) -> Result<(), ParamError> {
+    if a.scan_margin.is_some() && cfg.scan_step_mm == 0.0 {
+        return Err(ParamError::new(
+            "--scan-margin",
+            "applies to the near-limit scan (--scan-step > 0) only, which --scan-step 0 turns off: give a scan \
+             step, or leave --scan-margin out",
+        ));
+    }
+    Ok(())
+}
+
 /// The grid and search settings of the flags.
 pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
     EnvelopeConfig {
@@ -385,7 +406,7 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
         max_step_mm: a.max_step.unwrap_or(EnvelopeConfig::default().max_step_mm.max(a.tol)),
         check_monotone: a.check_monotone,
         scan_step_mm: a.scan_step.unwrap_or(EnvelopeConfig::default().scan_step_mm.min(a.tol)),
-        scan_margin: a.scan_margin,
+        scan_margin: a.scan_margin.unwrap_or(EnvelopeConfig::default().scan_margin),
         quantile: a.quantile.unwrap_or(EnvelopeConfig::default().quantile),
         design: a.design.statistic(),
         rail_profiles: Vec::new(),
@@ -417,6 +438,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     }
     let cfg = grid_config(&a);
     cfg.validate()?;
+    check_search_flags(&a, &cfg)?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     super::io::check_out(&out, "--out", "envelope")?;
@@ -477,7 +499,11 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         Some((i, n)) => fnv1a(format!("{config_hash}/shard {i}/{n}").as_bytes()),
         None => config_hash.clone(),
     };
-    let resumed = if a.resume && journal_path.exists() { read_journal(&journal_path, &hash, &cfg)? } else { None };
+    let resumed = if a.resume && journal_path.exists() {
+        read_journal(&journal_path, &hash, &cfg, &standard, &model.layout)?
+    } else {
+        None
+    };
     if check_only {
         return Ok(ExitCode::SUCCESS);
     }

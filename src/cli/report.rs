@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use serde_json::Value;
 
+use slabsettle::files::envelope::check_points;
 use slabsettle::report::{
     assemble, check_envelope_csv, check_simulation_files, document_svg, folder_inputs, pdf, CsvPoint, Inputs,
     SimulationFiles,
@@ -124,6 +125,13 @@ pub fn build(dir: &Path) -> Result<usize> {
     if let Some(v) = json("envelope.json") {
         let env: slabsettle::report::EnvelopeFile =
             serde_json::from_value(v).map_err(|e| bad(format!("envelope.json: {e}")))?;
+        // The points are drawn as they are: each must be a point of the file's own grid,
+        // consistent with its bracket, its standard and the track.
+        let layout = slabsettle::model::TrackLayout::new(&folder.track)
+            .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
+        env.grid.validate().map_err(|e| bad(format!("envelope.json: its grid: {e}")))?;
+        env.standard.validate("envelope.json").map_err(|e| bad(format!("envelope.json: its standard: {e}")))?;
+        check_points(&env.points, &env.grid, &env.standard, &layout).map_err(|e| bad(format!("envelope.json: {e}")))?;
         let csv_path = dir.join("envelope.csv");
         if csv_path.exists() {
             let rows: Vec<CsvPoint> = read_csv(&csv_path)?;

@@ -328,6 +328,71 @@ pub fn point_json(p: &PointResult) -> serde_json::Value {
     v
 }
 
+/// A point of `envelope.json` read back as its journal record: `allowable_amplitude_mm`,
+/// null there unless the search converged, is the bracket end as in the journal (the inverse
+/// of [`point_json`]). The result columns must be those [`point_json`] writes for the
+/// point's status and bracket (a file that lacks them is read without).
+pub fn point_from_json(mut v: serde_json::Value) -> Result<PointResult, String> {
+    let mut given: [Option<Option<f64>>; 3] = [None; 3];
+    let keys = ["allowable_amplitude_mm", "allowable_at_least_mm", "fails_at_min_mm"];
+    if let Some(m) = v.as_object_mut() {
+        for (g, k) in given.iter_mut().zip(keys) {
+            *g = m.get(k).map(serde_json::Value::as_f64);
+        }
+        if m.get("allowable_amplitude_mm").is_some_and(serde_json::Value::is_null) {
+            let lo = m.get("bracket_lo_mm").cloned().unwrap_or(serde_json::Value::Null);
+            m.insert("allowable_amplitude_mm".into(), lo);
+        }
+        m.remove("allowable_at_least_mm");
+        m.remove("fails_at_min_mm");
+    }
+    let p: PointResult = serde_json::from_value(v).map_err(|e| e.to_string())?;
+    let (a_star, at_least, fails_at) = result_columns(&p);
+    // allowable_amplitude_mm may be given beside the bound (older files): it is checked
+    // against the bracket with the record.
+    let a_star_ok = match given[0] {
+        Some(None) => a_star.is_none(),
+        _ => true,
+    };
+    if !a_star_ok || given[1].is_some_and(|g| g != at_least) || given[2].is_some_and(|g| g != fails_at) {
+        let show = |v: Option<f64>| v.map_or("null".to_string(), crate::error::show);
+        return Err(format!(
+            "point {}: allowable_amplitude_mm {}, allowable_at_least_mm {}, fails_at_min_mm {} contradict status {} \
+             with bracket [{}, {}] mm",
+            p.index,
+            given[0].map_or("absent".into(), show),
+            given[1].map_or("absent".into(), show),
+            given[2].map_or("absent".into(), show),
+            status_name(p.status),
+            crate::error::show(p.bracket_lo_mm),
+            crate::error::show(p.bracket_hi_mm)
+        ));
+    }
+    Ok(p)
+}
+
+/// Check the points of a finished envelope read back from `envelope.json` against its own
+/// grid `cfg`, its `standard` and the model's `layout`: every grid point once, in grid order,
+/// each consistent ([`PointResult::validate_record`]). The message names the point.
+pub fn check_points(
+    points: &[PointResult],
+    cfg: &EnvelopeConfig,
+    standard: &Standard,
+    layout: &crate::model::TrackLayout,
+) -> Result<(), String> {
+    let n = cfg.points().len();
+    if points.len() != n {
+        return Err(format!("it holds {} points, its grid has {n}", points.len()));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if p.index != i {
+            return Err(format!("points[{i}] is point {} of the grid, not point {i}", p.index));
+        }
+        p.validate_record(cfg, standard, layout).map_err(|e| format!("points[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
 /// A point's result as written: (A* if the search converged, the bracket maximum if every
 /// amplitude passes, the bracket minimum if it already fails), exactly one of them given.
 fn result_columns(p: &PointResult) -> (Option<f64>, Option<f64>, Option<f64>) {
