@@ -541,3 +541,39 @@ fn expect_known_points() {
     let after: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(before.len() + 2, after.len(), "--expect writes nothing (only the test's two files were added)");
 }
+
+/// Genuine records pass the record checks whatever the search flags: monotonicity samples
+/// whose last one rounds above the bracket maximum (25.6 mm / 3 gives 25.600000000000005 mm;
+/// such a journal was refused on --resume, and its envelope.json by `report`), a bracket
+/// minimum above 0, a point failing at the minimum.
+#[test]
+fn genuine_records_of_every_search_flag_resume_and_report() {
+    let d = tmp("flags");
+    let base = ["envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1", "--tol", "1"];
+    let cases: [&[&str]; 3] = [
+        &["--amp-max", "25.6", "--check-monotone", "3", "--max-step", "5", "--scan-step", "0"],
+        &["--amp-min", "2", "--amp-max", "12", "--max-step", "5"],
+        &["--amp-min", "30", "--amp-max", "40", "--scan-step", "0"],
+    ];
+    for (k, extra) in cases.iter().enumerate() {
+        let out = d.join(format!("c{k}"));
+        let run = |more: &[&str]| {
+            Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+                .args(base)
+                .args(*extra)
+                .args(["--solver", COARSE_SOLVER, "-q", "--out", out.to_str().unwrap()])
+                .args(more)
+                .output()
+                .unwrap()
+        };
+        ok(&run(&[]));
+        ok(&run(&["--resume"]));
+        let r = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["report", "-q", out.to_str().unwrap()]).output();
+        ok(&r.unwrap());
+    }
+    let j: serde_json::Value = serde_json::from_slice(&read(&d.join("c0/envelope.json"))).unwrap();
+    let last = j["points"][0]["monotone_samples"].as_array().unwrap().last().unwrap()[0].as_f64().unwrap();
+    assert!(last > 25.6, "the case of a sample rounding above the maximum is not made: {last}");
+    let j: serde_json::Value = serde_json::from_slice(&read(&d.join("c2/envelope.json"))).unwrap();
+    assert_eq!(j["points"][0]["status"], "fails_at_min", "30 mm must fail at 300 km/h λ 20 m (A* ≈ 15 mm)");
+}

@@ -154,6 +154,21 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     assert!(full.join("journal.jsonl").exists());
     ok(&run(&args, &["--force"], &full));
     assert!(!full.join("journal.jsonl").exists(), "a stale journal stays beside the merged results");
+    // `merge --report` into a folder whose simulation disagrees with the shards' inputs: refused
+    // before anything is written (it wrote the merged results, then refused the report).
+    let mixed = d.join("mixed");
+    let vehicle = d.join("r45.toml");
+    std::fs::write(&vehicle, "wheel_radius_m = 0.45\n").unwrap();
+    ok(&run(
+        &["simulate", "--amplitude", "5", "--record-every", "50", "--solver", common::COARSE_SOLVER, "-q"],
+        &["--vehicle", vehicle.to_str().unwrap()],
+        &mixed,
+    ));
+    let r = run(&args, &["--report"], &mixed);
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{e}");
+    assert!(e.contains("--report") && e.contains("wheel_radius_m"), "{e}");
+    assert!(!mixed.join("envelope.json").exists() && !mixed.join("envelope.csv").exists(), "merged results written");
     // Nor does a merge go, unasked, into a folder holding only a shard file.
     let lone = d.join("lone");
     std::fs::create_dir_all(&lone).unwrap();

@@ -56,20 +56,23 @@ pub fn read_profile_csv(
                 format!("more than {MAX_PROFILE_ROWS} points: not a settlement profile of one site"),
             ));
         }
+        // A field over several lines is an unclosed quote in any column, which swallows the
+        // rest of the file (its points would silently be lost).
+        if let Some((i, s)) = rec.iter().enumerate().find(|(_, s)| s.contains(['\n', '\r'])) {
+            let name = headers.get(i).unwrap_or("?");
+            return Err(bad(
+                line,
+                format!(
+                    "the value in column `{name}` runs over {} lines (`{}`): a quote (\") opened here is not closed",
+                    s.lines().count(),
+                    shown(s)
+                ),
+            ));
+        }
         let field = |i: usize, name: &str| -> Result<f64, ProfileError> {
             let s = rec.get(i).unwrap_or("");
             if s.is_empty() {
                 return Err(bad(line, format!("missing value in column `{name}`")));
-            }
-            if s.contains(['\n', '\r']) {
-                return Err(bad(
-                    line,
-                    format!(
-                        "the value in column `{name}` runs over {} lines (`{}`): a quote (\") opened here is not closed",
-                        s.lines().count(),
-                        shown(s)
-                    ),
-                ));
             }
             let v: f64 =
                 s.parse().map_err(|_| bad(line, format!("`{}` in column `{name}` is not a number", shown(s))))?;
@@ -114,6 +117,13 @@ mod tests {
         assert_eq!(e.line, 3, "{e}");
         assert!(e.message.contains("quote (\") opened here is not closed"), "{e}");
         assert!(e.message.len() < 300, "{} bytes", e.message.len());
+        // In a column the check does not read, too (the profile was cut there and passed).
+        let mut noted = String::from("chainage_m,settlement_mm,note\n0,0,a\n0.5,0.1,\"open\n");
+        for i in 2..60 {
+            noted.push_str(&format!("{}.0,0.0,x\n", i));
+        }
+        let e = read_profile_csv(noted.as_bytes(), "chainage_m", "settlement_mm", b',').unwrap_err();
+        assert!(e.line == 3 && e.message.contains("column `note`") && e.message.contains("not closed"), "{e}");
         let long = format!("chainage_m,settlement_mm\n0,{}\n", "x".repeat(5000));
         let e = read_profile_csv(long.as_bytes(), "chainage_m", "settlement_mm", b',').unwrap_err();
         assert!(e.message.contains("4960 more characters") && e.message.len() < 300, "{e}");

@@ -237,14 +237,14 @@ struct EnvelopeInputs<'a> {
 }
 
 /// Read the finished points of a journal, dropping an incomplete last line (a run killed
-/// while writing it) and rewriting the file without it. `None`: the file has no complete
-/// header line (killed while creating it) and is to be started afresh.
+/// while writing it) and, when `repair`, rewriting the file without it. `None`: the file has
+/// no complete header line (killed while creating it) and is to be started afresh.
 fn read_journal(
     path: &Path,
     hash: &str,
     cfg: &EnvelopeConfig,
-    standard: &Standard,
-    layout: &slabsettle::model::TrackLayout,
+    (standard, layout): (&Standard, &slabsettle::model::TrackLayout),
+    repair: bool,
 ) -> Result<Option<Vec<PointResult>>> {
     let text = super::io::read_capped_string(path)
         .map_err(|e| InputError(format!("--resume: cannot read journal {}: {e}", path.display())))?;
@@ -292,7 +292,7 @@ fn read_journal(
         line_of.insert(p.index, line);
         points.push(p);
     }
-    if complete.len() != text.len() {
+    if repair && complete.len() != text.len() {
         std::fs::write(path, complete).with_context(|| format!("cannot repair journal {}", path.display()))?;
     }
     Ok(Some(points))
@@ -500,7 +500,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         None => config_hash.clone(),
     };
     let resumed = if a.resume && journal_path.exists() {
-        read_journal(&journal_path, &hash, &cfg, &standard, &model.layout)?
+        read_journal(&journal_path, &hash, &cfg, (&standard, &model.layout), !check_only)?
     } else {
         None
     };

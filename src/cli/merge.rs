@@ -172,6 +172,15 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     if provenance.inputs_hash != first.inputs_hash {
         return Err(InputError(format!("{name0}: its inputs do not match their recorded hash")).into());
     }
+    if a.report {
+        let own = serde_json::json!({
+            "provenance": &provenance,
+            "standard": &standard,
+            "grid": &cfg,
+            "model": { "base_sections_added": first.base_sections_added },
+        });
+        super::report::check_agrees(&a.out, ("envelope.json", own))?;
+    }
     std::fs::create_dir_all(&a.out)?;
     // Replaced with --force: the journal or shard file of an earlier envelope there goes with
     // its results (a later --resume would otherwise continue the old journal over the merged

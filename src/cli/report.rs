@@ -10,8 +10,8 @@ use serde_json::Value;
 
 use slabsettle::files::envelope::check_points;
 use slabsettle::report::{
-    assemble, check_envelope_csv, check_simulation_files, document_svg, folder_inputs, pdf, CsvPoint, Inputs,
-    SimulationFiles,
+    assemble, check_envelope_csv, check_simulation_files, document_svg, folder_inputs, pdf, CsvPoint, FolderInputs,
+    Inputs, SimulationFiles,
 };
 use slabsettle::solver::Model;
 
@@ -81,45 +81,33 @@ fn today() -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
-/// Before any work, for `--report`: the results already in `dir` (other than `own.0`, which
-/// the command replaces) must agree with the inputs of the command's own (`own.1`: its result
-/// file as far as the check reads it, i.e. its provenance, and for an envelope its standard,
-/// grid and added base sections), or the report would be refused after the computation, with
-/// the new results already written.
+/// The result files a report covers.
+const REPORTED: [&str; 3] = ["envelope.json", "summary.json", "check.json"];
+
+/// Before any work, for `--report`: every check the report makes of the results already in
+/// `dir` (other than `own.0`, which the command replaces), and that they agree with the inputs
+/// of the command's own (`own.1`: its result file as far as that check reads it, i.e. its
+/// provenance, and for an envelope its standard, grid and added base sections). Otherwise
+/// the report would be refused after the computation, with the new results written.
 pub fn check_agrees(dir: &Path, own: (&str, Value)) -> Result<()> {
-    let others: Vec<&str> = ["envelope.json", "summary.json", "check.json"]
-        .into_iter()
-        .filter(|n| *n != own.0 && dir.join(n).exists())
-        .collect();
-    if others.is_empty() {
-        return Ok(());
+    let others: Vec<&str> = REPORTED.into_iter().filter(|n| *n != own.0 && dir.join(n).exists()).collect();
+    if !others.is_empty() {
+        gather(dir, &others, Some(own)).map_err(|e| e.context("--report"))?;
     }
-    let mut jsons: Vec<(&str, Value)> =
-        others.iter().map(|&n| Ok((n, read_json::<Value>(&dir.join(n))?))).collect::<Result<_>>()?;
-    jsons.push(own);
-    let files: Vec<(&str, &Value)> = jsons.iter().map(|(n, v)| (*n, v)).collect();
-    folder_inputs(&files).map_err(|e| InputError(format!("--report: {}: {}", dir.display(), e.0)))?;
     Ok(())
 }
 
-/// Build the report in `dir` from the result files there; returns the number of pages. The
-/// inputs stated and the model drawn come from the files' provenance; a folder whose files
-/// lack it or disagree with each other is refused (exit 2).
-pub fn build(dir: &Path) -> Result<usize> {
-    let names = ["envelope.json", "summary.json", "check.json"];
-    let present: Vec<&str> = names.iter().copied().filter(|n| dir.join(n).exists()).collect();
-    if present.is_empty() {
-        return Err(InputError(format!(
-            "{}: no results to report (expected envelope.json, summary.json or check.json)",
-            dir.display()
-        ))
-        .into());
-    }
-    let jsons: Vec<(&str, Value)> =
-        present.iter().map(|&n| Ok((n, read_json::<Value>(&dir.join(n))?))).collect::<Result<_>>()?;
+/// Read and check the result files `names` in `dir` as the report draws them (with `extra`,
+/// a result file not written yet, in the comparison of their inputs only).
+fn gather(dir: &Path, names: &[&str], extra: Option<(&str, Value)>) -> Result<(FolderInputs, Inputs)> {
+    let mut jsons: Vec<(&str, Value)> =
+        names.iter().map(|&n| Ok((n, read_json::<Value>(&dir.join(n))?))).collect::<Result<_>>()?;
+    let on_disk = jsons.len();
+    jsons.extend(extra);
     let files: Vec<(&str, &Value)> = jsons.iter().map(|(n, v)| (*n, v)).collect();
     let bad = |e: String| InputError(format!("{}: {e}", dir.display()));
     let folder = folder_inputs(&files).map_err(|e| bad(e.0))?;
+    jsons.truncate(on_disk);
     let json = |name: &str| jsons.iter().find(|(n, _)| *n == name).map(|(_, v)| v.clone());
     let mut inputs = Inputs { sources: folder.sources.clone(), rail: folder.rail.clone(), ..Inputs::default() };
     if let Some(v) = json("envelope.json") {
@@ -160,6 +148,23 @@ pub fn build(dir: &Path) -> Result<usize> {
     if let Some(v) = json("check.json") {
         inputs.check = Some(serde_json::from_value(v).map_err(|e| bad(format!("check.json: {e}")))?);
     }
+    Ok((folder, inputs))
+}
+
+/// Build the report in `dir` from the result files there; returns the number of pages. The
+/// inputs stated and the model drawn come from the files' provenance; a folder whose files
+/// lack it or disagree with each other is refused (exit 2).
+pub fn build(dir: &Path) -> Result<usize> {
+    let present: Vec<&str> = REPORTED.into_iter().filter(|n| dir.join(n).exists()).collect();
+    if present.is_empty() {
+        return Err(InputError(format!(
+            "{}: no results to report (expected envelope.json, summary.json or check.json)",
+            dir.display()
+        ))
+        .into());
+    }
+    let (folder, inputs) = gather(dir, &present, None)?;
+    let bad = |e: String| InputError(format!("{}: {e}", dir.display()));
     let model = Model::new(folder.vehicle, folder.track, folder.solver)
         .map_err(|e| bad(format!("the parameters recorded in the results are invalid: {e}")))?;
     let report = assemble(&inputs, &model, &folder.standard, &today())?;

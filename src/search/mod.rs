@@ -614,7 +614,9 @@ impl PointResult {
         let (lo, hi) = (self.bracket_lo_mm, self.bracket_hi_mm);
         let what = || format!("point {}", self.index);
         let all = self.probes.iter().chain(&self.monotone_samples);
-        if let Some(&(x, _)) = all.clone().find(|(x, _)| !(x.is_finite() && (min..=max).contains(x))) {
+        // The last monotonicity sample, min + n·(max − min)/n, may round a step above max.
+        let slack = 1e-9 * max.abs().max(1.0);
+        if let Some(&(x, _)) = all.clone().find(|(x, _)| !(x.is_finite() && (min - slack..=max + slack).contains(x))) {
             return Err(format!(
                 "{}: a probe at {} mm lies outside the search bracket [{min}, {max}] mm",
                 what(),
