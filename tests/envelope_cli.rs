@@ -423,7 +423,7 @@ fn journal_is_guarded_and_checked() {
                 v["bracket_lo_mm"] = 3.0.into();
                 v["bracket_hi_mm"] = 4.0.into();
             },
-            "the probes contradict the result",
+            "the probes contradict the result: no failing probe at the bracket's upper end 4 mm",
         ),
         (
             "flipped",

@@ -360,7 +360,7 @@ fn a_tampered_envelope_json_gets_no_report_and_screens_nothing() {
                 p["points"][1]["allowable_amplitude_mm"] = 1e308.into();
                 p["points"][1]["bracket_lo_mm"] = 1e308.into();
             },
-            "point 1",
+            "allowable_amplitude_mm 1e308, allowable_at_least_mm 60, fails_at_min_mm null contradict status",
         ),
         ("position", |p| p["points"][0]["position"] = 99.into(), "points[0]: point 0"),
         ("speed", |p| p["points"][0]["speed_km_h"] = (-1.0).into(), "not a point of this grid"),

@@ -1298,13 +1298,17 @@ mod tests {
         assert!(with(converged, &|q| q.governing = String::new()).contains("governing"));
         let e = with(converged, &|q| q.trough_start_m = 99.0);
         assert!(e.contains("trough_start_m = 99 m") && e.contains("45.288"), "{e}");
-        // A* moved down below passing probes, the bracket with it.
+        // A* moved down, the bracket with it: no probe fails at its new upper end (passing
+        // probes above A* are not refused as such: a monotonicity re-march leaves them).
         let e = with(converged, &|q| {
             q.allowable_amplitude_mm = 3.0;
             q.bracket_lo_mm = 3.0;
             q.bracket_hi_mm = 3.25;
         });
-        assert!(e.contains("the probes contradict"), "{e}");
+        assert!(
+            e.contains("the probes contradict the result: no failing probe at the bracket's upper end 3.25 mm"),
+            "{e}"
+        );
         // The failing probe at the bracket's upper end flipped to a pass.
         let e = with(converged, &|q| {
             let hi = q.bracket_hi_mm;
