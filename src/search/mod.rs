@@ -366,6 +366,23 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The maxima of the passage, in the units of the outputs: car body accelerations (centre,
+    /// above the bogies), PD, wheel force max and min, fastener compression and tension, CA
+    /// pressure, base gap (the static maxima without the train are not among them).
+    pub fn passage_values(&self) -> [f64; 9] {
+        [
+            self.car_body_accel_centre_m_s2,
+            self.car_body_accel_bogie_m_s2,
+            self.wheel_load_reduction,
+            self.wheel_force_max_kn,
+            self.wheel_force_min_kn,
+            self.fastener_compression_max_kn,
+            self.fastener_tension_max_kn,
+            self.ca_pressure_max_mpa,
+            self.base_gap_max_mm,
+        ]
+    }
+
     /// The value of a criterion's metric in SI units, if recorded here.
     pub fn si(&self, metric: crate::criteria::Metric) -> Option<f64> {
         use crate::criteria::Metric::*;
@@ -566,19 +583,7 @@ impl PointResult {
             ));
         }
         self.validate_probes(min, max)?;
-        let metrics = self.at_allowable.iter().flat_map(|m| {
-            [
-                m.car_body_accel_centre_m_s2,
-                m.car_body_accel_bogie_m_s2,
-                m.wheel_load_reduction,
-                m.wheel_force_max_kn,
-                m.wheel_force_min_kn,
-                m.fastener_compression_max_kn,
-                m.fastener_tension_max_kn,
-                m.ca_pressure_max_mpa,
-                m.base_gap_max_mm,
-            ]
-        });
+        let metrics = self.at_allowable.iter().flat_map(Metrics::passage_values);
         let processed = self.processed_at_allowable.iter().flat_map(|c| [c.value, c.raw_value]).flatten();
         if let Some(v) = metrics.chain(processed).find(|v| !v.is_finite()) {
             return bad(format!("a metric at A* is not finite ({v})"));

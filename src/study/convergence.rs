@@ -92,18 +92,9 @@ pub struct Row {
     pub perturbed: [Metrics; 2],
 }
 
+/// The metrics in the order of [`METRICS`].
 fn metric_values(m: &Metrics) -> [f64; 9] {
-    [
-        m.car_body_accel_centre_m_s2,
-        m.car_body_accel_bogie_m_s2,
-        m.wheel_load_reduction,
-        m.wheel_force_max_kn,
-        m.wheel_force_min_kn,
-        m.fastener_compression_max_kn,
-        m.fastener_tension_max_kn,
-        m.ca_pressure_max_mpa,
-        m.base_gap_max_mm,
-    ]
+    m.passage_values()
 }
 
 fn tolerance(i: usize) -> f64 {
