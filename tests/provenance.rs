@@ -77,7 +77,8 @@ fn svg_text(p: &Path) -> String {
     out.join(" ")
 }
 
-fn simulate(out: &Path, track: Option<&Path>) {
+/// The test's simulation into `out` (with a track file, and more flags), as run.
+fn simulate_with(out: &Path, track: Option<&Path>, extra: &[&str]) -> Output {
     let mut args = vec![
         "simulate",
         "--amplitude",
@@ -92,7 +93,13 @@ fn simulate(out: &Path, track: Option<&Path>) {
     if let Some(t) = track {
         args.extend(["--track", t.to_str().unwrap()]);
     }
-    run_ok(&args, 0);
+    args.extend(extra);
+    slabsettle(&args)
+}
+
+fn simulate(out: &Path, track: Option<&Path>) {
+    let o = simulate_with(out, track, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn envelope(out: &Path) {
@@ -300,21 +307,7 @@ fn mismatched_folders_are_refused() {
     // `--report` with inputs that disagree with the folder's is refused before the run, and
     // nothing is written (it once computed and wrote the results, then refused the report).
     let before = common::files(&same);
-    let o = slabsettle(&[
-        "simulate",
-        "--amplitude",
-        "10",
-        "--record-every",
-        "20",
-        "--solver",
-        COARSE_SOLVER,
-        "--track",
-        t.to_str().unwrap(),
-        "--report",
-        "--force",
-        "--out",
-        same.to_str().unwrap(),
-    ]);
+    let o = simulate_with(&same, Some(&t), &["--report", "--force"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("--report") && e.contains("track.base.thickness_m: 0.3 vs 0.35"), "{e}");

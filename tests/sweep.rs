@@ -134,16 +134,7 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     // A resume with a changed campaign is refused before anything changes: a varied value
     // (its track.toml would differ) or the grid (the journals belong to other inputs). It once
     // removed the summary and rewrote a combination's track.toml, then refused.
-    let files = |d: &str| -> Vec<(String, Vec<u8>)> {
-        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join(d))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.is_file())
-            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
-            .collect();
-        v.sort();
-        v
-    };
+    let files = |d: &str| common::files(&dir.join(d));
     let subfiles = |d: &str| [files(d), files(&format!("{d}/001")), files(&format!("{d}/002"))];
     let before = subfiles("out");
     for (name, changed) in [

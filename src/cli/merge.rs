@@ -12,7 +12,7 @@ use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::{shard_indices, shard_of, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
 
-use super::envelope::{write_results, ShardFile};
+use super::envelope::{write_results, ShardFile, RESULT_FILES};
 use super::io::InputError;
 
 /// Arguments of `merge`.
@@ -156,11 +156,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
     // Past results are never replaced without being asked.
     if !a.force {
-        if let Some(f) =
-            ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "journal.jsonl", "shard.json"]
-                .iter()
-                .find(|f| a.out.join(f).exists())
-        {
+        if let Some(f) = std::iter::once(&"journal.jsonl").chain(RESULT_FILES.iter()).find(|f| a.out.join(f).exists()) {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): replace them with --force or choose another folder",
                 a.out.display()

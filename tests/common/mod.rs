@@ -14,14 +14,13 @@ pub fn tmp(name: &str) -> PathBuf {
         .keep()
 }
 
-/// Every file of a folder, by name, with its bytes.
+/// Every file of a folder (not its subfolders), by name, with its bytes.
 pub fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     std::fs::read_dir(dir)
         .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
-        })
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
         .collect()
 }
 
