@@ -62,7 +62,7 @@ pub enum SimError {
         reason: String,
     },
     /// The dynamic run became unstable (non-finite or absurd values).
-    #[error("numerical instability at t = {time_s:.5} s: {what}")]
+    #[error("the run diverged at t = {time_s:.5} s: {what}")]
     Unstable {
         /// Time at which it was detected (s).
         time_s: f64,

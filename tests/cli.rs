@@ -439,29 +439,30 @@ fn a_bad_rayon_num_threads_is_refused() {
     }
 }
 
-/// Exit code 3, not a panic, for a subgrade too soft to carry the track: every section's springs
-/// all active, the shared static factorisation is singular (this once panicked, exit 101, in
-/// every command that runs the model). Nothing is written.
+/// A subgrade far too soft to carry any track is refused before any work, exit 2, naming the
+/// field and the accepted range (docs/model.md, "Accepted ranges"). At 1e-6 N/m³ the shared
+/// static factorisation was singular (this once panicked, exit 101, then exit 3 "lost its
+/// support" after the run had started). Nothing is written.
 #[test]
-fn a_subgrade_that_cannot_carry_the_track_exits_3() {
+fn a_subgrade_that_cannot_carry_the_track_is_refused() {
     let dir = tmp("soft-subgrade-3");
     let track = dir.join("track.toml");
     std::fs::write(&track, "[subgrade]\nstiffness_n_per_m3 = 1e-6\n").unwrap();
     let out = dir.join("o");
     let r = run(&["simulate", "--track", track.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let e = stderr(&r);
-    assert_eq!(r.status.code(), Some(3), "{e}");
-    assert!(e.contains("lost its support"), "{e}");
+    assert_eq!(r.status.code(), Some(2), "{e}");
+    assert!(e.contains("track.subgrade.stiffness_n_per_m3") && e.contains("must lie within 1e6..1e13 N/m³"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
-    assert!(!out.exists(), "a failed run writes nothing");
+    assert!(!out.exists(), "a refused input writes nothing");
 }
 
 /// Exit code 3 for a numerical blow-up. The stability limit is that of the system linearised
-/// with the Hertz springs at the static wheel load; with one rail mode per bay and a 20 kg
-/// wheelset the wheel on its Hertz spring is the highest mode, and a dipped joint at 350 km/h
-/// loads the contact well above the static load, where the Hertz spring (stiffness ∝ P^⅓)
-/// is stiffer than linearised: at 0.995 × the limit the explicit step diverges. The message
-/// says so and suggests a smaller step; nothing is written. With the paper's modal
+/// with the Hertz springs at the static wheel load; with one rail mode per bay and the
+/// lightest wheelset the accepted ranges allow (100 kg per wheel) the explicit step at
+/// 0.995 × the limit diverges within 0.011 s, long before the dipped joint at 50 m
+/// (measured 2026-12-20; at 0.93 × the limit the run reaches the joint). The message says
+/// so and names the settings of the time step; nothing is written. With the paper's modal
 /// discretisation (Zhai's explicit step for every body): the finite-element default, whose
 /// limit is that of its explicit fasteners, ran this case to the end (measured 2026-12-15).
 #[test]
@@ -470,9 +471,9 @@ fn numerical_blow_up_exits_3() {
     use slabsettle::solver::{Model, SolverParams};
     let dir = tmp("blowup-3");
     let (vehicle, solver) = (dir.join("vehicle.toml"), dir.join("solver.toml"));
-    std::fs::write(&vehicle, "wheelset_mass_kg = 20.0\n").unwrap();
+    std::fs::write(&vehicle, "wheelset_mass_kg = 100.0\n").unwrap();
     std::fs::write(&solver, "discretisation = \"modal\"\nrail_modes_per_bay = 1\n").unwrap();
-    let v = VehicleParams { wheelset_mass_kg: 20.0, ..VehicleParams::default() };
+    let v = VehicleParams { wheelset_mass_kg: 100.0, ..VehicleParams::default() };
     let s = SolverParams {
         discretisation: slabsettle::solver::config::Discretisation::Modal,
         rail_modes_per_bay: 1,
@@ -500,8 +501,10 @@ fn numerical_blow_up_exits_3() {
     ]);
     let e = stderr(&r);
     assert_eq!(r.status.code(), Some(3), "{e}");
-    assert!(e.contains("numerical instability at t =") && e.contains("more than 20 static wheel loads"), "{e}");
-    assert!(e.contains("reduce --dt"), "{e}");
+    assert!(e.contains("the run diverged at t =") && e.contains("more than 20 static wheel loads"), "{e}");
+    assert!(e.contains("simulate --dt") && e.contains("solver.max_dt_s"), "{e}");
+    let t: f64 = e.split("at t = ").nth(1).and_then(|r| r.split(' ').next()).and_then(|v| v.parse().ok()).unwrap();
+    assert!(t < 0.05, "diverged at t = {t} s, not in the first steps: {e}");
     assert!(!e.contains("panicked"), "{e}");
     assert!(!out.exists(), "a failed run writes nothing");
 }

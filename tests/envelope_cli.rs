@@ -577,3 +577,36 @@ fn genuine_records_of_every_search_flag_resume_and_report() {
     let j: serde_json::Value = serde_json::from_slice(&read(&d.join("c2/envelope.json"))).unwrap();
     assert_eq!(j["points"][0]["status"], "fails_at_min", "30 mm must fail at 300 km/h λ 20 m (A* ≈ 15 mm)");
 }
+
+/// A model that diverges is an error (exit 3, nothing written), not a failing point. The
+/// model is legal (within the accepted ranges) but run at 0.95 × its stability limit, with the
+/// lightest wheelset allowed and one rail mode per bay: the flat run diverges near t = 0.65 s,
+/// after the unloading limit has been exceeded on the way. The early-stopping search used to
+/// stop there and report "fails at 0.00 [b]" (at `--amp-min 2`: "fails at 2.00"), exit 0
+/// (measured with the build before this test, 2026-12-20); a run that stops at the bracket
+/// minimum is now made again to its end.
+#[test]
+fn a_diverging_model_is_an_error_not_a_failing_point() {
+    let d = tmp("diverging");
+    let (vehicle, solver) = (d.join("vehicle.toml"), d.join("solver.toml"));
+    std::fs::write(&vehicle, "wheelset_mass_kg = 100.0\n").unwrap();
+    std::fs::write(
+        &solver,
+        "discretisation = \"modal\"\nrail_modes_per_bay = 1\nmax_dt_s = 1e-2\ndt_safety_factor = 0.95\n",
+    )
+    .unwrap();
+    for amp_min in ["0", "2"] {
+        let out = d.join(format!("o{amp_min}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .args(["envelope", "--speeds", "350", "--wavelengths", "20", "--positions", "1", "--amp-min", amp_min])
+            .args(["--vehicle", vehicle.to_str().unwrap(), "--solver", solver.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap(), "-q"])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(3), "--amp-min {amp_min}: {e}");
+        assert!(e.contains("the run diverged at t ="), "--amp-min {amp_min}: {e}");
+        assert!(!String::from_utf8_lossy(&o.stdout).contains("fails at"), "--amp-min {amp_min}");
+        assert!(!out.join("envelope.csv").exists(), "--amp-min {amp_min}: no result set");
+    }
+}

@@ -18,6 +18,7 @@ use slabsettle::files::envelope::{
     certificate_markdown, certificate_summary, design_table, design_table_csv, markdown, EnvelopeJson, EnvelopeRow,
 };
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
+use slabsettle::search::budget::{work_bound, WorkBound, MAX_WORK_STEPS};
 use slabsettle::search::expect::{compare, read_expected, Comparison};
 use slabsettle::search::samples::DesignStatistic;
 use slabsettle::search::verify::{design_points, refined_model, verify_design_values};
@@ -116,6 +117,11 @@ pub struct EnvelopeArgs {
     /// the time step) at A* and at A* + tol, and report whether the refined model agrees.
     #[arg(long)]
     pub verify: bool,
+    /// Run an envelope whose worst-case work exceeds the budget of 1e11 time steps (about a
+    /// month of processor time; the default envelope's bound is 7.4e9). Without it such an
+    /// envelope is refused before any work, with its bound and what to change.
+    #[arg(long)]
+    pub allow_long: bool,
     /// Known points for CI: compute only the points listed in FILE (an envelope.csv of an
     /// earlier run, or a CSV with speed_km_h, wavelength_m, position, allowable_amplitude_mm and
     /// optionally governing, status) and compare. Exit 0 when every A* is within --expect-tol
@@ -180,6 +186,31 @@ fn check_sample_flags(a: &EnvelopeArgs, cfg: &EnvelopeConfig) -> Result<()> {
         .into());
     }
     Ok(())
+}
+
+/// What to change in an envelope's flags when its work exceeds the budget.
+pub(crate) const ENVELOPE_REMEDY: &str = "narrow the grid (--speeds, --wavelengths, --positions), raise --tol or \
+     --scan-step, lower --check-monotone, or raise the speeds (a slow train takes more steps)";
+
+/// Refuse the work of `what` (`this envelope`) whose bound exceeds the budget unless `allowed`
+/// (by `--allow-long`), saying what the bound is and what changes it (`remedy`).
+pub(crate) fn check_budget(b: &WorkBound, allowed: bool, what: &str, remedy: &str) -> Result<()> {
+    if b.steps <= MAX_WORK_STEPS || allowed {
+        return Ok(());
+    }
+    Err(InputError(format!(
+        "{what} could take up to {:.3e} time steps ({} grid points × up to {:.0} solver runs per point × up to \
+         {:.0} steps per run; about {:.0} days of processor time at 26 µs per step), more than the budget of {:.0e} \
+         steps. It bounds the work, it is not a forecast (the default envelope makes about 2 % of its bound), but this \
+         much is more likely a slip than a plan: {remedy}; or pass --allow-long to run it as it is",
+        b.steps,
+        b.points,
+        b.runs_per_point,
+        b.steps_per_run,
+        b.steps * 26e-6 / 86_400.0,
+        MAX_WORK_STEPS
+    ))
+    .into())
 }
 
 /// `shard.json`: the points one shard computed, with what `merge` needs to check and join it.
@@ -473,6 +504,11 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     check_sample_flags(&a, &cfg)?;
+    let mine = match shard {
+        Some((i, n)) => shard_indices(cfg.points().len(), i, n),
+        None => (0..cfg.points().len()).collect(),
+    };
+    check_budget(&work_bound(&model, &cfg, &mine)?, a.allow_long, "this envelope", ENVELOPE_REMEDY)?;
     let inputs = EnvelopeInputs {
         standard: &standard,
         grid: &cfg,
@@ -530,10 +566,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     };
     let done = resumed.unwrap_or_default();
     let journal = Mutex::new(journal);
-    let indices = match shard {
-        Some((i, n)) => shard_indices(cfg.points().len(), i, n),
-        None => (0..cfg.points().len()).collect(),
-    };
+    let indices = mine;
     let total = indices.len();
     let pending = total - done.len().min(total);
     let bar = if std::io::stderr().is_terminal() && !super::quiet() {
@@ -669,4 +702,22 @@ pub(crate) fn write_results(
         println!("{}", certificate_summary(c));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The budget refuses work above it, naming the bound and the way out, and lets it run
+    /// with `--allow-long` or at the budget itself.
+    #[test]
+    fn the_work_budget_refuses_above_it_unless_asked() {
+        let at = |steps: f64| WorkBound { points: 2, runs_per_point: 10.0, steps_per_run: 5.0, runs: 20.0, steps };
+        assert!(check_budget(&at(MAX_WORK_STEPS), false, "this envelope", ENVELOPE_REMEDY).is_ok());
+        assert!(check_budget(&at(2.0 * MAX_WORK_STEPS), true, "this envelope", ENVELOPE_REMEDY).is_ok());
+        let e = check_budget(&at(2.0 * MAX_WORK_STEPS), false, "this envelope", ENVELOPE_REMEDY).unwrap_err();
+        let m = format!("{e:#}");
+        assert!(e.downcast_ref::<InputError>().is_some(), "bad input, exit 2: {m}");
+        assert!(m.contains("up to 2.000e11 time steps") && m.contains("--allow-long") && m.contains("--tol"), "{m}");
+    }
 }

@@ -206,10 +206,17 @@ impl ModelArgs {
         Ok((v, t, s))
     }
 
-    /// Load and validate into a model.
+    /// Load and validate into a model; a refused field names the file it came from.
     pub fn model(&self) -> Result<Model> {
         let (v, t, s) = self.load()?;
-        Ok(Model::new(v, t, s)?)
+        Model::new(v, t, s).map_err(|e| {
+            let files = [("vehicle", &self.vehicle), ("track", &self.track), ("solver", &self.solver)];
+            let file = files.into_iter().find(|(kind, _)| e.field.starts_with(&format!("{kind}.")));
+            match file.and_then(|(kind, f)| f.as_ref().map(|f| (kind, f))) {
+                Some((kind, f)) => anyhow::Error::new(e).context(format!("{kind} file {}", f.display())),
+                None => e.into(),
+            }
+        })
     }
 }
 

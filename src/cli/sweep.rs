@@ -14,6 +14,7 @@ use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::report::charts::{self, Series};
+use slabsettle::search::budget::{work_bound, WorkBound};
 use slabsettle::search::verify::design_point;
 use slabsettle::search::{cell_text, model_for_grid, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
@@ -46,6 +47,10 @@ pub struct SweepArgs {
     /// the joined folder writes the summary without recomputing.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Run a campaign whose worst-case work (all combinations together) exceeds the envelope
+    /// budget of 1e11 time steps; passed on to each combination's envelope.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 /// One combination, resolved: its inputs and the `envelope` arguments that compute it.
@@ -107,7 +112,7 @@ fn campaign_error(path: &Path, e: slabsettle::ParamError) -> anyhow::Error {
 }
 
 /// Read every combination's inputs and check them (and the grid) before any work.
-fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)> {
+fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfig, Vec<Resolved>)> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let rel = |f: &str| -> String {
         let p = Path::new(f);
@@ -234,8 +239,9 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
     }
     // Every combination's model on the grid (the troughs fit, the standard's processing suits
     // the solver's step), checked before any envelope runs, in parallel.
-    out.par_iter()
-        .map(|r| -> Result<()> {
+    let bounds = out
+        .par_iter()
+        .map(|r| -> Result<WorkBound> {
             let named = |e: anyhow::Error| -> anyhow::Error {
                 InputError(format!(
                     "campaign {}, combination {} ({}): {e:#}",
@@ -248,9 +254,25 @@ fn resolve(path: &Path, c: &Campaign) -> Result<(EnvelopeConfig, Vec<Resolved>)>
             let m = Model::new(r.vehicle.clone(), r.track.clone(), r.solver.clone()).map_err(|e| named(e.into()))?;
             let (m, _) = model_for_grid(&m, &cfg).map_err(|e| named(e.into()))?;
             m.check_processing(&r.standard, None).map_err(|e| named(e.into()))?;
-            Ok(())
+            let all: Vec<usize> = (0..cfg.points().len()).collect();
+            work_bound(&m, &cfg, &all).map_err(|e| named(e.into()))
         })
-        .collect::<Result<Vec<()>>>()?;
+        .collect::<Result<Vec<WorkBound>>>()?;
+    // The whole campaign's work is bounded as one envelope's (each combination is then within it).
+    let all = bounds.iter().fold(
+        WorkBound { points: 0, runs_per_point: 0.0, steps_per_run: 0.0, runs: 0.0, steps: 0.0 },
+        |t, b| WorkBound {
+            points: t.points + b.points,
+            runs_per_point: t.runs_per_point.max(b.runs_per_point),
+            steps_per_run: t.steps_per_run.max(b.steps_per_run),
+            runs: t.runs + b.runs,
+            steps: t.steps + b.steps,
+        },
+    );
+    let remedy = "vary fewer values ([vary]), narrow the grid of [envelope] (speeds_km_h, wavelengths_m, positions), \
+                  raise its tol_mm or scan_step_mm, or raise the speeds";
+    super::envelope::check_budget(&all, allow_long, "this campaign (all its combinations)", remedy)
+        .map_err(|e| InputError(format!("campaign {}: {e:#}", path.display())))?;
     Ok((cfg, out))
 }
 
@@ -287,7 +309,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let text = super::io::read_capped_string(&a.campaign)
         .map_err(|e| InputError(format!("cannot read campaign {}: {e}", a.campaign.display())))?;
     let campaign = sweep::parse(&text).map_err(|e| campaign_error(&a.campaign, e))?;
-    let (cfg, combos) = resolve(&a.campaign, &campaign)?;
+    let (cfg, combos) = resolve(&a.campaign, &campaign, a.allow_long)?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, combos.len())).transpose()?;
     let stem = a.campaign.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/sweeps").join(stem));
@@ -379,6 +401,9 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         }
         argv.extend(["--out".to_string(), dir.display().to_string()]);
         argv.push(if a.resume { "--resume" } else { "--force" }.into());
+        if a.allow_long {
+            argv.push("--allow-long".into());
+        }
         argv
     };
     let parse = |argv: &[String]| {

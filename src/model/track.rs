@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{count_in, non_negative, positive};
+use super::{count_in, within};
 use crate::error::ParamError;
 
 /// The rail: CHN60, Euler beam (eq. 1, 2).
@@ -196,45 +196,34 @@ pub struct TrackParams {
 impl TrackParams {
     /// Reject impossible values, naming the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let p = |name: &str, v: f64| positive(&format!("track.{name}"), v);
-        let nn = |name: &str, v: f64| non_negative(&format!("track.{name}"), v);
-        p("rail.youngs_modulus_pa", self.rail.youngs_modulus_pa)?;
-        p("rail.second_moment_m4", self.rail.second_moment_m4)?;
-        p("rail.mass_per_length_kg_per_m", self.rail.mass_per_length_kg_per_m)?;
-        p("fastener.stiffness_n_per_m", self.fastener.stiffness_n_per_m)?;
-        nn("fastener.damping_n_s_per_m", self.fastener.damping_n_s_per_m)?;
-        p("fastener.spacing_m", self.fastener.spacing_m)?;
-        nn("fastener.first_offset_m", self.fastener.first_offset_m)?;
+        let r = |name: &str, v: f64, lo: f64, hi: f64, unit: &str| within(&format!("track.{name}"), v, lo, hi, unit);
+        r("rail.youngs_modulus_pa", self.rail.youngs_modulus_pa, 1e11, 3e11, "Pa")?;
+        r("rail.second_moment_m4", self.rail.second_moment_m4, 5e-6, 1e-4, "m⁴")?;
+        r("rail.mass_per_length_kg_per_m", self.rail.mass_per_length_kg_per_m, 20.0, 100.0, "kg/m")?;
+        r("fastener.stiffness_n_per_m", self.fastener.stiffness_n_per_m, 1e5, 1e12, "N/m")?;
+        r("fastener.damping_n_s_per_m", self.fastener.damping_n_s_per_m, 0.0, 1e8, "N·s/m")?;
+        r("fastener.spacing_m", self.fastener.spacing_m, 0.3, 1.0, "m")?;
+        r("fastener.first_offset_m", self.fastener.first_offset_m, 0.0, 10.0, "m")?;
         // Counts that scale the model (rail modes follow the fasteners) are bounded.
         count_in("track.fastener.per_slab", self.fastener.per_slab, 1, 20)?;
-        p("slab.length_m", self.slab.length_m)?;
-        p("slab.gap_m", self.slab.gap_m)?;
-        if self.slab.length_m > 10.0 || self.slab.gap_m > 1.0 {
-            return Err(ParamError::new(
-                "track.slab.length_m/gap_m",
-                format!(
-                    "a slab is at most 10 m long with a gap of at most 1 m, got {} m and {} m",
-                    crate::error::show(self.slab.length_m),
-                    crate::error::show(self.slab.gap_m)
-                ),
-            ));
-        }
-        p("slab.half_width_m", self.slab.half_width_m)?;
-        p("slab.thickness_m", self.slab.thickness_m)?;
-        p("slab.youngs_modulus_pa", self.slab.youngs_modulus_pa)?;
-        p("slab.density_kg_per_m3", self.slab.density_kg_per_m3)?;
-        p("ca_mortar.stiffness_n_per_m3", self.ca_mortar.stiffness_n_per_m3)?;
-        nn("ca_mortar.damping_n_s_per_m3", self.ca_mortar.damping_n_s_per_m3)?;
-        p("ca_mortar.half_width_m", self.ca_mortar.half_width_m)?;
+        r("slab.length_m", self.slab.length_m, 1.0, 10.0, "m")?;
+        r("slab.gap_m", self.slab.gap_m, 1e-3, 1.0, "m")?;
+        r("slab.half_width_m", self.slab.half_width_m, 0.3, 2.5, "m")?;
+        r("slab.thickness_m", self.slab.thickness_m, 0.05, 1.0, "m")?;
+        r("slab.youngs_modulus_pa", self.slab.youngs_modulus_pa, 1e9, 1e15, "Pa")?;
+        r("slab.density_kg_per_m3", self.slab.density_kg_per_m3, 500.0, 1e4, "kg/m³")?;
+        r("ca_mortar.stiffness_n_per_m3", self.ca_mortar.stiffness_n_per_m3, 1e6, 1e14, "N/m³")?;
+        r("ca_mortar.damping_n_s_per_m3", self.ca_mortar.damping_n_s_per_m3, 0.0, 1e10, "N·s/m³")?;
+        r("ca_mortar.half_width_m", self.ca_mortar.half_width_m, 0.1, 2.5, "m")?;
         count_in("track.ca_mortar.springs_per_slab", self.ca_mortar.springs_per_slab, 2, 64)?;
         count_in("track.base.slabs_per_section", self.base.slabs_per_section, 1, 8)?;
-        p("base.half_width_m", self.base.half_width_m)?;
-        p("base.thickness_m", self.base.thickness_m)?;
-        p("base.youngs_modulus_pa", self.base.youngs_modulus_pa)?;
-        p("base.density_kg_per_m3", self.base.density_kg_per_m3)?;
-        p("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3)?;
-        nn("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3)?;
-        p("subgrade.half_width_m", self.subgrade.half_width_m)?;
+        r("base.half_width_m", self.base.half_width_m, 0.3, 5.0, "m")?;
+        r("base.thickness_m", self.base.thickness_m, 0.05, 2.0, "m")?;
+        r("base.youngs_modulus_pa", self.base.youngs_modulus_pa, 1e9, 1e15, "Pa")?;
+        r("base.density_kg_per_m3", self.base.density_kg_per_m3, 500.0, 1e4, "kg/m³")?;
+        r("subgrade.stiffness_n_per_m3", self.subgrade.stiffness_n_per_m3, 1e6, 1e13, "N/m³")?;
+        r("subgrade.damping_n_s_per_m3", self.subgrade.damping_n_s_per_m3, 0.0, 1e10, "N·s/m³")?;
+        r("subgrade.half_width_m", self.subgrade.half_width_m, 0.3, 5.0, "m")?;
         // The mortar lies between slab and base, so it is no wider than either.
         let narrower = self.slab.half_width_m.min(self.base.half_width_m);
         if self.ca_mortar.half_width_m > narrower {

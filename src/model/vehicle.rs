@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{non_negative, positive};
+use super::within;
 use crate::error::ParamError;
 
 /// Vehicle parameters (half vehicle, one rail). SI units throughout.
@@ -64,20 +64,19 @@ impl Default for VehicleParams {
 impl VehicleParams {
     /// Reject impossible values, naming the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let p = |name: &str, v: f64| positive(&format!("vehicle.{name}"), v);
-        let nn = |name: &str, v: f64| non_negative(&format!("vehicle.{name}"), v);
-        p("car_body_mass_kg", self.car_body_mass_kg)?;
-        p("car_body_pitch_inertia_kg_m2", self.car_body_pitch_inertia_kg_m2)?;
-        p("bogie_mass_kg", self.bogie_mass_kg)?;
-        p("bogie_pitch_inertia_kg_m2", self.bogie_pitch_inertia_kg_m2)?;
-        p("wheelset_mass_kg", self.wheelset_mass_kg)?;
-        p("primary_stiffness_n_per_m", self.primary_stiffness_n_per_m)?;
-        nn("primary_damping_n_s_per_m", self.primary_damping_n_s_per_m)?;
-        p("secondary_stiffness_n_per_m", self.secondary_stiffness_n_per_m)?;
-        nn("secondary_damping_n_s_per_m", self.secondary_damping_n_s_per_m)?;
-        p("half_bogie_spacing_m", self.half_bogie_spacing_m)?;
-        p("half_wheelbase_m", self.half_wheelbase_m)?;
-        p("wheel_radius_m", self.wheel_radius_m)?;
+        let r = |name: &str, v: f64, lo: f64, hi: f64, unit: &str| within(&format!("vehicle.{name}"), v, lo, hi, unit);
+        r("car_body_mass_kg", self.car_body_mass_kg, 1e3, 2e5, "kg")?;
+        r("car_body_pitch_inertia_kg_m2", self.car_body_pitch_inertia_kg_m2, 1e4, 1e8, "kg·m²")?;
+        r("bogie_mass_kg", self.bogie_mass_kg, 100.0, 2e4, "kg")?;
+        r("bogie_pitch_inertia_kg_m2", self.bogie_pitch_inertia_kg_m2, 10.0, 1e5, "kg·m²")?;
+        r("wheelset_mass_kg", self.wheelset_mass_kg, 100.0, 1e4, "kg")?;
+        r("primary_stiffness_n_per_m", self.primary_stiffness_n_per_m, 1e4, 1e9, "N/m")?;
+        r("primary_damping_n_s_per_m", self.primary_damping_n_s_per_m, 0.0, 1e7, "N·s/m")?;
+        r("secondary_stiffness_n_per_m", self.secondary_stiffness_n_per_m, 1e3, 1e9, "N/m")?;
+        r("secondary_damping_n_s_per_m", self.secondary_damping_n_s_per_m, 0.0, 1e7, "N·s/m")?;
+        r("half_bogie_spacing_m", self.half_bogie_spacing_m, 1.0, 20.0, "m")?;
+        r("half_wheelbase_m", self.half_wheelbase_m, 0.5, 3.0, "m")?;
+        r("wheel_radius_m", self.wheel_radius_m, 0.2, 0.7, "m")?;
         if self.half_wheelbase_m >= self.half_bogie_spacing_m {
             return Err(ParamError::new(
                 "vehicle.half_wheelbase_m",

@@ -9,6 +9,7 @@
 //!
 //! Pure computation: progress and the journal are the caller's (through `on_point`).
 
+pub mod budget;
 pub mod expect;
 pub mod march;
 pub mod samples;
@@ -756,6 +757,22 @@ pub fn run_sample(
     Ok(SampleRun::Complete { verdicts: evaluate(standard, &r, speed_km_h, history.as_ref()), metrics: Metrics::of(&r) })
 }
 
+/// A run that stopped at its first exceeded limit at the bracket minimum decides a point
+/// `fails_at_min` (or every point of a speed, at zero amplitude) from a few steps. Such a run is
+/// made once more to its end without stopping, so that a diverging model is an error
+/// ([`SimError::Unstable`]) and not a failing point: fasteners 1 mm apart (before the accepted
+/// ranges) blew up that way, and the envelope reported "fails at 0.00 mm" with exit 0.
+pub fn confirm_failure(
+    model: &Model,
+    speed_km_h: f64,
+    settlement: &Settlement,
+    profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
+) -> Result<(), SimError> {
+    let mut sc = scenario(speed_km_h, settlement.clone());
+    sc.rail_profile = profile.cloned();
+    simulate(model, &sc, &mut ()).map(|_| ())
+}
+
 /// Simulate one amplitude (on every rail irregularity sample) and judge it, stopping a run at
 /// the first exceeded limit; the metrics are those of the worst sample.
 pub fn trial(
@@ -890,6 +907,11 @@ impl Baseline {
         let runs: Vec<SampleRun> = (0..profiles.len().max(1))
             .map(|k| run_sample(model, standard, speed_km_h, &Settlement::None, profiles.get(k)))
             .collect::<Result<_, _>>()?;
+        for (k, r) in runs.iter().enumerate() {
+            if matches!(r, SampleRun::Stopped(_)) {
+                confirm_failure(model, speed_km_h, &Settlement::None, profiles.get(k))?;
+            }
+        }
         let trial = trial_with(standard, &Settlement::None, 0.0, runs.len(), |k| Ok(runs[k].clone()))?;
         Ok(Self { trial, runs })
     }
@@ -983,6 +1005,15 @@ pub fn search_point(
     }
     let mut b = first_exceedance(&cfg.march(), known, eval)?;
     let mut runs = b.evaluations + u32::from(baseline.is_some());
+    let stopped = b.at_hi.as_ref().is_some_and(|t| t.metrics.is_none());
+    if b.status == SearchStatus::FailsAtMin && stopped && baseline.is_none() {
+        // (A shared baseline was confirmed when it was made.) Counted as runs of the point.
+        let s = trough_at_position(model, wavelength, position, cfg.amp_min_mm)?;
+        for i in 0..k.max(1) {
+            confirm_failure(model, speed, &s, cfg.rail_profiles.get(i))?;
+            runs += 1;
+        }
+    }
     let mut monotone_samples = Vec::new();
     let mut monotone = None;
     if cfg.check_monotone > 0 {

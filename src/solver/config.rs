@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
-use crate::model::{at_least, count_in, positive};
+use crate::model::{at_least, count_in, positive, within};
 
 /// Train speeds the model is run at (km/h): above 600 km/h no slab track line exists and the
 /// run would be shorter than the start-up transient; below 1 km/h a passage needs millions of
@@ -205,7 +205,8 @@ impl SolverParams {
                 "at most 30 modes per slab or base section are supported",
             ));
         }
-        positive("solver.gravity_m_s2", self.gravity_m_s2)?;
+        // Gravity on the Earth's surface lies within 9.76..9.84 m/s².
+        within("solver.gravity_m_s2", self.gravity_m_s2, 9.7, 9.9, "m/s²")?;
         positive("solver.dt_safety_factor", self.dt_safety_factor)?;
         if self.dt_safety_factor >= 1.0 {
             return Err(ParamError::new(
@@ -213,11 +214,11 @@ impl SolverParams {
                 format!("must be below 1, got {}", self.dt_safety_factor),
             ));
         }
-        positive("solver.max_dt_s", self.max_dt_s)?;
-        positive("solver.run_out_m", self.run_out_m)?;
-        positive("solver.rail_end_clearance_m", self.rail_end_clearance_m)?;
-        crate::model::non_negative("solver.settle_time_s", self.settle_time_s)?;
-        crate::model::non_negative("solver.end_zone_m", self.end_zone_m)?;
+        within("solver.max_dt_s", self.max_dt_s, 1e-7, 1e-2, "s")?;
+        within("solver.run_out_m", self.run_out_m, 0.1, 100.0, "m")?;
+        within("solver.rail_end_clearance_m", self.rail_end_clearance_m, 0.1, 100.0, "m")?;
+        within("solver.settle_time_s", self.settle_time_s, 0.0, 1.0, "s")?;
+        within("solver.end_zone_m", self.end_zone_m, 0.0, 100.0, "m")?;
         if !(self.freeze_ahead_m >= MIN_FREEZE_AHEAD_M) {
             return Err(ParamError::new(
                 "solver.freeze_ahead_m",
@@ -228,7 +229,7 @@ impl SolverParams {
                 ),
             ));
         }
-        positive("solver.static_tolerance_n", self.static_tolerance_n)?;
+        within("solver.static_tolerance_n", self.static_tolerance_n, 1e-9, 100.0, "N")?;
         count_in("solver.static_max_iterations", self.static_max_iterations, 1, 10_000)?;
         if !self.car_start_m.is_finite() || !self.end_rear_wheel_without_trough_m.is_finite() {
             return Err(ParamError::new("solver.car_start_m", "must be finite"));

@@ -757,6 +757,11 @@ pub fn simulate<O: Observer>(model: &Model, sc: &Scenario, observer: &mut O) -> 
     })
 }
 
+/// What a diverged run may mean, and the settings that set the time step.
+const ADVICE: &str = ": either the time step is too long for the model's stiffest part (reduce it: `simulate --dt`, \
+     or solver.max_dt_s or solver.dt_safety_factor in the solver file), or the input asks for an impact beyond the \
+     model (a wheel landing after it lost contact: check the excitation)";
+
 /// A step whose wheel force exceeds 20 static wheel loads, or is not finite, has diverged.
 fn check_step(t: f64, pmax: f64, ac: f64, blow_up_n: f64) -> Result<(), SimError> {
     if pmax.is_finite() && pmax < blow_up_n && ac.is_finite() {
@@ -765,7 +770,7 @@ fn check_step(t: f64, pmax: f64, ac: f64, blow_up_n: f64) -> Result<(), SimError
     Err(SimError::Unstable {
         time_s: t,
         what: format!(
-            "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²; reduce --dt"
+            "wheel-rail force {pmax:.3e} N (more than 20 static wheel loads), car body acceleration {ac:.3e} m/s²{ADVICE}"
         ),
     })
 }
@@ -776,7 +781,7 @@ fn check_run(t: f64, mx: &Maxima, flexible: bool, blow_up_n: f64) -> Result<(), 
     if track_ok && mx.car_accel_bogie_m_s2.is_finite() && mx.ca_pressure_max_pa.is_finite() {
         return Ok(());
     }
-    Err(SimError::Unstable { time_s: t, what: format!("track forces diverged ({mx:?}); reduce --dt") })
+    Err(SimError::Unstable { time_s: t, what: format!("track forces diverged ({mx:?}){ADVICE}") })
 }
 
 /// The run on the finite-element track (see [`super::fe_track`]).
@@ -888,16 +893,16 @@ mod tests {
             let m = Model::new(m.vehicle.clone(), m.track.clone(), solver).unwrap();
             assert_eq!(field(&m, &flat), "solver.end_rear_wheel_without_trough_m", "{end}");
         }
-        let vehicle = VehicleParams { half_bogie_spacing_m: 1000.0, ..VehicleParams::default() };
-        let solver = SolverParams { car_start_m: 1100.0, ..SolverParams::default() };
+        let vehicle = VehicleParams { half_bogie_spacing_m: 20.0, ..VehicleParams::default() };
+        let solver = SolverParams { car_start_m: 60.0, ..SolverParams::default() };
         let m = Model::new(vehicle, m.track.clone(), solver).unwrap();
         let e = plan_path(&m, &cosine(45.288, 20.0)).unwrap_err();
         assert!(e.message.contains("behind or under the train"), "{e}");
         // Behind the car's start: the trough's place, the vehicle's length mentioned.
         assert_eq!(e.field, "x0");
-        assert!(e.message.contains("vehicle.half_bogie_spacing_m 1000 m"), "{e}");
+        assert!(e.message.contains("vehicle.half_bogie_spacing_m 20 m"), "{e}");
         let m = Model::new(
-            VehicleParams { half_bogie_spacing_m: 1000.0, ..VehicleParams::default() },
+            VehicleParams { half_bogie_spacing_m: 20.0, ..VehicleParams::default() },
             m.track.clone(),
             SolverParams::default(),
         )
