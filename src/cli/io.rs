@@ -70,10 +70,38 @@ const RESULT_SETS: [(&str, &str); 7] = [
     ("sweep.json", "sweep"),
 ];
 
+/// Files that show a set whose commit file is not there (yet): a study or sweep summary cut
+/// short while being written.
+const TRACES: [(&str, &str); 4] =
+    [("study.csv", "study"), ("study.md", "study"), ("sweep.csv", "sweep"), ("sweep.md", "sweep")];
+
+/// The result sets in `dir`, each by a file that shows it and its command: the commit files
+/// and traces above, and the combination folders of a sweep that has no summary yet (a sharded
+/// or interrupted sweep: a folder named by digits holding an envelope's inputs or results).
+fn sets_in(dir: &Path) -> Vec<(String, &'static str)> {
+    let mut found: Vec<(String, &'static str)> = RESULT_SETS
+        .iter()
+        .chain(&TRACES)
+        .filter(|(f, _)| dir.join(f).exists())
+        .map(|(f, c)| (f.to_string(), *c))
+        .collect();
+    if let Ok(entries) = fs::read_dir(dir) {
+        let mut combos: Vec<String> = entries
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+            .filter(|n| ["track.toml", "journal.jsonl", "envelope.json"].iter().any(|f| dir.join(n).join(f).exists()))
+            .collect();
+        combos.sort();
+        found.extend(combos.into_iter().take(1).map(|n| (format!("{n}/"), "sweep")));
+    }
+    found
+}
+
 /// Refuse to replace the result set of `command` in `dir` without `--force` (`simulate`,
 /// `check`, `study`; `envelope`, `merge` and `sweep` check their own sets, with `--resume`).
 pub fn check_replace(dir: &Path, command: &str, force: bool) -> Result<()> {
-    match RESULT_SETS.iter().find(|(f, c)| *c == command && dir.join(f).exists()) {
+    match sets_in(dir).into_iter().find(|(_, c)| *c == command) {
         Some((file, _)) if !force => Err(InputError(format!(
             "--out {} already holds the results of an earlier `slabsettle {command}` ({file}): replace them with \
              --force, or choose another --out folder",
@@ -110,7 +138,7 @@ pub fn check_out(path: &Path, flag: &str, command: &str) -> Result<()> {
         }
     }
     if path.is_dir() {
-        let theirs = RESULT_SETS.iter().find(|(f, c)| !may_share(command, c) && path.join(f).exists());
+        let theirs = sets_in(path).into_iter().find(|(_, c)| !may_share(command, c));
         if let Some((file, other)) = theirs {
             return Err(bad(format!(
                 "holds the results of `slabsettle {other}` ({file}), which the results of `slabsettle {command}` cannot \
@@ -329,5 +357,35 @@ mod tests {
         fs::remove_dir_all(&d).ok();
         fs::remove_dir_all(&env).ok();
         fs::remove_dir_all(&st).ok();
+    }
+
+    /// Sets without their commit file are seen too: the top folder of a sharded (or
+    /// interrupted) sweep before its summary, by its combination folders, and a study summary
+    /// cut short. They were taken for empty folders before (an envelope wrote its set beside
+    /// a sweep's combinations).
+    #[test]
+    fn sets_without_their_commit_file_are_seen() {
+        let sw = tempdir("sweep-top");
+        fs::create_dir(sw.join("0002")).unwrap();
+        fs::write(sw.join("0002").join("track.toml"), "").unwrap();
+        fs::create_dir(sw.join("notes")).unwrap();
+        for command in ["simulate", "envelope", "merge", "check", "study"] {
+            let e = check_out(&sw, "--out", command).unwrap_err();
+            assert!(e.to_string().contains("`slabsettle sweep` (0002/)"), "{command}: {e}");
+        }
+        check_out(&sw, "--out", "sweep").unwrap();
+        // A digit-named folder without an envelope's files is no combination.
+        let plain = tempdir("digits");
+        fs::create_dir(plain.join("2026")).unwrap();
+        check_out(&plain, "--out", "envelope").unwrap();
+        let st = tempdir("study-cut");
+        fs::write(st.join("study.csv"), "").unwrap();
+        assert!(check_out(&st, "--out", "envelope").is_err());
+        let e = check_replace(&st, "study", false).unwrap_err();
+        assert!(e.to_string().contains("(study.csv)") && e.to_string().contains("--force"), "{e}");
+        check_replace(&st, "study", true).unwrap();
+        for d in [sw, plain, st] {
+            fs::remove_dir_all(&d).ok();
+        }
     }
 }

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use rayon::prelude::*;
 use slabsettle::criteria::Standard;
+use slabsettle::files::envelope::{check_points, point_from_json};
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::report::charts::{self, Series};
@@ -287,20 +288,24 @@ fn parse_shard(s: &str, n: usize) -> Result<(usize, usize)> {
     Ok((i, k))
 }
 
-/// The points of a finished envelope folder, read back from its envelope.json.
-fn read_points(dir: &Path) -> Result<(String, Vec<PointResult>)> {
+/// The points of a finished envelope folder, read back from its envelope.json and checked as
+/// `report` checks them (grid, standard, track layout, each record in itself): a file edited
+/// or cut short is named, not summarised.
+fn read_points(dir: &Path, cfg: &EnvelopeConfig, c: &Resolved) -> Result<(String, Vec<PointResult>)> {
     let f = dir.join("envelope.json");
     let text = super::io::read_capped_string(&f).with_context(|| format!("cannot read {}", f.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} does not parse", f.display()))?;
     let hash = v["provenance"]["inputs_hash"].as_str().unwrap_or_default().to_string();
-    let mut points = Vec::new();
-    for p in v["points"].as_array().into_iter().flatten() {
-        let mut p = p.clone();
-        // envelope.json writes A* as null unless converged; the record's A* is its bracket_lo_mm.
-        p["allowable_amplitude_mm"] = p["bracket_lo_mm"].clone();
-        points.push(serde_json::from_value(p).with_context(|| format!("{}: a point does not parse", f.display()))?);
-    }
+    let points = v["points"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| point_from_json(p.clone()).map_err(|e| InputError(format!("{}: {e}", f.display())).into()))
+        .collect::<Result<Vec<PointResult>>>()?;
+    let model = Model::new(c.vehicle.clone(), c.track.clone(), c.solver.clone())?;
+    let (model, _) = model_for_grid(&model, cfg)?;
+    check_points(&points, cfg, &c.standard, &model.layout).map_err(|e| InputError(format!("{}: {e}", f.display())))?;
     Ok((hash, points))
 }
 
@@ -504,7 +509,7 @@ fn write_summary(
     let mut all_points: Vec<Vec<PointResult>> = Vec::new();
     for (c, envelope_command) in combos.iter().zip(commands) {
         let dir = out.join(&c.folder);
-        let (hash, points) = read_points(&dir)
+        let (hash, points) = read_points(&dir, &cfg, c)
             .map_err(|e| InputError(format!("combination {} ({}): {e:#}", c.folder, c.combination.label())))?;
         let vals: Vec<String> = c.combination.values.iter().map(|(_, v)| sweep::value_text(v)).collect();
         md.push_str(&format!("| {} | {} | {} |\n", c.combination.index, c.folder, vals.join(" | ")));

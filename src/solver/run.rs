@@ -781,7 +781,14 @@ fn check_run(t: f64, mx: &Maxima, flexible: bool, blow_up_n: f64) -> Result<(), 
     if track_ok && mx.car_accel_bogie_m_s2.is_finite() && mx.ca_pressure_max_pa.is_finite() {
         return Ok(());
     }
-    Err(SimError::Unstable { time_s: t, what: format!("track forces diverged ({mx:?}){ADVICE}") })
+    Err(SimError::Unstable {
+        time_s: t,
+        what: format!(
+            "track forces diverged (fastener compression {:.3e} N and tension {:.3e} N, against 20 static wheel loads \
+             {blow_up_n:.3e} N; car body acceleration {:.3e} m/s², CA pressure {:.3e} Pa){ADVICE}",
+            mx.fastener_compression_max_n, mx.fastener_tension_max_n, mx.car_accel_bogie_m_s2, mx.ca_pressure_max_pa
+        ),
+    })
 }
 
 /// The run on the finite-element track (see [`super::fe_track`]).
