@@ -212,3 +212,31 @@ fn check_replaces_its_result_set_whole() {
     assert_eq!(names.len(), 3, "{names:?}");
     assert!(names.contains(&"exceedances.csv".to_string()), "{names:?}");
 }
+
+/// A check of a long line at slow speeds is bounded before any work: a 200 km profile
+/// (4 167 windows, 8 placements each) at 1–5 km/h could take 9.9e11 time steps, above the
+/// budget of 1e11 (docs/envelope.md, "Work budget"): refused, exit 2, the bound and the way
+/// out named, nothing written. Planning it once took minutes (the profile was copied at every
+/// cut); the refusal now comes from the plan, in about a second on the project's machine.
+#[test]
+fn a_long_slow_check_is_refused_before_any_work() {
+    let d = tmp("long-slow");
+    let mut csv = String::from("chainage_m,settlement_mm\n");
+    for i in 0..=200_000u32 {
+        let c = f64::from(i);
+        csv.push_str(&format!("{c},{:.4}\n", 5.0 * (1.0 - (std::f64::consts::TAU * c / 20.0).cos())));
+    }
+    let profile = d.join("long.csv");
+    std::fs::write(&profile, csv).unwrap();
+    let out = d.join("o");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["check", profile.to_str().unwrap(), "--speeds", "1,2,3,4,5", "--screen", "none"])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("this check could take up to") && e.contains("budget of 1e11"), "{e}");
+    assert!(e.contains("--speeds") && e.contains("--allow-long"), "{e}");
+    assert!(!out.exists(), "nothing written");
+}

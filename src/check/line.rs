@@ -498,9 +498,7 @@ pub fn plan(model: &Model, profile: &Profile, alignment: &Alignment, s: &LineSet
 /// from its value there, over a base section's length beyond it (m; `side` −1 before a
 /// window's start, +1 after its end).
 fn departure(profile: &Profile, model: &Model, c: f64, side: f64) -> f64 {
-    let c0 = profile.chainage_m[0];
-    let full = profile.placed(0.0);
-    let at = |x: f64| full.depth_m(x - c0);
+    let at = |x: f64| depth_at(profile, x);
     let z = at(c);
     let n = (model.layout.base_length_m / 0.25).ceil() as i32;
     (0..=n).map(|i| (at(c + side * 0.25 * f64::from(i)) - z).abs()).fold(0.0, f64::max)
@@ -509,20 +507,44 @@ fn departure(profile: &Profile, model: &Model, c: f64, side: f64) -> f64 {
 /// The window's part of the profile placed with its start at model position `x0`: the
 /// profile's samples inside the window, with the window's end values interpolated.
 pub fn window_settlement(profile: &Profile, w: &Window, x0: f64) -> Settlement {
-    let full = profile.placed(0.0);
-    let c0 = profile.chainage_m[0];
     let (a, b) = (w.from_m, w.to_m);
-    let mut x = vec![x0];
-    let mut z = vec![full.depth_m(a - c0)];
-    for (c, zz) in profile.chainage_m.iter().zip(&profile.settlement_m) {
-        if *c > a && *c < b {
-            x.push(x0 + c - a);
-            z.push(*zz);
-        }
+    // The samples strictly inside (a, b) (the chainage increases strictly).
+    let (first, end) =
+        (profile.chainage_m.partition_point(|&c| c <= a), profile.chainage_m.partition_point(|&c| c < b));
+    let inside = first..end.max(first);
+    let mut x = Vec::with_capacity(inside.len() + 2);
+    let mut z = Vec::with_capacity(inside.len() + 2);
+    x.push(x0);
+    z.push(depth_at(profile, a));
+    for (c, zz) in profile.chainage_m[inside.clone()].iter().zip(&profile.settlement_m[inside]) {
+        x.push(x0 + c - a);
+        z.push(*zz);
     }
     x.push(x0 + b - a);
-    z.push(full.depth_m(b - c0));
+    z.push(depth_at(profile, b));
     Settlement::Sampled { x_m: x, z_m: z }
+}
+
+/// The profile's settlement at chainage `c`: the bits of `profile.placed(0.0).depth_m(c − c0)`
+/// (linear between samples, the end values held beyond), without copying the profile — a
+/// check of a long line asks for it at every cut and window (a copy each time made the
+/// planning of a 200 km profile quadratic: minutes of memory traffic before any run).
+fn depth_at(profile: &Profile, c: f64) -> f64 {
+    let (xs, zs) = (&profile.chainage_m, &profile.settlement_m);
+    let c0 = xs[0];
+    let x = c - c0;
+    // The sample offsets as `placed(0.0)` computes them: 0.0 + c_i − c0.
+    let off = |i: usize| 0.0 + xs[i] - c0;
+    let n = xs.len();
+    if x <= off(0) {
+        return zs[0];
+    }
+    if x >= off(n - 1) {
+        return zs[n - 1];
+    }
+    let i = xs.partition_point(|&ci| 0.0 + ci - c0 <= x).clamp(1, n - 1);
+    let (x0, x1, z0, z1) = (off(i - 1), off(i), zs[i - 1], zs[i]);
+    z0 + (z1 - z0) * (x - x0) / (x1 - x0)
 }
 
 /// Largest |mid-chord offset| (sag or hog) of a settlement over a chord (m).
@@ -808,6 +830,51 @@ pub(crate) fn run_all(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `depth_at` and `window_settlement` give the bits of the copying code they replaced
+    /// (`profile.placed(0.0).depth_m(c − c0)` and the loop over every sample), on an unevenly
+    /// spaced profile that starts at a chainage with a fraction, at samples, between them, at
+    /// the ends and beyond.
+    #[test]
+    fn depth_without_copying_is_the_same_bits() {
+        let chainage: Vec<f64> = (0..400).map(|i| 1234.567 + 0.37 * f64::from(i) + 0.011 * f64::from(i % 7)).collect();
+        let settlement: Vec<f64> = chainage.iter().map(|c| 1e-3 * (0.1 * c).sin() + 7e-4).collect();
+        let p = Profile { chainage_m: chainage.clone(), settlement_m: settlement };
+        let (c0, full) = (chainage[0], p.placed(0.0));
+        let mut probes: Vec<f64> = chainage.clone();
+        probes.extend((0..2000).map(|i| 1200.0 + 0.1 * f64::from(i)));
+        for &c in &probes {
+            assert_eq!(depth_at(&p, c).to_bits(), full.depth_m(c - c0).to_bits(), "c = {c}");
+        }
+        let old = |w: &Window, x0: f64| -> Settlement {
+            let (a, b) = (w.from_m, w.to_m);
+            let (mut x, mut z) = (vec![x0], vec![full.depth_m(a - c0)]);
+            for (c, zz) in p.chainage_m.iter().zip(&p.settlement_m) {
+                if *c > a && *c < b {
+                    x.push(x0 + c - a);
+                    z.push(*zz);
+                }
+            }
+            x.push(x0 + b - a);
+            z.push(full.depth_m(b - c0));
+            Settlement::Sampled { x_m: x, z_m: z }
+        };
+        for (a, b) in
+            [(1234.567, 1300.0), (1250.0, 1260.0), (chainage[10], chainage[20]), (1300.0, 1382.0), (1251.0, 1251.2)]
+        {
+            let w = Window {
+                index: 0,
+                from_m: a,
+                to_m: b,
+                owned_from_m: None,
+                owned_to_m: None,
+                speeds: Vec::new(),
+                start_departure_mm: 0.0,
+                end_departure_mm: 0.0,
+            };
+            assert_eq!(window_settlement(&p, &w, 41.3), old(&w, 41.3), "window {a}..{b}");
+        }
+    }
 
     fn profile(len: f64) -> Profile {
         let n = (len / 0.5) as usize;

@@ -27,7 +27,7 @@ use slabsettle::search::{
 };
 use slabsettle::ParamError;
 
-use super::io::{csv_bytes, InputError};
+use super::io::{csv_bytes, InputError, ENVELOPE_FILES, JOURNAL};
 use super::standards::load_standard;
 use super::ModelArgs;
 
@@ -194,15 +194,15 @@ pub(crate) const ENVELOPE_REMEDY: &str = "narrow the grid (--speeds, --wavelengt
 
 /// Refuse the work of `what` (`this envelope`) whose bound exceeds the budget unless `allowed`
 /// (by `--allow-long`), saying what the bound is and what changes it (`remedy`).
-pub(crate) fn check_budget(b: &WorkBound, allowed: bool, what: &str, remedy: &str) -> Result<()> {
+pub(crate) fn check_budget(b: &WorkBound, allowed: bool, (what, units): (&str, &str), remedy: &str) -> Result<()> {
     if b.steps <= MAX_WORK_STEPS || allowed {
         return Ok(());
     }
     Err(InputError(format!(
-        "{what} could take up to {:.3e} time steps ({} grid points × up to {:.0} solver runs per point × up to \
+        "{what} could take up to {:.3e} time steps ({} {units} × up to {:.0} solver runs each × up to \
          {:.0} steps per run; about {:.0} days of processor time at 26 µs per step), more than the budget of {:.0e} \
-         steps. It bounds the work, it is not a forecast (the default envelope makes about 2 % of its bound), but this \
-         much is more likely a slip than a plan: {remedy}; or pass --allow-long to run it as it is",
+         steps. It bounds the work, it is not a forecast, but this much is more likely a \
+         slip than a plan: {remedy}; or pass --allow-long to run it as it is",
         b.steps,
         b.points,
         b.runs_per_point,
@@ -329,11 +329,6 @@ fn read_journal(
     Ok(Some(points))
 }
 
-/// The results an envelope folder may hold besides its journal: envelope.json first (the
-/// commit file of a finished set, removed first), and a shard's `shard.json`.
-pub(crate) const RESULT_FILES: [&str; 5] =
-    ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "shard.json"];
-
 /// `envelope --expect FILE`: recompute the listed points and compare them with the file.
 fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<ExitCode> {
     let bytes = super::io::read_capped(path)
@@ -385,6 +380,17 @@ fn run_expect(a: &EnvelopeArgs, path: &Path, standard: &Standard) -> Result<Exit
     let (model, _) = model_for_grid(&a.files.model()?, &cfg)?;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     check_sample_flags(a, &cfg)?;
+    let grid = cfg.points();
+    let listed: Vec<usize> = expected
+        .iter()
+        .filter_map(|e| grid.iter().position(|p| *p == (e.speed_km_h, e.wavelength_m, e.position)))
+        .collect();
+    check_budget(
+        &work_bound(&model, &cfg, &listed)?,
+        a.allow_long,
+        ("this --expect check", "grid point(s)"),
+        ENVELOPE_REMEDY,
+    )?;
     let results: Vec<PointResult> = expected
         .par_iter()
         .enumerate()
@@ -473,10 +479,10 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     super::io::check_out(&out, "--out", "envelope")?;
-    let journal_path = out.join("journal.jsonl");
+    let journal_path = out.join(JOURNAL);
     // Past results are never replaced without being asked.
     if !a.resume && !a.force {
-        if let Some(f) = std::iter::once(&"journal.jsonl").chain(RESULT_FILES.iter()).find(|f| out.join(f).exists()) {
+        if let Some(f) = std::iter::once(&JOURNAL).chain(ENVELOPE_FILES.iter()).find(|f| out.join(f).exists()) {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): continue its journal with --resume, \
                  replace them with --force, or choose another --out folder",
@@ -488,7 +494,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     // A resume continues a journal; finished results without one (e.g. merged shards) are
     // never replaced by a resume, only with --force.
     if a.resume && !a.force && !journal_path.exists() {
-        if let Some(f) = RESULT_FILES.iter().find(|f| out.join(f).exists()) {
+        if let Some(f) = ENVELOPE_FILES.iter().find(|f| out.join(f).exists()) {
             return Err(InputError(format!(
                 "--resume: --out {} holds results of an envelope ({f}) but no journal.jsonl to continue: \
                  nothing to resume; replace them with --force, or choose another --out folder",
@@ -504,11 +510,14 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     check_sample_flags(&a, &cfg)?;
+    // The whole envelope is bounded, also in a shard of it (each shard then needs --allow-long).
+    let all: Vec<usize> = (0..cfg.points().len()).collect();
+    let what = if shard.is_some() { "this envelope (all its shards together)" } else { "this envelope" };
+    check_budget(&work_bound(&model, &cfg, &all)?, a.allow_long, (what, "grid point(s)"), ENVELOPE_REMEDY)?;
     let mine = match shard {
         Some((i, n)) => shard_indices(cfg.points().len(), i, n),
-        None => (0..cfg.points().len()).collect(),
+        None => all,
     };
-    check_budget(&work_bound(&model, &cfg, &mine)?, a.allow_long, "this envelope", ENVELOPE_REMEDY)?;
     let inputs = EnvelopeInputs {
         standard: &standard,
         grid: &cfg,
@@ -547,7 +556,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     // (the commit file envelope.json first), so that a killed run never leaves them beside a new
     // journal.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in RESULT_FILES {
+    for f in ENVELOPE_FILES {
         match std::fs::remove_file(out.join(f)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
@@ -713,9 +722,12 @@ mod tests {
     #[test]
     fn the_work_budget_refuses_above_it_unless_asked() {
         let at = |steps: f64| WorkBound { points: 2, runs_per_point: 10.0, steps_per_run: 5.0, runs: 20.0, steps };
-        assert!(check_budget(&at(MAX_WORK_STEPS), false, "this envelope", ENVELOPE_REMEDY).is_ok());
-        assert!(check_budget(&at(2.0 * MAX_WORK_STEPS), true, "this envelope", ENVELOPE_REMEDY).is_ok());
-        let e = check_budget(&at(2.0 * MAX_WORK_STEPS), false, "this envelope", ENVELOPE_REMEDY).unwrap_err();
+        assert!(check_budget(&at(MAX_WORK_STEPS), false, ("this envelope", "grid point(s)"), ENVELOPE_REMEDY).is_ok());
+        assert!(
+            check_budget(&at(2.0 * MAX_WORK_STEPS), true, ("this envelope", "grid point(s)"), ENVELOPE_REMEDY).is_ok()
+        );
+        let e = check_budget(&at(2.0 * MAX_WORK_STEPS), false, ("this envelope", "grid point(s)"), ENVELOPE_REMEDY)
+            .unwrap_err();
         let m = format!("{e:#}");
         assert!(e.downcast_ref::<InputError>().is_some(), "bad input, exit 2: {m}");
         assert!(m.contains("up to 2.000e11 time steps") && m.contains("--allow-long") && m.contains("--tol"), "{m}");

@@ -57,40 +57,54 @@ pub fn load_toml<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     toml::from_str(&text).map_err(|e| InputError(format!("{what} file {}: {e}", path.display())).into())
 }
 
-/// The result sets a folder may hold, by the file each command writes last (its commit file:
-/// the set is complete when it is there), and the command that writes it. `envelope` writes
-/// its journal first and `envelope --shard` a shard file; `merge` writes an envelope's set.
-const RESULT_SETS: [(&str, &str); 7] = [
-    ("summary.json", "simulate"),
-    ("envelope.json", "envelope"),
-    ("journal.jsonl", "envelope"),
-    ("shard.json", "envelope"),
-    ("check.json", "check"),
-    ("study.json", "study"),
-    ("sweep.json", "sweep"),
+/// The result files of each command, its commit file last (the set is complete when that is
+/// there; see [`write_set`]). This is the one list that every check of a folder reads. `merge`
+/// writes an envelope's set; the report files beside a simulation, an envelope or a check
+/// belong to all of them ([`REPORT_FILES`]).
+pub const SIMULATE_FILES: [&str; 4] = ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json"];
+/// `check`'s set.
+pub const CHECK_FILES: [&str; 3] = ["check.md", "exceedances.csv", "check.json"];
+/// `study`'s set (with its charts).
+pub const STUDY_FILES: [&str; 3] = ["study.csv", "study.md", "study.json"];
+/// `sweep`'s summary (with its charts; the combinations are envelope folders of their own).
+pub const SWEEP_FILES: [&str; 3] = ["sweep.csv", "sweep.md", "sweep.json"];
+/// An envelope's results besides its journal, envelope.json first (the commit file of a
+/// finished set, removed first when a run starts), and a shard's `shard.json`.
+pub const ENVELOPE_FILES: [&str; 5] =
+    ["envelope.json", "envelope.csv", "design_table.csv", "envelope.md", "shard.json"];
+/// The journal of an envelope being computed.
+pub const JOURNAL: &str = "journal.jsonl";
+/// The report of a folder (`report`, `--report`).
+pub const REPORT_FILES: [&str; 2] = ["report.svg", "report.pdf"];
+
+/// Every command's set, by command.
+const SETS: [(&str, &[&str]); 6] = [
+    ("simulate", &SIMULATE_FILES),
+    ("envelope", &ENVELOPE_FILES),
+    ("envelope", &[JOURNAL]),
+    ("check", &CHECK_FILES),
+    ("study", &STUDY_FILES),
+    ("sweep", &SWEEP_FILES),
 ];
 
-/// Files that show a set whose commit file is not there (yet): a study or sweep summary cut
-/// short while being written.
-const TRACES: [(&str, &str); 4] =
-    [("study.csv", "study"), ("study.md", "study"), ("sweep.csv", "sweep"), ("sweep.md", "sweep")];
-
-/// The result sets in `dir`, each by a file that shows it and its command: the commit files
-/// and traces above, and the combination folders of a sweep that has no summary yet (a sharded
-/// or interrupted sweep: a folder named by digits holding an envelope's inputs or results).
+/// The result sets in `dir`, each by a file that shows it and its command: any file of a set
+/// (its JSON commit file if it is there), whole or cut short, and the combination folders of a sweep that
+/// has no summary yet (a sharded or interrupted sweep: a folder named by digits holding an
+/// envelope's inputs or results).
 fn sets_in(dir: &Path) -> Vec<(String, &'static str)> {
-    let mut found: Vec<(String, &'static str)> = RESULT_SETS
-        .iter()
-        .chain(&TRACES)
-        .filter(|(f, _)| dir.join(f).exists())
-        .map(|(f, c)| (f.to_string(), *c))
-        .collect();
+    let mut found: Vec<(String, &'static str)> = Vec::new();
+    for (command, files) in SETS {
+        // One file per set, its commit file if it is there.
+        if let Some(f) = files.iter().filter(|f| dir.join(f).exists()).min_by_key(|f| !is_commit(f)) {
+            found.push((f.to_string(), command));
+        }
+    }
     if let Ok(entries) = fs::read_dir(dir) {
         let mut combos: Vec<String> = entries
             .flatten()
             .map(|e| e.file_name().to_string_lossy().into_owned())
             .filter(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
-            .filter(|n| ["track.toml", "journal.jsonl", "envelope.json"].iter().any(|f| dir.join(n).join(f).exists()))
+            .filter(|n| ["track.toml", JOURNAL, "envelope.json"].iter().any(|f| dir.join(n).join(f).exists()))
             .collect();
         combos.sort();
         found.extend(combos.into_iter().take(1).map(|n| (format!("{n}/"), "sweep")));
@@ -98,10 +112,17 @@ fn sets_in(dir: &Path) -> Vec<(String, &'static str)> {
     found
 }
 
+/// Whether `file` is the commit file of its set (written last: the set is complete).
+fn is_commit(file: &str) -> bool {
+    file.ends_with(".json") || file == JOURNAL
+}
+
 /// Refuse to replace the result set of `command` in `dir` without `--force` (`simulate`,
 /// `check`, `study`; `envelope`, `merge` and `sweep` check their own sets, with `--resume`).
 pub fn check_replace(dir: &Path, command: &str, force: bool) -> Result<()> {
-    match sets_in(dir).into_iter().find(|(_, c)| *c == command) {
+    // A set without its commit file was cut short by an interrupted run: the command replaces
+    // it unasked (other commands' files, whole or not, are refused by `check_out`).
+    match sets_in(dir).into_iter().find(|(f, c)| *c == command && is_commit(f)) {
         Some((file, _)) if !force => Err(InputError(format!(
             "--out {} already holds the results of an earlier `slabsettle {command}` ({file}): replace them with \
              --force, or choose another --out folder",
@@ -380,10 +401,12 @@ mod tests {
         check_out(&plain, "--out", "envelope").unwrap();
         let st = tempdir("study-cut");
         fs::write(st.join("study.csv"), "").unwrap();
-        assert!(check_out(&st, "--out", "envelope").is_err());
-        let e = check_replace(&st, "study", false).unwrap_err();
-        assert!(e.to_string().contains("(study.csv)") && e.to_string().contains("--force"), "{e}");
-        check_replace(&st, "study", true).unwrap();
+        let e = check_out(&st, "--out", "envelope").unwrap_err();
+        assert!(e.to_string().contains("`slabsettle study` (study.csv)"), "{e}");
+        // Its own command replaces a set cut short unasked, a whole one only with --force.
+        check_replace(&st, "study", false).unwrap();
+        fs::write(st.join("study.json"), "{}").unwrap();
+        assert!(check_replace(&st, "study", false).unwrap_err().to_string().contains("(study.json)"));
         for d in [sw, plain, st] {
             fs::remove_dir_all(&d).ok();
         }

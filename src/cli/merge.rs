@@ -12,8 +12,9 @@ use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::{shard_indices, shard_of, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
 
-use super::envelope::{write_results, ShardFile, RESULT_FILES};
+use super::envelope::{write_results, ShardFile};
 use super::io::InputError;
+use super::io::{ENVELOPE_FILES, JOURNAL};
 
 /// Arguments of `merge`.
 #[derive(Debug, clap::Args)]
@@ -126,7 +127,9 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let vehicle: VehicleParams = read_value(&inputs["vehicle"], "vehicle", name0)?;
     let track: TrackParams = read_value(&inputs["track"], "track", name0)?;
     let solver: SolverParams = read_value(&inputs["solver"], "solver", name0)?;
-    let model = Model::new(vehicle, track, solver)?;
+    let model = Model::new(vehicle, track, solver).map_err(|e| {
+        InputError(format!("{name0}: the inputs recorded in its shard.json are refused by this build: {e}"))
+    })?;
     // Every grid point exactly once, each from the shard it belongs to.
     let mut points: Vec<Option<PointResult>> = vec![None; n_points];
     for (name, s) in &shards {
@@ -156,7 +159,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
     // Past results are never replaced without being asked.
     if !a.force {
-        if let Some(f) = std::iter::once(&"journal.jsonl").chain(RESULT_FILES.iter()).find(|f| a.out.join(f).exists()) {
+        if let Some(f) = std::iter::once(&JOURNAL).chain(ENVELOPE_FILES.iter()).find(|f| a.out.join(f).exists()) {
             return Err(InputError(format!(
                 "--out {} already holds the results of an envelope ({f}): replace them with --force or choose another folder",
                 a.out.display()
@@ -181,7 +184,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     // Replaced with --force: the journal or shard file of an earlier envelope there goes with
     // its results (a later --resume would otherwise continue the old journal over the merged
     // set, and the folder would read as a shard too).
-    for f in ["journal.jsonl", "shard.json"] {
+    for f in [JOURNAL, "shard.json"] {
         let p = a.out.join(f);
         if p.exists() {
             std::fs::remove_file(&p).with_context(|| format!("cannot remove {}", p.display()))?;

@@ -19,7 +19,7 @@ pub struct ParamsArgs {
 /// Run `params`.
 pub fn run(a: ParamsArgs) -> Result<ExitCode> {
     let (v, t, s) = a.files.load()?;
-    slabsettle::solver::Model::new(v.clone(), t.clone(), s.clone())?;
+    a.files.model()?;
     let show = |name: &str| a.which.as_deref().is_none_or(|w| w == name);
     let mut out = String::new();
     if show("vehicle") {

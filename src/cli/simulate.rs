@@ -282,8 +282,7 @@ pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     files.push(("summary.json", json.clone().into_bytes()));
     // The report of an earlier run (report.svg/pdf and its charts) goes with its set: a report is
     // only ever beside the results it was made from (`--report` makes it again).
-    let set =
-        ["timeseries.csv", "static_fasteners.csv", "static_supports.csv", "summary.json", "report.svg", "report.pdf"];
+    let set = [&super::io::SIMULATE_FILES[..], &super::io::REPORT_FILES[..]].concat();
     super::io::write_set_with_charts(out, &[], files, &set)?;
     if a.report {
         let n = super::report::build(out)?;

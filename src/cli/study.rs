@@ -80,7 +80,7 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         ("study.md", md.clone().into_bytes()),
         ("study.json", serde_json::to_string_pretty(&json)?.into_bytes()),
     ];
-    super::io::write_set_with_charts(&out, &charts, files, &["study.csv", "study.md", "study.json"])?;
+    super::io::write_set_with_charts(&out, &charts, files, &super::io::STUDY_FILES)?;
     print!("{md}");
     Ok(ExitCode::SUCCESS)
 }

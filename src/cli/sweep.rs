@@ -15,7 +15,7 @@ use slabsettle::files::envelope::{check_points, point_from_json};
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::Provenance;
 use slabsettle::report::charts::{self, Series};
-use slabsettle::search::budget::{work_bound, WorkBound};
+use slabsettle::search::budget::work_bound;
 use slabsettle::search::verify::design_point;
 use slabsettle::search::{cell_text, model_for_grid, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
@@ -48,8 +48,8 @@ pub struct SweepArgs {
     /// the joined folder writes the summary without recomputing.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Run a campaign whose worst-case work (all combinations together) exceeds the envelope
-    /// budget of 1e11 time steps; passed on to each combination's envelope.
+    /// Run a campaign in which a combination's envelope exceeds the work budget of 1e11 time
+    /// steps (`envelope --allow-long`); passed on to each combination's envelope.
     #[arg(long)]
     pub allow_long: bool,
 }
@@ -213,9 +213,18 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
                 _ => solver = sweep::apply(&solver, "solver", p, v).map_err(bad)?,
             }
         }
-        vehicle.validate().map_err(|e| at(e.into()))?;
-        track.validate().map_err(|e| at(e.into()))?;
-        solver.validate().map_err(|e| at(e.into()))?;
+        // A refused field names its file: the base file it came from (unless the combination
+        // varies that very field).
+        let from = |e: slabsettle::ParamError, file: &Option<String>| -> anyhow::Error {
+            let varied = combo.values.iter().any(|(p, _)| *p == e.field);
+            match file {
+                Some(f) if !varied => at(anyhow::Error::new(e).context(format!("file {f}"))),
+                _ => at(e.into()),
+            }
+        };
+        vehicle.validate().map_err(|e| from(e, &vehicle_file))?;
+        track.validate().map_err(|e| from(e, &track_file))?;
+        solver.validate().map_err(|e| from(e, &solver_file))?;
         slabsettle::model::TrackLayout::new(&track).map_err(|e| at(e.into()))?;
         let standard_name = match combo.get("standard") {
             Some(v) => {
@@ -240,9 +249,8 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
     }
     // Every combination's model on the grid (the troughs fit, the standard's processing suits
     // the solver's step), checked before any envelope runs, in parallel.
-    let bounds = out
-        .par_iter()
-        .map(|r| -> Result<WorkBound> {
+    out.par_iter()
+        .map(|r| -> Result<()> {
             let named = |e: anyhow::Error| -> anyhow::Error {
                 InputError(format!(
                     "campaign {}, combination {} ({}): {e:#}",
@@ -255,25 +263,17 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
             let m = Model::new(r.vehicle.clone(), r.track.clone(), r.solver.clone()).map_err(|e| named(e.into()))?;
             let (m, _) = model_for_grid(&m, &cfg).map_err(|e| named(e.into()))?;
             m.check_processing(&r.standard, None).map_err(|e| named(e.into()))?;
+            // Each combination is an envelope, bounded as one (their number is bounded too).
             let all: Vec<usize> = (0..cfg.points().len()).collect();
-            work_bound(&m, &cfg, &all).map_err(|e| named(e.into()))
+            let b = work_bound(&m, &cfg, &all).map_err(|e| named(e.into()))?;
+            let remedy = "narrow the grid of the campaign's [envelope] (speeds_km_h, wavelengths_m, positions), raise \
+                          its tol_mm or scan_step_mm, or raise the speeds";
+            super::envelope::check_budget(&b, allow_long, ("its envelope", "grid point(s)"), remedy).map_err(named)
         })
-        .collect::<Result<Vec<WorkBound>>>()?;
-    // The whole campaign's work is bounded as one envelope's (each combination is then within it).
-    let all = bounds.iter().fold(
-        WorkBound { points: 0, runs_per_point: 0.0, steps_per_run: 0.0, runs: 0.0, steps: 0.0 },
-        |t, b| WorkBound {
-            points: t.points + b.points,
-            runs_per_point: t.runs_per_point.max(b.runs_per_point),
-            steps_per_run: t.steps_per_run.max(b.steps_per_run),
-            runs: t.runs + b.runs,
-            steps: t.steps + b.steps,
-        },
-    );
-    let remedy = "vary fewer values ([vary]), narrow the grid of [envelope] (speeds_km_h, wavelengths_m, positions), \
-                  raise its tol_mm or scan_step_mm, or raise the speeds";
-    super::envelope::check_budget(&all, allow_long, "this campaign (all its combinations)", remedy)
-        .map_err(|e| InputError(format!("campaign {}: {e:#}", path.display())))?;
+        // The first refused combination in campaign order, whatever the thread count.
+        .collect::<Vec<Result<()>>>()
+        .into_iter()
+        .collect::<Result<Vec<()>>>()?;
     Ok((cfg, out))
 }
 
@@ -339,7 +339,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     if a.resume && !a.force {
         if let Some(c) = mine.iter().find(|c| {
             let d = out.join(&c.folder);
-            !d.join("journal.jsonl").exists() && super::envelope::RESULT_FILES.iter().any(|f| d.join(f).exists())
+            !d.join("journal.jsonl").exists() && super::io::ENVELOPE_FILES.iter().any(|f| d.join(f).exists())
         }) {
             return Err(InputError(format!(
                 "--resume: combination {} in {} holds results but no journal.jsonl to continue: nothing to resume; \
@@ -428,7 +428,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     // The summary of an earlier run goes first (its commit file first), so that it never
     // describes folders that are being recomputed.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in ["sweep.json", "sweep.csv", "sweep.md"] {
+    for f in super::io::SWEEP_FILES.iter().rev() {
         match std::fs::remove_file(out.join(f)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
@@ -626,7 +626,7 @@ fn write_summary(
         ("sweep.md", md.clone().into_bytes()),
         ("sweep.json", serde_json::to_string_pretty(&json)?.into_bytes()),
     ];
-    super::io::write_set_with_charts(out, &charts_out, files, &["sweep.csv", "sweep.md", "sweep.json"])?;
+    super::io::write_set_with_charts(out, &charts_out, files, &super::io::SWEEP_FILES)?;
     print!("{md}");
     status!("wrote {}", out.display());
     Ok(())

@@ -70,8 +70,22 @@ pub fn design_points<'a>(cfg: &EnvelopeConfig, points: &'a [PointResult]) -> Vec
 
 /// The model with the refined discretisation (same vehicle and track).
 pub fn refined_model(model: &Model) -> Result<Model, ParamError> {
-    Model::new(model.vehicle.clone(), model.track.clone(), model.solver.refined())
-        .map_err(|e| ParamError::new(e.field, format!("refined discretisation: {}", e.message)))
+    Model::new(model.vehicle.clone(), model.track.clone(), model.solver.refined()).map_err(|e| {
+        // The refined model halves the time-step bound: a bound at the foot of its range
+        // cannot be halved (the user gave the bound, not its half).
+        let message = if e.field == "solver.max_dt_s" {
+            format!(
+                "the refined discretisation halves it, from {} s to {} s, below its accepted range ({}): give at \
+                     least twice the range's foot",
+                crate::error::show(model.solver.max_dt_s),
+                crate::error::show(model.solver.max_dt_s / 2.0),
+                e.message
+            )
+        } else {
+            format!("refined discretisation: {}", e.message)
+        };
+        ParamError::new(e.field, message)
+    })
 }
 
 /// Re-simulate every design value of `points` (made on `model` with `cfg`) on `fine`, the
