@@ -12,15 +12,14 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use slabsettle::check::line::LinePlan;
 use slabsettle::check::{run_check_planned, Alignment, LineSettings, Profile, ProfileRules, ScreenTable};
-use slabsettle::search::budget::WorkBound;
-
-use super::envelope::check_budget;
 use slabsettle::criteria::Standard;
 use slabsettle::files::check::{markdown, CheckJson};
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{fnv1a, Provenance};
+use slabsettle::search::budget::WorkBound;
 use slabsettle::solver::SolverParams;
 
+use super::envelope::check_budget;
 use super::io::{write_set_with_charts, InputError};
 use super::standards::load_standard;
 use super::ModelArgs;

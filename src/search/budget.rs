@@ -4,7 +4,7 @@
 //! `MAX_SCAN_SAMPLES`, `MAX_MONOTONE_SAMPLES`, the solver's `MAX_STEPS` per run), but together
 //! they allowed months of work from one command line: 9 984 points at `--tol 0.006
 //! --max-step 0.006 --scan-step 0.003 --check-monotone 1000`, or `--speeds 1` with runs of
-//! 5 million steps. [`work_bound`] is a bound, not an estimate: the most time steps the search
+//! over 6 million steps. [`work_bound`] is a bound, not an estimate: the most time steps the search
 //! of [`super::search_point`] can make over the given points, from the flags and each point's
 //! run length alone. An envelope whose bound exceeds [`MAX_WORK_STEPS`] is refused unless the
 //! caller asks for it (`--allow-long`).
