@@ -106,6 +106,14 @@ mod tests {
         assert!(e.message.contains("within 9.7..9.9 m/s²"), "{e}");
         let v = VehicleParams { wheelset_mass_kg: 20.0, ..Default::default() };
         assert!(v.validate().unwrap_err().message.contains("within 100..1e4 kg"));
+        // Fields each in range that make no vehicle together: a 2e5 kg car body on 1e3 N/m
+        // secondary springs bounces at √(2·1e3/2e5)/2π = 0.0159 Hz.
+        let v = VehicleParams { car_body_mass_kg: 2e5, secondary_stiffness_n_per_m: 1e3, ..Default::default() };
+        let e = v.validate().unwrap_err();
+        assert_eq!(e.field, "vehicle.secondary_stiffness_n_per_m");
+        assert!(e.message.contains("0.016 Hz") && e.message.contains("0.2..5 Hz"), "{e}");
+        let v = VehicleParams { bogie_mass_kg: 2e4, primary_stiffness_n_per_m: 1e4, ..Default::default() };
+        assert_eq!(v.validate().unwrap_err().field, "vehicle.primary_stiffness_n_per_m");
         // Bounds are inclusive; NaN and infinities are refused.
         assert!(within("x", 0.3, 0.3, 1.0, "m").is_ok() && within("x", 1.0, 0.3, 1.0, "m").is_ok());
         for bad in [f64::NAN, f64::INFINITY, 0.2999, 1.0001] {

@@ -77,6 +77,37 @@ impl VehicleParams {
         r("half_bogie_spacing_m", self.half_bogie_spacing_m, 1.0, 20.0, "m")?;
         r("half_wheelbase_m", self.half_wheelbase_m, 0.5, 3.0, "m")?;
         r("wheel_radius_m", self.wheel_radius_m, 0.2, 0.7, "m")?;
+        // Each field may lie in its range while the vehicle they make is none: a 2e5 kg car body
+        // on 1e3 N/m springs. The bounce frequencies of the car body on the secondary suspension
+        // and of a bogie on the primary must be a rail vehicle's (default 0.66 Hz and 7.0 Hz;
+        // passenger cars about 0.8–1.5 Hz and 5–10 Hz).
+        let hz = |k: f64, m: f64| (2.0 * k / m).sqrt() / std::f64::consts::TAU;
+        for (field, f, lo, hi, what) in [
+            (
+                "vehicle.secondary_stiffness_n_per_m",
+                hz(self.secondary_stiffness_n_per_m, self.car_body_mass_kg),
+                0.2,
+                5.0,
+                "the car body's bounce on the secondary suspension, √(2 k_s / M_c) / 2π",
+            ),
+            (
+                "vehicle.primary_stiffness_n_per_m",
+                hz(self.primary_stiffness_n_per_m, self.bogie_mass_kg),
+                1.0,
+                50.0,
+                "a bogie's bounce on the primary suspension, √(2 k_p / m_t) / 2π",
+            ),
+        ] {
+            if !(lo..=hi).contains(&f) {
+                return Err(ParamError::new(
+                    field,
+                    format!(
+                        "{what} is {f:.3} Hz with these masses and stiffnesses, outside the {lo}..{hi} Hz of a rail \
+                         vehicle (docs/model.md, \"Accepted ranges\")"
+                    ),
+                ));
+            }
+        }
         if self.half_wheelbase_m >= self.half_bogie_spacing_m {
             return Err(ParamError::new(
                 "vehicle.half_wheelbase_m",
