@@ -49,6 +49,7 @@ use super::{Alignment, Profile};
 use crate::criteria::{chord_offset_max, Metric, Standard, VehicleHistory};
 use crate::error::{ParamError, SimError};
 use crate::model::Settlement;
+use crate::search::budget::WorkBound;
 use crate::solver::run::extend_model_to_fit;
 use crate::solver::{simulate, Model, Observer, RunResult, Scenario, StepView};
 
@@ -362,6 +363,25 @@ pub struct LinePlan {
     pub model: Model,
     /// Whether the profile is one window (owned everywhere).
     pub single: bool,
+}
+
+impl LinePlan {
+    /// The most work the check can take (the budget of [`crate::search::budget`]): every
+    /// placement of every window (screening not counted) at every speed on every one of
+    /// `samples` rail samples, each run no longer than the model's rail.
+    pub fn work_bound(&self, speeds_km_h: &[f64], samples: usize) -> WorkBound {
+        let dt = self.model.default_dt(true);
+        let runs_per_speed = (self.placements.iter().map(Vec::len).sum::<usize>() * samples.max(1)) as f64;
+        let per_run = |v: f64| (self.model.layout.rail_length_m / crate::output::kmh_to_m_s(v) / dt).ceil();
+        let runs = runs_per_speed * speeds_km_h.len() as f64;
+        WorkBound {
+            points: self.windows.len(),
+            runs_per_point: runs / self.windows.len().max(1) as f64,
+            steps_per_run: speeds_km_h.iter().map(|&v| per_run(v)).fold(0.0, f64::max),
+            runs,
+            steps: speeds_km_h.iter().map(|&v| runs_per_speed * per_run(v)).sum(),
+        }
+    }
 }
 
 /// Vehicle length, leading to trailing wheel (m).

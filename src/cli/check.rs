@@ -10,13 +10,11 @@ use serde::Serialize;
 use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use slabsettle::check::line::LinePlan;
 use slabsettle::check::{run_check_planned, Alignment, LineSettings, Profile, ProfileRules, ScreenTable};
 use slabsettle::criteria::Standard;
 use slabsettle::files::check::{markdown, CheckJson};
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{fnv1a, Provenance};
-use slabsettle::search::budget::WorkBound;
 use slabsettle::solver::SolverParams;
 
 use super::envelope::check_budget;
@@ -164,21 +162,6 @@ const CHECK_REMEDY: &str =
     "check fewer speeds (--speeds) or raise the slowest one, draw fewer rail irregularity samples (--seeds), or check \
      the line in parts";
 
-/// The most work a check can take: every placement of every window (screening not counted) at
-/// every speed on every rail sample, each run no longer than the model's rail.
-fn work_bound(plan: &LinePlan, speeds_km_h: &[f64], samples: usize) -> WorkBound {
-    let dt = plan.model.default_dt(true);
-    let runs_per_speed = (plan.placements.iter().map(Vec::len).sum::<usize>() * samples.max(1)) as f64;
-    let per_run = |v: f64| (plan.model.layout.rail_length_m / (v / 3.6) / dt).ceil();
-    WorkBound {
-        points: plan.windows.len(),
-        runs_per_point: runs_per_speed * speeds_km_h.len() as f64 / plan.windows.len().max(1) as f64,
-        steps_per_run: speeds_km_h.iter().map(|&v| per_run(v)).fold(0.0, f64::max),
-        runs: runs_per_speed * speeds_km_h.len() as f64,
-        steps: speeds_km_h.iter().map(|&v| runs_per_speed * per_run(v)).sum(),
-    }
-}
-
 /// Run `check`.
 pub fn run(a: CheckArgs) -> Result<ExitCode> {
     super::io::check_out(&a.out, "--out", "check")?;
@@ -224,12 +207,7 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     let settings = LineSettings { window_m: a.window, joint_chainage_m: a.joint_chainage, screen };
     let plan = slabsettle::check::line::plan(&model, &profile, &alignment, &settings)?;
     let profiles = a.rail.profiles(&plan.model)?;
-    check_budget(
-        &work_bound(&plan, &a.speeds, profiles.len()),
-        a.allow_long,
-        ("this check", "window(s)"),
-        CHECK_REMEDY,
-    )?;
+    check_budget(&plan.work_bound(&a.speeds, profiles.len()), a.allow_long, ("this check", "window(s)"), CHECK_REMEDY)?;
     let inputs = CheckInputs {
         vehicle: &model.vehicle,
         track: &model.track,

@@ -62,6 +62,9 @@ struct Resolved {
     vehicle: VehicleParams,
     track: TrackParams,
     solver: SolverParams,
+    /// The track layout of its envelope's model (extended to fit the grid, as `envelope` does),
+    /// against which its results are read back.
+    layout: slabsettle::model::TrackLayout,
     /// `slabsettle envelope …` arguments (without the program name).
     argv: Vec<String>,
 }
@@ -225,7 +228,7 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
         vehicle.validate().map_err(|e| from(e, &vehicle_file))?;
         track.validate().map_err(|e| from(e, &track_file))?;
         solver.validate().map_err(|e| from(e, &solver_file))?;
-        slabsettle::model::TrackLayout::new(&track).map_err(|e| at(e.into()))?;
+        let layout = slabsettle::model::TrackLayout::new(&track).map_err(|e| at(e.into()))?;
         let standard_name = match combo.get("standard") {
             Some(v) => {
                 let s = v.as_str().expect("checked: strings");
@@ -245,11 +248,11 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
         let folder = format!("{:0width$}", combo.index);
         let mut argv = vec!["envelope".to_string(), "--standard".into(), standard_name];
         argv.extend(grid_flags.iter().cloned());
-        out.push(Resolved { combination: combo, folder, standard, vehicle, track, solver, argv });
+        out.push(Resolved { combination: combo, folder, standard, vehicle, track, solver, layout, argv });
     }
     // Every combination's model on the grid (the troughs fit, the standard's processing suits
     // the solver's step), checked before any envelope runs, in parallel.
-    out.par_iter()
+    out.par_iter_mut()
         .map(|r| -> Result<()> {
             let named = |e: anyhow::Error| -> anyhow::Error {
                 InputError(format!(
@@ -263,6 +266,7 @@ fn resolve(path: &Path, c: &Campaign, allow_long: bool) -> Result<(EnvelopeConfi
             let m = Model::new(r.vehicle.clone(), r.track.clone(), r.solver.clone()).map_err(|e| named(e.into()))?;
             let (m, _) = model_for_grid(&m, &cfg).map_err(|e| named(e.into()))?;
             m.check_processing(&r.standard, None).map_err(|e| named(e.into()))?;
+            r.layout = m.layout.clone();
             // Each combination is an envelope, bounded as one (their number is bounded too).
             let all: Vec<usize> = (0..cfg.points().len()).collect();
             let b = work_bound(&m, &cfg, &all).map_err(|e| named(e.into()))?;
@@ -303,9 +307,7 @@ fn read_points(dir: &Path, cfg: &EnvelopeConfig, c: &Resolved) -> Result<(String
         .flatten()
         .map(|p| point_from_json(p.clone()).map_err(|e| InputError(format!("{}: {e}", f.display())).into()))
         .collect::<Result<Vec<PointResult>>>()?;
-    let model = Model::new(c.vehicle.clone(), c.track.clone(), c.solver.clone())?;
-    let (model, _) = model_for_grid(&model, cfg)?;
-    check_points(&points, cfg, &c.standard, &model.layout).map_err(|e| InputError(format!("{}: {e}", f.display())))?;
+    check_points(&points, cfg, &c.standard, &c.layout).map_err(|e| InputError(format!("{}: {e}", f.display())))?;
     Ok((hash, points))
 }
 
@@ -339,7 +341,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     if a.resume && !a.force {
         if let Some(c) = mine.iter().find(|c| {
             let d = out.join(&c.folder);
-            !d.join("journal.jsonl").exists() && super::io::ENVELOPE_FILES.iter().any(|f| d.join(f).exists())
+            !d.join(super::io::JOURNAL).exists() && super::io::ENVELOPE_FILES.iter().any(|f| d.join(f).exists())
         }) {
             return Err(InputError(format!(
                 "--resume: combination {} in {} holds results but no journal.jsonl to continue: nothing to resume; \
@@ -419,7 +421,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     if a.resume {
         for c in &mine {
             let dir = out.join(&c.folder);
-            if dir.join("journal.jsonl").exists() {
+            if dir.join(super::io::JOURNAL).exists() {
                 super::envelope::check_only(parse(&argv_of(c, &dir))?.a)
                     .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
             }

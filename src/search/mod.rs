@@ -717,6 +717,17 @@ fn scenario(speed_km_h: f64, settlement: Settlement) -> Scenario {
     Scenario::new(kmh_to_m_s(speed_km_h), settlement)
 }
 
+/// The run of one sample (`None`: smooth rail) over `settlement` at `speed_km_h`.
+fn sample_scenario(
+    speed_km_h: f64,
+    settlement: &Settlement,
+    profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
+) -> Scenario {
+    let mut sc = scenario(speed_km_h, settlement.clone());
+    sc.rail_profile = profile.cloned();
+    sc
+}
+
 /// One rail irregularity sample simulated at one amplitude (see [`trial`]).
 #[derive(Debug, Clone)]
 pub enum SampleRun {
@@ -739,8 +750,7 @@ pub fn run_sample(
     settlement: &Settlement,
     profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
 ) -> Result<SampleRun, SimError> {
-    let mut sc = scenario(speed_km_h, settlement.clone());
-    sc.rail_profile = profile.cloned();
+    let sc = sample_scenario(speed_km_h, settlement, profile);
     let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
     // A processed criterion is judged on the whole history (the watch does not stop on it).
     let (r, history) = if standard.needs_history() {
@@ -768,9 +778,7 @@ pub fn confirm_failure(
     settlement: &Settlement,
     profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
 ) -> Result<(), SimError> {
-    let mut sc = scenario(speed_km_h, settlement.clone());
-    sc.rail_profile = profile.cloned();
-    simulate(model, &sc, &mut ()).map(|_| ())
+    simulate(model, &sample_scenario(speed_km_h, settlement, profile), &mut ()).map(|_| ())
 }
 
 /// Simulate one amplitude (on every rail irregularity sample) and judge it, stopping a run at

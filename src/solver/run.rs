@@ -408,10 +408,9 @@ pub fn plan_path(model: &Model, sc: &Scenario) -> Result<(f64, f64, f64), ParamE
             if a < start + front {
                 // The train is at fault when a train of the default length would start clear of
                 // the trough; otherwise the trough's place.
-                let default_front = crate::model::VehicleParams::default().wheel_offsets_m()[0];
-                let field = if a >= start + default_front {
-                    if model.vehicle.half_bogie_spacing_m > crate::model::VehicleParams::default().half_bogie_spacing_m
-                    {
+                let default = crate::model::VehicleParams::default();
+                let field = if a >= start + default.wheel_offsets_m()[0] {
+                    if model.vehicle.half_bogie_spacing_m > default.half_bogie_spacing_m {
                         "vehicle.half_bogie_spacing_m"
                     } else {
                         "vehicle.half_wheelbase_m"

@@ -92,11 +92,6 @@ pub struct Row {
     pub perturbed: [Metrics; 2],
 }
 
-/// The metrics in the order of [`METRICS`].
-fn metric_values(m: &Metrics) -> [f64; 9] {
-    m.passage_values()
-}
-
 fn tolerance(i: usize) -> f64 {
     match METRICS[i].2 {
         Tolerance::Relative(t) | Tolerance::Absolute(t) => t,
@@ -106,7 +101,7 @@ fn tolerance(i: usize) -> f64 {
 impl Row {
     /// The metric values in the order of [`METRICS`]: (default, refined).
     pub fn values(&self) -> [(f64, f64); 9] {
-        let (a, b) = (metric_values(&self.default), metric_values(&self.refined));
+        let (a, b) = (self.default.passage_values(), self.refined.passage_values());
         std::array::from_fn(|i| (a[i], b[i]))
     }
 
@@ -115,8 +110,8 @@ impl Row {
     /// fraction of the tolerance: above 1, the metric is not determined to its tolerance by the
     /// input at this row.
     pub fn conditioning(&self) -> [f64; 9] {
-        let (a, r) = (metric_values(&self.default), metric_values(&self.refined));
-        let (lo, hi) = (metric_values(&self.perturbed[0]), metric_values(&self.perturbed[1]));
+        let (a, r) = (self.default.passage_values(), self.refined.passage_values());
+        let (lo, hi) = (self.perturbed[0].passage_values(), self.perturbed[1].passage_values());
         std::array::from_fn(|i| {
             let d = (lo[i] - a[i]).abs().max((hi[i] - a[i]).abs());
             let d = match METRICS[i].2 {
@@ -152,7 +147,7 @@ impl Row {
 /// Differences of `default` from `refined` in the measure of each metric's tolerance
 /// (relative, or absolute in mm), in the order of [`METRICS`].
 pub fn differences(default: &Metrics, refined: &Metrics) -> [f64; 9] {
-    let (a, b) = (metric_values(default), metric_values(refined));
+    let (a, b) = (default.passage_values(), refined.passage_values());
     std::array::from_fn(|i| match METRICS[i].2 {
         Tolerance::Relative(_) => (a[i] - b[i]).abs() / b[i].abs().max(1e-12),
         Tolerance::Absolute(_) => (a[i] - b[i]).abs(),
