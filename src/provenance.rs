@@ -1,7 +1,8 @@
 //! Where a result comes from: the program version, the git commit it was built from, the
 //! command line, and the complete effective inputs with a hash of them. Every result file
 //! (`summary.json`, `envelope.json`, `check.json`, a study's JSON) carries one, so that a
-//! report can be rebuilt from the results alone and a design review can trace every number.
+//! report can be rebuilt from the results alone and a design review can trace every number;
+//! each Markdown result ends with the build and the inputs hash ([`Provenance::markdown_footer`]).
 
 use serde::Serialize;
 
@@ -52,6 +53,19 @@ impl Provenance {
         let inputs_hash = fnv1a(serde_json::to_string(&inputs)?.as_bytes());
         Ok(Self { program: "slabsettle", version: VERSION, git_commit: GIT_COMMIT, command_line, inputs_hash, inputs })
     }
+
+    /// The closing line of a Markdown result (`envelope.md`, `check.md`, `study.md`,
+    /// `sweep.md`): the build and the hash of the effective inputs, so that a file passed on
+    /// alone can be traced; the inputs themselves and the command line are in `json_file`, the
+    /// set's commit file. (Not the command line: the same envelope made whole, in shards and
+    /// merged, or in a sweep, has the same Markdown.)
+    pub fn markdown_footer(&self, json_file: &str) -> String {
+        format!(
+            "\n---\nMade by {} {} (commit {}); effective inputs hash {}. The inputs themselves and the command line \
+             are in `{json_file}`.\n",
+            self.program, self.version, self.git_commit, self.inputs_hash
+        )
+    }
 }
 
 #[cfg(test)]
@@ -73,5 +87,7 @@ mod tests {
         assert_eq!(a.inputs_hash, b.inputs_hash, "the command line is recorded, not hashed");
         assert_ne!(a.inputs_hash, c.inputs_hash);
         assert!(!a.git_commit.is_empty() && a.version == env!("CARGO_PKG_VERSION"));
+        let f = a.markdown_footer("x.json");
+        assert!(f.contains(&a.inputs_hash) && f.contains(GIT_COMMIT) && f.contains(VERSION) && f.contains("`x.json`"));
     }
 }

@@ -73,7 +73,6 @@ fn simulate_writes_all_outputs() {
         "base_gap_max_mm",
         "static_residual_n",
         "dt_s",
-        "run_time_s",
     ] {
         assert!(summary[key].is_number(), "summary.json key {key}: {:?}", summary[key]);
     }
@@ -352,7 +351,6 @@ fn simulate_is_deterministic() {
     let strip = |d: &PathBuf| {
         let mut v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-        v.as_object_mut().unwrap().remove("run_time_s");
         // The command line names the output folder; the inputs and their hash must agree.
         v["provenance"].as_object_mut().unwrap().remove("command_line");
         v
@@ -574,6 +572,10 @@ fn completions_and_man_page() {
     assert_eq!(o.status.code(), Some(0));
     let s = stdout_of(&o);
     assert!(s.contains(".TH slabsettle 1") && s.contains("simulate"), "{s}");
+    // One page: the subcommands by their own names (no slabsettle-NAME(1) pages are made),
+    // and the exit codes.
+    assert!(s.contains("\\fBslabsettle check\\fR") && !s.contains("slabsettle-check(1)"), "{s}");
+    assert!(s.contains(".SH \"EXIT STATUS\"") && s.contains("Bad input"), "{s}");
     let o = run(&["completions", "tcsh"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("invalid value 'tcsh'"), "{}", stderr(&o));
@@ -581,7 +583,7 @@ fn completions_and_man_page() {
     let h = stdout_of(&run(&["simulate", "--help"]));
     assert!(h.contains("[possible values: german-low, german-high, china-ballastless]"), "{h}");
     assert!(h.contains("Examples:"), "{h}");
-    for cmd in ["envelope", "check", "study", "report", "params", "standards"] {
+    for cmd in ["envelope", "check", "sweep", "merge", "study", "report", "params", "standards", "completions", "man"] {
         let h = stdout_of(&run(&[cmd, "--help"]));
         assert!(h.contains("Examples:\n  slabsettle "), "{cmd} --help has no examples: {h}");
     }

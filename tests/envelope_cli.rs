@@ -225,6 +225,28 @@ fn standard_with_unknown_metric_is_rejected() {
     );
 }
 
+/// `standards NAME` shows what a pack applies: each criterion's processing (en14363 filters
+/// and takes a percentile; before, it printed the legacy `filter` field as "None" and
+/// "Some(None)") and the geometric chord criteria (japan-slab's was not listed at all).
+#[test]
+fn standards_show_processing_and_chords() {
+    let show = |name: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["standards", name]).output().unwrap();
+        ok(&o);
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let en = show("en14363");
+    assert!(en.contains("processing: low-pass 20 Hz") && en.contains("processing: band-pass 0.4–10 Hz"), "{en}");
+    assert!(en.contains("99.85th percentile") && en.contains("processing: none: the raw peak"), "{en}");
+    assert!(!en.contains("Some(") && !en.contains("None"), "no debug output: {en}");
+    let jp = show("japan-slab");
+    assert!(jp.contains("chord-20m: mid-chord offset over a 20 m chord <= 12.5 mm"), "{jp}");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).arg("standards").output().unwrap();
+    let list = String::from_utf8(o.stdout).unwrap();
+    let row = list.lines().find(|l| l.starts_with("japan-slab")).unwrap();
+    assert_eq!(row.split_whitespace().take(3).collect::<Vec<_>>(), ["japan-slab", "0", "1"], "{list}");
+}
+
 /// With rail irregularity samples the envelope stays deterministic across thread counts, and
 /// the journal of one irregularity configuration is not resumed under another.
 #[test]
@@ -291,7 +313,12 @@ fn envelope_with_irregularity_is_deterministic_and_journal_guarded() {
     }
     let o = run(&a, "2", &["--seeds", "2", "--resume", "--seed", "5"]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("belongs to a different run"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("belongs to a different run"), "{e}");
+    // The refusal names the command line that started the journal and how to continue it;
+    // it no longer advises running without --resume (which is refused in turn).
+    assert!(e.contains("It was started by `") && e.contains("--seeds 2") && e.contains("with --resume"), "{e}");
+    assert!(!e.contains("run without --resume"), "{e}");
 }
 
 /// A small grid with converged points (2 points, a few seconds with the coarse solver).
@@ -576,6 +603,123 @@ fn genuine_records_of_every_search_flag_resume_and_report() {
     assert!(last > 25.6, "the case of a sample rounding above the maximum is not made: {last}");
     let j: serde_json::Value = serde_json::from_slice(&read(&d.join("c2/envelope.json"))).unwrap();
     assert_eq!(j["points"][0]["status"], "fails_at_min", "30 mm must fail at 300 km/h λ 20 m (A* ≈ 15 mm)");
+    // The failing run at the bracket minimum stopped at its first exceeded limit; the run made
+    // again to its end to confirm it gives the row its values there. They are those of an
+    // independent `simulate` of the same trough (the same model and solver file), bit for bit.
+    let at = &j["points"][0]["at_allowable"];
+    assert!(at.is_object(), "a fails_at_min row carries its values at the bracket minimum: {at}");
+    let sim = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["simulate", "--speed", "300", "--wavelength", "20", "--position", "1", "--amplitude", "30"])
+        .args(["--solver", COARSE_SOLVER, "--json", "--out", d.join("sim").to_str().unwrap()])
+        .output()
+        .unwrap();
+    ok(&sim);
+    let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    let pairs = [
+        ("car_body_accel_centre_m_s2", "car_body_accel_centre_max_m_s2"),
+        ("car_body_accel_bogie_m_s2", "car_body_accel_bogie_max_m_s2"),
+        ("wheel_load_reduction", "wheel_load_reduction_max"),
+        ("wheel_force_max_kn", "wheel_force_max_kn"),
+        ("wheel_force_min_kn", "wheel_force_min_kn"),
+        ("fastener_compression_max_kn", "fastener_compression_max_kn"),
+        ("fastener_tension_max_kn", "fastener_tension_max_kn"),
+        ("ca_pressure_max_mpa", "ca_pressure_max_mpa"),
+        ("base_gap_max_mm", "base_gap_max_mm"),
+    ];
+    for (row, run) in pairs {
+        assert_eq!(at[row].as_f64(), s[run].as_f64(), "{row} of the fails_at_min row against simulate's {run}");
+    }
+    // The governing criterion (car body acceleration above the bogies, 0.13 g) is exceeded in
+    // the values shown.
+    assert_eq!(j["points"][0]["governing"], "car-body-acceleration");
+    assert!(at["car_body_accel_bogie_m_s2"].as_f64().unwrap() > 0.13 * 9.81);
+}
+
+/// A run that replaces an earlier set (`--force`) and fails leaves that set as it was: its
+/// files are put aside while the run works and put back when it fails (here the static state
+/// cannot converge in one Newton iteration: exit 3 at the first run). Before, the results were
+/// removed when the run started and a failed run left a journal holding only its header.
+#[test]
+fn a_failed_forced_run_leaves_the_earlier_results() {
+    let d = tmp("force-fails");
+    let failing = d.join("fail-solver.toml");
+    std::fs::write(&failing, std::fs::read_to_string(COARSE_SOLVER).unwrap() + "static_max_iterations = 1\n").unwrap();
+    let out = d.join("env");
+    let run = |solver: &str, more: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .args(["envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1", "--tol", "1"])
+            .args(["--solver", solver, "-q", "--out", out.to_str().unwrap()])
+            .args(more)
+            .output()
+            .unwrap()
+    };
+    ok(&run(COARSE_SOLVER, &["--report"]));
+    let files = |dir: &std::path::Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .map(|e| (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap_or_default()))
+            .collect();
+        v.sort();
+        v
+    };
+    let before = files(&out);
+    assert!(before.iter().any(|(n, _)| n == "report.pdf"), "the earlier set has a report");
+    for more in [&["--force"][..], &["--force", "--report"]] {
+        let o = run(failing.to_str().unwrap(), more);
+        assert_eq!(o.status.code(), Some(3), "{more:?}: {}", String::from_utf8_lossy(&o.stderr));
+        let after = files(&out);
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&after), names(&before), "{more:?}: the same files, and no .replaced folder left");
+        assert!(after == before, "{more:?}: every file byte for byte as before");
+    }
+    // A forced run that succeeds replaces the set and leaves nothing aside.
+    ok(&run(COARSE_SOLVER, &["--force", "--positions", "6"])); // the positions 1 and 6
+    assert!(!out.join(".replaced").exists());
+    assert!(!out.join("report.pdf").exists(), "the earlier report went with its set");
+    let j: serde_json::Value = serde_json::from_slice(&read(&out.join("envelope.json"))).unwrap();
+    assert_eq!(j["points"].as_array().unwrap().len(), 2, "the new set's two points");
+}
+
+/// When the flat track already fails (here a standard whose wheel–rail force limit, 60 kN, lies
+/// below the static wheel load of 68.7 kN), the shared zero-amplitude run stops at its first
+/// step over the limit; it is made again to its end, and every point of the speed shows that
+/// run's values, which are those of `simulate` without settlement.
+#[test]
+fn a_speed_failing_on_flat_track_shows_the_flat_run() {
+    let d = tmp("flat-fails");
+    let pack = d.join("low.toml");
+    std::fs::write(
+        &pack,
+        "name = \"low-force\"\ntitle = \"test\"\nedition = \"test\"\nsource = \"test\"\n\n[[criteria]]\n\
+         id = \"wheel-rail-force\"\ndescription = \"test\"\nmetric = \"wheel_force_max\"\nlimit = 60.0\n\
+         unit = \"kN\"\nmeasured_at = \"every wheel\"\nfilter = \"none\"\nstatus = \"unconfirmed\"\nsource = \"test\"\n",
+    )
+    .unwrap();
+    let out = d.join("env");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["envelope", "--standard", pack.to_str().unwrap(), "--speeds", "300", "--wavelengths", "20"])
+        .args(["--positions", "1,6", "--solver", COARSE_SOLVER, "-q", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    ok(&o);
+    let sim = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["simulate", "--speed", "300", "--solver", COARSE_SOLVER, "--json"])
+        .args(["--out", d.join("sim").to_str().unwrap()])
+        .output()
+        .unwrap();
+    ok(&sim);
+    let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&read(&out.join("envelope.json"))).unwrap();
+    for p in j["points"].as_array().unwrap() {
+        assert_eq!(p["status"], "fails_at_min");
+        assert_eq!(p["governing"], "wheel-rail-force");
+        let at = &p["at_allowable"];
+        for k in ["wheel_force_max_kn", "wheel_force_min_kn", "fastener_compression_max_kn", "ca_pressure_max_mpa"] {
+            assert_eq!(at[k].as_f64(), s[k].as_f64(), "{k} at position {}", p["position"]);
+        }
+        assert!(at["wheel_force_max_kn"].as_f64().unwrap() > 60.0);
+    }
 }
 
 /// A model that diverges is an error (exit 3, nothing written), not a failing point. The

@@ -135,7 +135,7 @@ fn line_outputs_through_the_binary() {
     let mut lines = ex.lines();
     assert_eq!(
         lines.next(),
-        Some("chainage_from_m,chainage_to_m,speed_km_h,standard,criterion,value,limit,unit,margin")
+        Some("chainage_from_m,chainage_to_m,speed_km_h,standard,criterion,value,limit,unit,margin,beyond_profile")
     );
     let row = lines.next().expect("a zone");
     assert!(row.contains(",300.0,china-hsr,car-body-acceleration,"), "{row}");
@@ -200,4 +200,45 @@ fn check_over_irregularity_samples_reports_pass_fraction_and_margins() {
         assert_eq!(s.pass_fraction, pass, "{}", d.result.id);
         assert!((d.result.margin.unwrap() - m[0]).abs() < 1e-12, "the worst sample governs");
     }
+}
+
+/// A trough that ends 1.5 m before the end of the measured profile (0–60 m; λ 8 m, 15 mm at
+/// 51.5–58.5 m) unloads the wheels at 350 km/h a few metres after it, where the track is
+/// held at the profile's end value: those zones are reported (the profile fails there too),
+/// and marked `beyond_profile`; the zones inside the profile are not. Before, nothing told
+/// a zone at 62–63 m past a 60 m survey from one inside it.
+#[test]
+fn zones_beyond_the_profile_are_marked() {
+    let dir = tmp("beyond");
+    let mut csv = String::from("chainage_m,settlement_mm\n");
+    for i in 0..=120 {
+        let x = 0.5 * i as f64;
+        let z = if (51.0..=59.0).contains(&x) {
+            7.5 * (1.0 - (2.0 * std::f64::consts::PI * (x - 51.0) / 8.0).cos())
+        } else {
+            0.0
+        };
+        csv.push_str(&format!("{x},{z}\n"));
+    }
+    let file = dir.join("end.csv");
+    std::fs::write(&file, csv).unwrap();
+    let out = dir.join("o");
+    let o = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(["check", "-q", "--speeds", "350", "--standard", "china-hsr", "--solver", common::COARSE_SOLVER, "-o"])
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "the trough fails: {}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("check.json")).unwrap()).unwrap();
+    let zones = j["exceedances"].as_array().unwrap();
+    assert!(!zones.is_empty());
+    for z in zones {
+        let (a, b) = (z["chainage_from_m"].as_f64().unwrap(), z["chainage_to_m"].as_f64().unwrap());
+        assert_eq!(z["beyond_profile"].as_bool().unwrap(), !(a >= 0.0 && b <= 60.0), "{z}");
+    }
+    assert!(zones.iter().any(|z| z["beyond_profile"] == true), "a zone lies past 60 m: {zones:?}");
+    assert!(zones.iter().any(|z| z["beyond_profile"] == false), "and one inside: {zones:?}");
+    let md = std::fs::read_to_string(out.join("check.md")).unwrap();
+    assert!(md.contains(" † |") && md.contains("† The zone reaches beyond the measured profile"), "{md}");
 }

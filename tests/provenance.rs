@@ -139,6 +139,20 @@ fn assert_provenance(p: &Value, file: &str) {
     }
 }
 
+/// The closing line of a Markdown result names the build and the inputs hash of its JSON
+/// commit file (a Markdown file passed on alone can be traced to them).
+fn assert_md_footer(md: &Path, json: &Value, json_file: &str) {
+    let text = std::fs::read_to_string(md).unwrap();
+    let prov = &json["provenance"];
+    let line = format!(
+        "Made by slabsettle {} (commit {}); effective inputs hash {}. The inputs themselves and the command line are in `{json_file}`.",
+        prov["version"].as_str().unwrap(),
+        prov["git_commit"].as_str().unwrap(),
+        prov["inputs_hash"].as_str().unwrap()
+    );
+    assert!(text.contains(&line), "{}: no line {line:?} in\n{text}", md.display());
+}
+
 #[test]
 fn summary_json_carries_the_effective_inputs() {
     let d = tmp("sum");
@@ -150,7 +164,9 @@ fn summary_json_carries_the_effective_inputs() {
     // The existing fields stay, first, in their order; provenance comes last.
     let raw = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(raw.starts_with("{\n  \"speed_km_h\": 300.0,\n  \"wavelength_m\""), "{}", &raw[..80]);
-    assert!(raw.find("\"run_time_s\"").unwrap() < raw.find("\"provenance\"").unwrap());
+    assert!(raw.find("\"stopped_early\"").unwrap() < raw.find("\"provenance\"").unwrap());
+    // No wall-clock time in a result file: the same inputs give the same bytes.
+    assert!(!raw.contains("run_time_s"));
     assert!(s["wheel_force_max_kn"].as_f64().unwrap() > 60.0);
     let inp = &s["provenance"]["inputs"];
     assert_eq!(inp["track"]["base"]["thickness_m"], 0.35);
@@ -195,6 +211,7 @@ fn check_and_study_json_carry_the_effective_inputs() {
     );
     let c = json(&out.join("check.json"));
     assert_provenance(&c, "check.json");
+    assert_md_footer(&out.join("check.md"), &c, "check.json");
     assert!(c["dynamic"].is_array() && c["all_pass"] == false, "the existing fields stay");
     let inp = &c["provenance"]["inputs"];
     assert_eq!(inp["standards"][0]["name"], "japan-slab");
@@ -210,6 +227,9 @@ fn check_and_study_json_carry_the_effective_inputs() {
     run_ok(&["study", "position", "--solver", COARSE_SOLVER, "--out", st.to_str().unwrap()], 0);
     let s = json(&st.join("study.json"));
     assert_provenance(&s, "study.json");
+    assert_md_footer(&st.join("study.md"), &s, "study.json");
+    let md = std::fs::read_to_string(st.join("study.md")).unwrap();
+    assert!(md.contains("Regenerate with `cargo run --release -- study position --force --solver"), "{md}");
     assert_eq!(s["study"], "position");
     assert_eq!(s["provenance"]["inputs"]["study"], "position");
     let csv = std::fs::read_to_string(st.join("study.csv")).unwrap();
@@ -271,6 +291,7 @@ fn mismatched_folders_are_refused() {
     let t = track_file(&d);
     let env = d.join("env");
     envelope(&env);
+    assert_md_footer(&env.join("envelope.md"), &json(&env.join("envelope.json")), "envelope.json");
     // The envelope alone is reported.
     run_ok(&["report", env.to_str().unwrap()], 0);
     for f in ["report.svg", "report.pdf"] {

@@ -153,3 +153,53 @@ fn a_combination_is_the_plain_envelope_and_the_summary_lists_them_all() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot share a folder"));
 }
+
+/// A forced sweep whose second combination fails (the static state cannot converge in one
+/// Newton iteration: exit 3) leaves the earlier campaign as it was, every file byte for byte:
+/// its summary and combination folders are put aside while it runs and put back. Before, the
+/// first combination was replaced, the second's inputs rewritten beside its old results, and
+/// the summary removed.
+#[test]
+fn a_failed_forced_sweep_leaves_the_earlier_campaign() {
+    let dir = tmp("sweep-force-fails");
+    let head = format!(
+        "[envelope]\nsolver = {:?}\nspeeds_km_h = [300]\nwavelengths_m = [20]\npositions = [1]\namp_max_mm = 30\n\
+         tol_mm = 1\n\n[vary]\n",
+        common::COARSE_SOLVER
+    );
+    std::fs::write(dir.join("good.toml"), format!("{head}solver.static_max_iterations = [50, 60]\n")).unwrap();
+    std::fs::write(dir.join("bad.toml"), format!("{head}solver.static_max_iterations = [50, 1]\n")).unwrap();
+    ok(&run(&["sweep", "good.toml", "-o", "out", "-q"], &dir));
+    fn files(d: &Path, into: &mut Vec<(String, Vec<u8>)>) {
+        for e in std::fs::read_dir(d).unwrap().map(|e| e.unwrap()) {
+            if e.path().is_dir() {
+                files(&e.path(), into);
+            } else {
+                into.push((e.path().display().to_string(), std::fs::read(e.path()).unwrap()));
+            }
+        }
+    }
+    let snapshot = || {
+        let mut v = Vec::new();
+        files(&dir.join("out"), &mut v);
+        v.sort();
+        v
+    };
+    // A file of the user's in a combination folder is not part of the set: it stays.
+    std::fs::write(dir.join("out/001/notes.txt"), "keep").unwrap();
+    let before = snapshot();
+    assert!(before.iter().any(|(n, _)| n.ends_with("sweep.json")) && before.len() > 10);
+    let o = run(&["sweep", "bad.toml", "-o", "out", "-q", "--force"], &dir);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("combination 002"));
+    let after = snapshot();
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&after), names(&before), "the same files, nothing left aside");
+    assert!(after == before, "every file as before");
+    // A forced sweep that succeeds replaces the sets, keeps the user's file and leaves nothing
+    // aside.
+    ok(&run(&["sweep", "good.toml", "-o", "out", "-q", "--force"], &dir));
+    assert_eq!(std::fs::read_to_string(dir.join("out/001/notes.txt")).unwrap(), "keep");
+    let left = snapshot();
+    assert!(!left.iter().any(|(n, _)| n.contains(".replaced")), "{:?}", left.iter().map(|x| &x.0).collect::<Vec<_>>());
+}

@@ -350,6 +350,12 @@ pub struct Exceedance {
     pub unit: String,
     /// (limit − value)/limit (negative).
     pub margin: f64,
+    /// The zone reaches beyond the measured profile (before its first or after its last
+    /// chainage), where the track is held at the profile's end value: the vehicle still
+    /// responds there to what it has just passed (a trough near the profile's end can unload a
+    /// wheel a few metres after it), or to the rail irregularity alone.
+    #[serde(default)]
+    pub beyond_profile: bool,
 }
 
 /// The windows of a line check, their placements on the model, and the model.
@@ -397,7 +403,7 @@ pub fn overlap_m(model: &Model) -> f64 {
 
 /// Cut the profile into windows and place them on the model.
 pub fn plan(model: &Model, profile: &Profile, alignment: &Alignment, s: &LineSettings) -> Result<LinePlan, ParamError> {
-    let (c0, c1) = (profile.chainage_m[0], profile.chainage_m[profile.chainage_m.len() - 1]);
+    let (c0, c1) = profile.range_m();
     let lead = model.solver.run_out_m;
     let tail = vehicle_length_m(model);
     let min_window = lead + tail + CUT_SEARCH_M + MIN_STRIDE_M;

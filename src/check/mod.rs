@@ -167,9 +167,15 @@ impl Profile {
         })
     }
 
+    /// First and last chainage (m): the measured range.
+    pub fn range_m(&self) -> (f64, f64) {
+        (self.chainage_m[0], self.chainage_m[self.chainage_m.len() - 1])
+    }
+
     /// Length covered (m).
     pub fn length_m(&self) -> f64 {
-        self.chainage_m[self.chainage_m.len() - 1] - self.chainage_m[0]
+        let (c0, c1) = self.range_m();
+        c1 - c0
     }
 
     /// The profile placed with its first point at model position `start_m`.
@@ -394,6 +400,8 @@ pub fn run_check_planned(
         model.check_processing(st, None)?;
     }
     let dynamic_needed = standards.iter().any(|s| !s.criteria.is_empty());
+    // The measured range (zones beyond it are marked).
+    let (c0, c1) = profile.range_m();
     model.stability(true);
     let samples: Vec<Option<&std::sync::Arc<crate::model::RailProfile>>> =
         if rail_profiles.is_empty() { vec![None] } else { rail_profiles.iter().map(Some).collect() };
@@ -494,6 +502,7 @@ pub fn run_check_planned(
                                     limit: lim / f,
                                     unit: c.unit.symbol().to_string(),
                                     margin: (lim - val) / lim,
+                                    beyond_profile: a < c0 || b > c1,
                                 },
                             ));
                         }

@@ -247,7 +247,8 @@ pub fn run(a: CheckArgs) -> Result<ExitCode> {
     };
     let r = run_check_planned(plan, &standards, &profile, &a.speeds, &settings, &profiles, &progress)?;
     bar.finish_and_clear();
-    let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r);
+    let md = markdown(&a.profile.display().to_string(), &standards, &profile, &r)
+        + &provenance.markdown_footer("check.json");
     let json = serde_json::to_string_pretty(&CheckJson { result: &r, provenance: &provenance })?;
     // One set, check.json last as its commit (super::io::write_set). Written before the
     // verdict is printed, so that a closed stdout cannot keep it from the folder.

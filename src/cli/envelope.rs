@@ -56,7 +56,13 @@ pub struct EnvelopeArgs {
     )]
     pub wavelengths: Vec<f64>,
     /// Trough positions 1..8, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8", value_name = "P,..")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1,2,3,4,5,6,7,8",
+        value_name = "P,..",
+        allow_negative_numbers = true
+    )]
     pub positions: Vec<u32>,
     /// Smallest amplitude of the search bracket (mm).
     #[arg(long, default_value_t = 0.0, value_name = "MM", allow_hyphen_values = true)]
@@ -75,7 +81,7 @@ pub struct EnvelopeArgs {
     pub max_step: Option<f64>,
     /// Also sample N equally spaced amplitudes per point: flags points where pass/fail is not
     /// monotone, and a failing sample below A* lowers A* to the first exceedance below it.
-    #[arg(long, default_value_t = 0, value_name = "N")]
+    #[arg(long, default_value_t = 0, value_name = "N", allow_negative_numbers = true)]
     pub check_monotone: usize,
     /// Near-limit scan step (mm; 0 = off, at most --tol): every interval between two passing
     /// probes below A* at either end of which a criterion is within --scan-margin of its limit
@@ -254,6 +260,13 @@ struct JournalHeader {
     journal: String,
     version: u32,
     config_hash: String,
+    /// The build that wrote it (for the message when it is not continued; absent in journals
+    /// written before 2026-12-22).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    build: Option<String>,
+    /// The command line that started it (the same).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    command_line: Option<Vec<String>>,
 }
 
 /// The effective inputs of an envelope (its provenance; their hash keys the journal).
@@ -291,8 +304,23 @@ fn read_journal(
         None => return Ok(None),
     };
     if header.config_hash != hash {
+        // What made it, where the journal says so.
+        let made_by = match (&header.build, &header.command_line) {
+            (Some(b), _) if *b != build_id() => format!(
+                " It was written by build {b} (this is {}): a journal of another build is not continued, its points could \
+                 differ.",
+                build_id()
+            ),
+            (_, Some(argv)) => format!(
+                " It was started by `{}`: to continue it, give the same inputs (grid, search, model and standard flags) \
+                 with --resume.",
+                argv.join(" ")
+            ),
+            _ => String::new(),
+        };
         return Err(InputError(format!(
-            "journal {} belongs to a different run (configuration {} vs {}): use another --out folder or run without --resume",
+            "--resume: journal {} belongs to a different run, an envelope of other inputs (configuration {} vs {}).\
+             {made_by} Otherwise replace it with --force, or use another --out folder",
             path.display(),
             header.config_hash,
             hash
@@ -552,121 +580,126 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     if check_only {
         return Ok(ExitCode::SUCCESS);
     }
-    // From here on the folder is being computed into: the results of an earlier run go first
-    // (the commit file envelope.json first), so that a killed run never leaves them beside a new
-    // journal.
+    // From here on the folder is being computed into: the results of an earlier run (and its
+    // journal, unless this run continues it) are put aside, so that a killed run never leaves
+    // them beside a new journal, and put back if this run fails.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in ENVELOPE_FILES {
-        match std::fs::remove_file(out.join(f)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
-            }
-            _ => {}
-        }
+    let mut replaced: Vec<&str> = ENVELOPE_FILES.to_vec();
+    if resumed.is_none() {
+        replaced.push(JOURNAL);
     }
-    let journal = if resumed.is_some() {
-        OpenOptions::new().append(true).open(&journal_path)?
-    } else {
-        let mut f = File::create(&journal_path).with_context(|| format!("cannot create {}", journal_path.display()))?;
-        let h = JournalHeader { journal: "slabsettle-envelope".into(), version: 1, config_hash: hash.clone() };
-        writeln!(f, "{}", serde_json::to_string(&h)?)?;
-        f.sync_data().ok();
-        f
-    };
-    let done = resumed.unwrap_or_default();
-    let journal = Mutex::new(journal);
-    let indices = mine;
-    let total = indices.len();
-    let pending = total - done.len().min(total);
-    let bar = if std::io::stderr().is_terminal() && !super::quiet() {
-        ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}")
-            .expect("valid template"),
-    );
-    if added > 0 {
-        status!(
-            "note: the model was extended by {added} base section(s) to {} so that every trough of the grid, with the run-out behind it, fits on the rail",
-            model.layout.n_bases
-        );
-    }
-    if !done.is_empty() {
-        status!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
-    } else if a.resume {
-        status!("note: --resume: no finished point in {} yet; computing every point", out.display());
-    }
-    let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
-    let clock = Instant::now();
-    let on_point = |p: &PointResult| {
-        let line = serde_json::to_string(p).expect("serialisable") + "\n";
-        let mut f = journal.lock().expect("journal lock");
-        if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
-            write_err.lock().expect("lock").get_or_insert(e);
-        }
-        bar.inc(1);
-    };
-    let points = run_envelope_points(&model, &standard, &cfg, &indices, done, &on_point)?;
-    bar.finish_and_clear();
-    if let Some(e) = write_err.into_inner().expect("lock") {
-        return Err(anyhow::Error::new(e).context("writing the journal"));
-    }
-    let certificates = match &fine {
-        Some(fine) => {
-            status!(
-                "verify: re-simulating {} design values with the refined discretisation ({})",
-                design_points(&cfg, &points).len(),
-                fine.solver.describe()
-            );
-            Some(verify_design_values(fine, &standard, &cfg, &points)?)
-        }
-        None => None,
-    };
-    let elapsed = clock.elapsed().as_secs_f64();
-    if let Some((i, n)) = shard {
-        let file = ShardFile {
-            format: "slabsettle-envelope-shard".into(),
-            config_hash,
-            shard_index: i,
-            shard_count: n,
-            base_sections_added: added,
-            inputs: provenance.inputs.clone(),
-            inputs_hash: provenance.inputs_hash.clone(),
-            command_line: provenance.command_line.clone(),
-            points,
+    let stash = super::io::Stash::put_aside(&out, &replaced)?;
+    stash.around(|| {
+        let journal = if resumed.is_some() {
+            OpenOptions::new().append(true).open(&journal_path)?
+        } else {
+            let mut f = File::create(&journal_path).with_context(|| format!("cannot create {}", journal_path.display()))?;
+            let h = JournalHeader {
+                journal: "slabsettle-envelope".into(),
+                version: 1,
+                config_hash: hash.clone(),
+                build: Some(build_id()),
+                command_line: Some(provenance.command_line.clone()),
+            };
+            writeln!(f, "{}", serde_json::to_string(&h)?)?;
+            f.sync_data().ok();
+            f
         };
-        super::io::write_set(
-            &out,
-            &[("shard.json", serde_json::to_string_pretty(&file)?.into_bytes())],
-            &["shard.json"],
-        )?;
-        let runs: u64 = file.points.iter().map(|p| u64::from(p.runs)).sum();
-        println!(
-            "shard {i}/{n}: {} of {} points, {runs} solver runs, {elapsed:.1} s wall time; wrote {} (join the shards with `slabsettle merge`)",
-            file.points.len(),
-            cfg.points().len(),
-            out.join("shard.json").display()
+        let done = resumed.unwrap_or_default();
+        let journal = Mutex::new(journal);
+        let indices = mine;
+        let total = indices.len();
+        let pending = total - done.len().min(total);
+        let bar = if std::io::stderr().is_terminal() && !super::quiet() {
+            ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}")
+                .expect("valid template"),
         );
-        return Ok(ExitCode::SUCCESS);
-    }
-    write_results(&out, &provenance, &standard, &cfg, (&model, added), &points, certificates.as_deref(), a.report)?;
-    let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
-    let sample_runs: u64 = points.iter().filter_map(|p| p.samples.as_ref()).map(|s| u64::from(s.sample_runs)).sum();
-    let per_sample = if sample_runs > 0 {
-        format!(" and {sample_runs} single-sample runs of the per-sample searches")
-    } else {
-        String::new()
-    };
-    println!(
-        "{} points, {} solver runs ({:.1} per point){per_sample}, {elapsed:.1} s wall time; wrote {}",
-        points.len(),
-        runs,
-        runs as f64 / points.len() as f64,
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
+        if added > 0 {
+            status!(
+                "note: the model was extended by {added} base section(s) to {} so that every trough of the grid, with the run-out behind it, fits on the rail",
+                model.layout.n_bases
+            );
+        }
+        if !done.is_empty() {
+            status!("resuming: {} of {total} points already in {}", done.len(), journal_path.display());
+        } else if a.resume {
+            status!("note: --resume: no finished point in {} yet; computing every point", out.display());
+        }
+        let write_err: Mutex<Option<std::io::Error>> = Mutex::new(None);
+        let clock = Instant::now();
+        let on_point = |p: &PointResult| {
+            let line = serde_json::to_string(p).expect("serialisable") + "\n";
+            let mut f = journal.lock().expect("journal lock");
+            if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
+                write_err.lock().expect("lock").get_or_insert(e);
+            }
+            bar.inc(1);
+        };
+        let points = run_envelope_points(&model, &standard, &cfg, &indices, done, &on_point)?;
+        bar.finish_and_clear();
+        if let Some(e) = write_err.into_inner().expect("lock") {
+            return Err(anyhow::Error::new(e).context("writing the journal"));
+        }
+        let certificates = match &fine {
+            Some(fine) => {
+                status!(
+                    "verify: re-simulating {} design values with the refined discretisation ({})",
+                    design_points(&cfg, &points).len(),
+                    fine.solver.describe()
+                );
+                Some(verify_design_values(fine, &standard, &cfg, &points)?)
+            }
+            None => None,
+        };
+        let elapsed = clock.elapsed().as_secs_f64();
+        if let Some((i, n)) = shard {
+            let file = ShardFile {
+                format: "slabsettle-envelope-shard".into(),
+                config_hash,
+                shard_index: i,
+                shard_count: n,
+                base_sections_added: added,
+                inputs: provenance.inputs.clone(),
+                inputs_hash: provenance.inputs_hash.clone(),
+                command_line: provenance.command_line.clone(),
+                points,
+            };
+            super::io::write_set(
+                &out,
+                &[("shard.json", serde_json::to_string_pretty(&file)?.into_bytes())],
+                &["shard.json"],
+            )?;
+            let runs: u64 = file.points.iter().map(|p| u64::from(p.runs)).sum();
+            println!(
+                "shard {i}/{n}: {} of {} points, {runs} solver runs, {elapsed:.1} s wall time; wrote {} (join the shards with `slabsettle merge`)",
+                file.points.len(),
+                cfg.points().len(),
+                out.join("shard.json").display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        write_results(&out, &provenance, &standard, &cfg, (&model, added), &points, certificates.as_deref(), a.report)?;
+        let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
+        let sample_runs: u64 = points.iter().filter_map(|p| p.samples.as_ref()).map(|s| u64::from(s.sample_runs)).sum();
+        let per_sample = if sample_runs > 0 {
+            format!(" and {sample_runs} single-sample runs of the per-sample searches")
+        } else {
+            String::new()
+        };
+        println!(
+            "{} points, {} solver runs ({:.1} per point){per_sample}, {elapsed:.1} s wall time; wrote {}",
+            points.len(),
+            runs,
+            runs as f64 / points.len() as f64,
+            out.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    })
 }
 
 /// Write an envelope's result set (`envelope.csv`, `design_table.csv`, `envelope.md`,
@@ -688,6 +721,7 @@ pub(crate) fn write_results(
     if let Some(c) = certs {
         md.push_str(&certificate_markdown(c));
     }
+    md.push_str(&provenance.markdown_footer("envelope.json"));
     // One set, envelope.json (what `report` reads) last as its commit.
     let files = [
         ("envelope.csv", csv),

@@ -238,17 +238,187 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
 /// Chart files a result folder may hold from an earlier, longer run (removed with a new set).
 const MAX_CHARTS: usize = 20;
 
+/// The names of the first `n` chart files, `chart-01.svg`, ….
+fn chart_names(n: usize) -> Vec<String> {
+    (1..=n).map(|i| format!("chart-{i:02}.svg")).collect()
+}
+
 /// [`write_set`] for a result set with charts: `charts` become `chart-01.svg`, … ahead of
 /// `files` (whose last is the commit file), and the charts of an earlier run with more of them
 /// are removed with the rest of the set (`set`).
 pub fn write_set_with_charts(dir: &Path, charts: &[String], files: Vec<(&str, Vec<u8>)>, set: &[&str]) -> Result<()> {
-    let names: Vec<String> = (1..=MAX_CHARTS.max(charts.len())).map(|i| format!("chart-{i:02}.svg")).collect();
+    let names = chart_names(MAX_CHARTS.max(charts.len()));
     let mut all: Vec<(&str, Vec<u8>)> =
         names.iter().zip(charts).map(|(n, c)| (n.as_str(), c.clone().into_bytes())).collect();
     all.extend(files);
     let mut whole: Vec<&str> = names.iter().map(String::as_str).collect();
     whole.extend_from_slice(set);
     write_set(dir, &all, &whole)
+}
+
+/// The folder inside a result folder where [`Stash`] puts an earlier set aside (`envelope`,
+/// `merge`).
+pub const STASH_DIR: &str = ".replaced";
+/// The same for `sweep` (its summary, and each combination's set in the combination's folder):
+/// a name of its own, so that the envelope run inside a combination folder does not take the
+/// sweep's stash there for a stale one of its own.
+pub const SWEEP_STASH_DIR: &str = ".replaced-by-sweep";
+
+/// The files of an earlier result set put aside while a long run replaces it (`envelope
+/// --force`, or a `--resume` that rewrites a finished set; `merge --force`; `sweep --force`
+/// per combination folder): moved into `DIR/.replaced/` before the run starts, so that the
+/// folder never shows them beside the new journal; put back when the run fails; removed when it
+/// has written its set. A run killed on the way leaves them there (its `--force` asked for them
+/// to be replaced); the next run of the same command there removes them. Only the files of the
+/// set are moved: anything else in the folder stays where it is.
+#[derive(Debug)]
+pub struct Stash {
+    dir: PathBuf,
+    /// The stash folder's name ([`STASH_DIR`] or [`SWEEP_STASH_DIR`]).
+    folder: &'static str,
+    /// Every name of the set, and those moved aside (all of the set's files that were there: a
+    /// put-aside that fails half-way moves its files back itself and yields no stash).
+    names: Vec<String>,
+    moved: Vec<String>,
+}
+
+/// Remove a stash folder left in `dir` by a killed run (its contents were to be replaced).
+pub fn remove_stale_stash(dir: &Path, folder: &str) -> Result<()> {
+    let aside = dir.join(folder);
+    if aside.is_dir() {
+        fs::remove_dir_all(&aside).with_context(|| format!("cannot remove {}", aside.display()))?;
+    } else if aside.exists() {
+        return Err(InputError(format!(
+            "--out {}: holds a file named {folder}, the name of the folder where slabsettle puts earlier results aside \
+             while it replaces them: rename or remove it",
+            dir.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+impl Stash {
+    /// Put aside the files of `names` (and the charts of a report) that `dir` holds, in
+    /// [`STASH_DIR`].
+    pub fn put_aside(dir: &Path, names: &[&str]) -> Result<Self> {
+        Self::put_aside_in(dir, names, STASH_DIR)
+    }
+
+    /// [`Stash::put_aside`] into the stash folder `folder`.
+    pub fn put_aside_in(dir: &Path, names: &[&str], folder: &'static str) -> Result<Self> {
+        remove_stale_stash(dir, folder)?;
+        let aside = dir.join(folder);
+        let mut all: Vec<String> = names.iter().map(|n| n.to_string()).chain(REPORT_FILES.map(String::from)).collect();
+        all.extend(chart_names(MAX_CHARTS));
+        let present: Vec<String> = all.iter().filter(|n| dir.join(n).exists()).cloned().collect();
+        let mut stash = Self { dir: dir.to_path_buf(), folder, names: all, moved: Vec::new() };
+        if present.is_empty() {
+            return Ok(stash);
+        }
+        fs::create_dir(&aside).with_context(|| format!("cannot create {}", aside.display()))?;
+        for n in present {
+            let (from, to) = (dir.join(&n), aside.join(&n));
+            if let Err(e) = fs::rename(&from, &to) {
+                let err = anyhow::Error::new(e).context(format!("cannot move {} to {}", from.display(), to.display()));
+                // Nothing has been written yet: only the files moved go back, nothing is removed.
+                return Err(match stash.move_back() {
+                    Ok(()) => err,
+                    Err(r) => err.context(format!("and putting the earlier results back failed: {r:#}")),
+                });
+            }
+            stash.moved.push(n);
+        }
+        Ok(stash)
+    }
+
+    /// Move every file put aside back into place, going on past an error (the first is
+    /// returned), and remove the stash folder when it is empty.
+    fn move_back(&self) -> Result<()> {
+        let aside = self.dir.join(self.folder);
+        let mut first: Option<anyhow::Error> = None;
+        for n in &self.moved {
+            let (from, to) = (aside.join(n), self.dir.join(n));
+            if let Err(e) = fs::rename(&from, &to) {
+                first.get_or_insert(anyhow::Error::new(e).context(format!(
+                    "cannot move {} back to {}",
+                    from.display(),
+                    to.display()
+                )));
+            }
+        }
+        if first.is_none() {
+            fs::remove_dir(&aside).ok();
+        }
+        first.map_or(Ok(()), Err)
+    }
+
+    /// Put the earlier set back (the run failed): what this run wrote under the set's names is
+    /// removed first, going on past an error. Nothing is touched when nothing was put aside: a
+    /// run into a folder without earlier results keeps its journal, to be continued with
+    /// `--resume`.
+    pub fn restore(self) -> Result<()> {
+        if self.moved.is_empty() {
+            return Ok(());
+        }
+        let mut first: Option<anyhow::Error> = None;
+        for n in &self.names {
+            let p = self.dir.join(n);
+            let r = if p.is_dir() {
+                fs::remove_dir_all(&p)
+            } else if p.exists() {
+                fs::remove_file(&p)
+            } else {
+                Ok(())
+            };
+            if let Err(e) = r {
+                first.get_or_insert(anyhow::Error::new(e).context(format!("cannot remove {}", p.display())));
+            }
+        }
+        let back = self.move_back();
+        match first {
+            Some(e) => Err(e),
+            None => back,
+        }
+    }
+
+    /// Remove the earlier set for good (the run has written its own).
+    pub fn discard(self) -> Result<()> {
+        let aside = self.dir.join(self.folder);
+        match fs::remove_dir_all(&aside) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(anyhow::Error::new(e).context(format!("cannot remove {}", aside.display())))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Run `f`; put the earlier set back if it fails, remove it if it succeeds. An error in
+    /// putting it back is added to the run's error.
+    pub fn around<T>(self, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        around_all(vec![self], f)
+    }
+}
+
+/// [`Stash::around`] for several stashes (a sweep's summary and its combination folders).
+pub fn around_all<T>(stashes: Vec<Stash>, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    match f() {
+        Ok(v) => {
+            for s in stashes {
+                s.discard()?;
+            }
+            Ok(v)
+        }
+        Err(e) => {
+            let mut e = e;
+            for s in stashes {
+                if let Err(r) = s.restore() {
+                    e = e.context(format!("and putting the earlier results back failed: {r:#}"));
+                }
+            }
+            Err(e)
+        }
+    }
 }
 
 /// Remove the temporary files `.NAME.PID.tmp` of `set` left in `dir` by an interrupted run.
@@ -410,5 +580,48 @@ mod tests {
         for d in [sw, plain, st] {
             fs::remove_dir_all(&d).ok();
         }
+    }
+
+    /// Put aside, restore and discard: the set's files go back byte for byte, what the run
+    /// wrote under the set's names goes, other files stay; a name that was there but not moved
+    /// (a put-aside that failed half-way) is never removed.
+    #[test]
+    fn a_stash_puts_back_only_what_it_moved() {
+        let d = tempdir("stash");
+        fs::write(d.join("envelope.json"), "old json").unwrap();
+        fs::write(d.join("journal.jsonl"), "old journal").unwrap();
+        fs::write(d.join("notes.txt"), "mine").unwrap();
+        let s = Stash::put_aside(&d, &["envelope.json", "envelope.csv", "journal.jsonl"]).unwrap();
+        assert!(!d.join("envelope.json").exists() && d.join(STASH_DIR).join("envelope.json").exists());
+        fs::write(d.join("journal.jsonl"), "new journal").unwrap();
+        fs::write(d.join("envelope.csv"), "new csv").unwrap();
+        s.restore().unwrap();
+        assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "old json");
+        assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
+        assert!(!d.join("envelope.csv").exists(), "written by the failed run");
+        assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
+        assert!(!d.join(STASH_DIR).exists());
+        // Discard after a good run.
+        let s = Stash::put_aside(&d, &["envelope.json"]).unwrap();
+        fs::write(d.join("envelope.json"), "new json").unwrap();
+        s.discard().unwrap();
+        assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "new json");
+        assert!(!d.join(STASH_DIR).exists());
+        // Half-way: "envelope.json" is moved, then "sub/x" cannot be (no `sub` in the stash
+        // folder): the put-aside fails, moves "envelope.json" back and removes nothing.
+        fs::create_dir(d.join("sub")).unwrap();
+        fs::write(d.join("sub").join("x"), "x").unwrap();
+        let e = Stash::put_aside(&d, &["envelope.json", "sub/x", "journal.jsonl"]).unwrap_err();
+        assert!(format!("{e:#}").contains("cannot move"), "{e:#}");
+        assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "new json");
+        assert_eq!(fs::read_to_string(d.join("sub").join("x")).unwrap(), "x");
+        assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
+        assert!(!d.join(STASH_DIR).exists());
+        // A file where the stash folder goes is refused as input, not removed.
+        fs::write(d.join(STASH_DIR), "a file of the user's").unwrap();
+        let e = Stash::put_aside(&d, &["envelope.json"]).unwrap_err();
+        assert!(e.downcast_ref::<InputError>().is_some() && format!("{e}").contains("a file named .replaced"), "{e}");
+        assert_eq!(fs::read_to_string(d.join(STASH_DIR)).unwrap(), "a file of the user's");
+        fs::remove_dir_all(&d).ok();
     }
 }

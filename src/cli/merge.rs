@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
@@ -183,14 +183,21 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&a.out)?;
     // Replaced with --force: the journal or shard file of an earlier envelope there goes with
     // its results (a later --resume would otherwise continue the old journal over the merged
-    // set, and the folder would read as a shard too).
-    for f in [JOURNAL, "shard.json"] {
-        let p = a.out.join(f);
-        if p.exists() {
-            std::fs::remove_file(&p).with_context(|| format!("cannot remove {}", p.display()))?;
-        }
-    }
-    write_results(&a.out, &provenance, &standard, &cfg, (&model, first.base_sections_added), &points, None, a.report)?;
+    // set, and the folder would read as a shard too); put back if the set cannot be written.
+    let mut replaced: Vec<&str> = ENVELOPE_FILES.to_vec();
+    replaced.push(JOURNAL);
+    super::io::Stash::put_aside(&a.out, &replaced)?.around(|| {
+        write_results(
+            &a.out,
+            &provenance,
+            &standard,
+            &cfg,
+            (&model, first.base_sections_added),
+            &points,
+            None,
+            a.report,
+        )
+    })?;
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
     println!(
         "merged {n} shards: {} points, {runs} solver runs ({:.1} per point); wrote {}",

@@ -104,7 +104,7 @@ struct Cli {
     quiet: bool,
     /// Worker threads (default: one per core, or RAYON_NUM_THREADS). Results are bit-identical
     /// whatever the number.
-    #[arg(short = 'j', long, global = true, value_name = "N")]
+    #[arg(short = 'j', long, global = true, value_name = "N", allow_negative_numbers = true)]
     jobs: Option<usize>,
     #[command(subcommand)]
     command: Command,
@@ -127,7 +127,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Allowable settlement envelope over speeds × wavelengths × trough positions.
     #[command(
-        after_help = "Examples:\n  slabsettle envelope                                # the default grid, china-hsr\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --report\n  slabsettle envelope -o short --resume              # continue an interrupted run\n  slabsettle envelope --verify                       # certify the design values"
+        after_help = "Examples:\n  slabsettle envelope                                # the default grid, china-hsr\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --report\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --resume   # continue it, if interrupted\n  slabsettle envelope --verify                       # certify the design values"
     )]
     Envelope(envelope::EnvelopeArgs),
     /// Check a measured settlement profile against design standards (exit 0 pass, 1 fail, 2 bad input).
@@ -150,7 +150,8 @@ enum Command {
         after_help = "Examples:\n  slabsettle standards                # list the built-in packs\n  slabsettle standards en14363        # show one, with its sources"
     )]
     Standards(standards::StandardsArgs),
-    /// the paper's studies (verify, amplitude, wavelength, position) side by side with its numbers.
+    /// The paper's studies (verify, amplitude, wavelength, position) side by side with its numbers, and
+    /// this model's own (convergence, sensitivity).
     #[command(
         after_help = "Examples:\n  slabsettle study position           # writes reports/studies/position\n  slabsettle study convergence --solver fe.toml -o conv-fe"
     )]
@@ -166,11 +167,15 @@ enum Command {
     )]
     Params(params::ParamsArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    #[command(
+        after_help = "Examples:\n  slabsettle completions bash > /etc/bash_completion.d/slabsettle\n  slabsettle completions zsh > ~/.zfunc/_slabsettle"
+    )]
     Completions {
         /// The shell.
         shell: clap_complete::Shell,
     },
     /// Print the man page (roff) on stdout: `slabsettle man > slabsettle.1`.
+    #[command(after_help = "Examples:\n  slabsettle man > slabsettle.1 && man -l slabsettle.1")]
     Man,
 }
 
@@ -236,7 +241,7 @@ pub struct IrregularityArgs {
     #[arg(long, value_name = "SPECTRUM", value_parser = ["german-low", "german-high", "china-ballastless"])]
     pub irregularity: Option<String>,
     /// Seed of the random irregularity (ChaCha8): same seed, same profile.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = 1, value_name = "N", allow_negative_numbers = true)]
     pub seed: u64,
     /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120
     /// for china-ballastless).
@@ -257,7 +262,7 @@ pub struct IrregularityArgs {
     pub weld: Option<f64>,
     /// Number of random irregularity samples (seeds seed, seed+1, …): the worst governs
     /// (envelope, check), and check reports the median too.
-    #[arg(long, default_value_t = 1, value_name = "K")]
+    #[arg(long, default_value_t = 1, value_name = "K", allow_negative_numbers = true)]
     pub seeds: u64,
 }
 
@@ -431,9 +436,7 @@ pub fn run() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Man => {
-            let mut buf = Vec::new();
-            clap_mangen::Man::new(<Cli as clap::CommandFactory>::command()).render(&mut buf)?;
-            print!("{}", String::from_utf8_lossy(&buf));
+            print!("{}", man_page()?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Simulate(a) => simulate::run(a),
@@ -446,6 +449,52 @@ pub fn run() -> Result<ExitCode> {
         Command::Report(a) => report::run(a),
         Command::Study(a) => study::run_study(a),
     }
+}
+
+/// The man page: clap's sections, with the subcommands listed by their own names (one page:
+/// clap's list points to `slabsettle-NAME(1)` pages that are not made) and the exit status.
+fn man_page() -> Result<String> {
+    let cmd = <Cli as clap::CommandFactory>::command();
+    let man = clap_mangen::Man::new(cmd.clone());
+    let mut buf = Vec::new();
+    man.render_title(&mut buf)?;
+    man.render_name_section(&mut buf)?;
+    man.render_synopsis_section(&mut buf)?;
+    man.render_description_section(&mut buf)?;
+    man.render_options_section(&mut buf)?;
+    // roff text: a backslash doubled, a leading dot or quote kept from reading as a request.
+    let text = |t: &str| {
+        let t = t.replace('\\', "\\\\");
+        if t.starts_with('.') || t.starts_with('\'') {
+            format!("\\&{t}")
+        } else {
+            t
+        }
+    };
+    let mut roff = String::from(".SH SUBCOMMANDS\n");
+    for sub in cmd.get_subcommands().filter(|s| !s.is_hide_set()) {
+        roff.push_str(&format!(".TP\n\\fBslabsettle {}\\fR\n", sub.get_name()));
+        if let Some(about) = sub.get_about() {
+            for line in about.to_string().lines() {
+                roff.push_str(&text(line));
+                roff.push('\n');
+            }
+        }
+    }
+    roff.push_str(".PP\nEach subcommand's options, defaults and examples: \\fBslabsettle help\\fR \\fINAME\\fR.\n");
+    roff.push_str(
+        ".SH \"EXIT STATUS\"\n.TP\n0\nSuccess (for \\fBcheck\\fR: every criterion passes; for \\fBenvelope \\-\\-expect\\fR: \
+         every listed point as expected).\n.TP\n1\n\\fBcheck\\fR found a failure; \\fBenvelope \\-\\-expect\\fR found a point \
+         that moved.\n.TP\n2\nBad input: the flag, file, line or field is named, and nothing is written.\n.TP\n3\nA run \
+         failed (a static state that does not converge, a run that diverges) or a file could not be written; \
+         results that a forced run was to replace are left as they were (\\fBenvelope\\fR, \\fBmerge\\fR and \
+         \\fBsweep\\fR put them back), but a \\fB\\-\\-resume\\fR continues its journal and a resumed sweep has \
+         removed its summary.\n",
+    );
+    buf.extend_from_slice(roff.as_bytes());
+    man.render_extra_section(&mut buf)?;
+    man.render_version_section(&mut buf)?;
+    Ok(String::from_utf8_lossy(&buf).into_owned())
 }
 
 /// Exit code of an error: 2 for bad input, 3 for a failed run (numerical or I/O).

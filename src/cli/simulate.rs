@@ -33,7 +33,7 @@ pub struct SimulateArgs {
     pub amplitude: Option<f64>,
     /// Trough position 1..8 across the settlement base section (1 = trough starts at the
     /// section start, 8 = at its end). Default 1.
-    #[arg(long, value_name = "1..8", conflicts_with = "x0")]
+    #[arg(long, value_name = "1..8", conflicts_with = "x0", allow_negative_numbers = true)]
     pub position: Option<u32>,
     /// Trough start x0 along the model (m), instead of --position.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
@@ -64,7 +64,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "china-hsr", value_name = "NAME|FILE")]
     pub standard: String,
     /// Keep one time step in N in timeseries.csv.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = 1, value_name = "N", allow_negative_numbers = true)]
     pub record_every: u64,
     #[command(flatten)]
     pub files: ModelArgs,

@@ -39,16 +39,22 @@ pub fn load_standard(name: &str) -> Result<Standard> {
 pub fn run(a: StandardsArgs) -> Result<ExitCode> {
     match a.name {
         None => {
-            println!("{:<12} {:<6} title", "name", "rules");
+            println!("{:<18} {:>8} {:>6}  title", "name", "dynamic", "chord");
             for (n, _) in BUILTIN {
                 let s = Standard::builtin(n).expect("listed")?;
-                println!("{:<12} {:<6} {}", s.name, s.criteria.len(), s.title);
+                println!("{:<18} {:>8} {:>6}  {}", s.name, s.criteria.len(), s.chords.len(), s.title);
             }
-            println!("\nShow one with `slabsettle standards NAME`; pass your own pack with --standard FILE.");
+            println!(
+                "\n(dynamic: criteria judged on a simulated passage; chord: geometric criteria on the settlement profile, \
+                 whatever the speed)\nShow one with `slabsettle standards NAME`; pass your own pack with --standard FILE."
+            );
         }
         Some(name) => {
             let s = load_standard(&name)?;
             println!("{} — {}\nedition: {}\nsource: {}\n", s.name, s.title, s.edition, s.source);
+            if !s.criteria.is_empty() {
+                println!("Dynamic criteria (judged on a simulated passage):");
+            }
             for c in &s.criteria {
                 let q0 = if c.plus_static_wheel_load { " + Q0" } else { "" };
                 println!("- {}: {} <= {} {}{q0}", c.id, c.metric.name(), c.limit, c.unit.symbol());
@@ -60,7 +66,30 @@ pub fn run(a: StandardsArgs) -> Result<ExitCode> {
                         None => println!("    cap {} {} above", k.limit, c.unit.symbol()),
                     }
                 }
-                println!("    measured at: {}; filter: {:?}; {}", c.measured_at, c.filter, c.status);
+                let processing = match c.active_processing() {
+                    Some(p) => p.describe_with_source(),
+                    None => "none: the raw peak of the simulated history".to_string(),
+                };
+                println!("    measured at: {}; {}", c.measured_at, c.status);
+                println!("    processing: {processing}");
+                if !c.also_report.is_empty() {
+                    let also: Vec<&str> = c.also_report.iter().map(|m| m.name()).collect();
+                    println!("    also reported: {}", also.join(", "));
+                }
+                println!("    source: {}", c.source);
+            }
+            if !s.chords.is_empty() {
+                println!("Geometric criteria (on the settlement profile, whatever the speed):");
+            }
+            for c in &s.chords {
+                println!(
+                    "- {}: mid-chord offset over a {} m chord <= {} {}; {}",
+                    c.id,
+                    c.chord_m,
+                    c.limit,
+                    c.unit.symbol(),
+                    c.status
+                );
                 println!("    source: {}", c.source);
             }
         }

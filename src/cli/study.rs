@@ -58,7 +58,7 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
         "convergence" => convergence::render(&model, &convergence::run(&model, &convergence::default_cases())?),
         _ => position::render(&model, &position::run_study(&model)?)?,
     };
-    let mut cmd = format!("cargo run --release -- study {}", a.name);
+    let mut cmd = format!("cargo run --release -- study {} --force", a.name);
     for (flag, f) in [("--vehicle", &a.files.vehicle), ("--track", &a.files.track), ("--solver", &a.files.solver)] {
         if let Some(f) = f {
             cmd.push_str(&format!(" {flag} {}", f.display()));
@@ -69,9 +69,10 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     }
     let files: Vec<String> = (1..=charts.len()).map(|i| format!("`chart-{i:02}.svg`")).collect();
     let charts_line = if files.is_empty() { String::new() } else { format!("\nCharts: {}.\n", files.join(", ")) };
-    let md = format!("{md}{charts_line}\n---\nRegenerate with `{cmd}` (writes `{}`).\n", out.display());
     let inputs = StudyInputs { study: &a.name, vehicle: &model.vehicle, track: &model.track, solver: &model.solver };
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
+    let footer = provenance.markdown_footer("study.json");
+    let md = format!("{md}{charts_line}{footer}Regenerate with `{cmd}` (replaces `{}`).\n", out.display());
     let json = StudyJson::new(&a.name, &csv, &provenance)
         .map_err(|e| anyhow::anyhow!("study {}: study.csv does not parse back: {e}", a.name))?;
     // One set, study.json last as its commit; charts of an earlier, longer study go with it.

@@ -428,41 +428,82 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         }
     }
     // The summary of an earlier run goes first (its commit file first), so that it never
-    // describes folders that are being recomputed.
+    // describes folders that are being recomputed. A run that replaces a campaign (not a
+    // resume) puts the set of each combination it recomputes aside in that combination's folder
+    // (its envelope files, journal and input files; nothing else in the folder is touched), and
+    // the summary too when it is not a shard (shards run side by side in one folder and write
+    // no summary); all are put back if it fails, so that a failing combination never leaves the
+    // earlier campaign half replaced.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    for f in super::io::SWEEP_FILES.iter().rev() {
-        match std::fs::remove_file(out.join(f)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
+    use super::io::{remove_stale_stash, Stash, ENVELOPE_FILES, JOURNAL, SWEEP_STASH_DIR};
+    let remove_summary = || -> Result<()> {
+        for f in super::io::SWEEP_FILES.iter().rev() {
+            match std::fs::remove_file(out.join(f)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
+                }
+                _ => {}
             }
-            _ => {}
+        }
+        Ok(())
+    };
+    let mut stashes: Vec<Stash> = Vec::new();
+    if a.resume {
+        // A resume continues what a killed forced run began: what it had put aside goes.
+        remove_summary()?;
+        if shard.is_none() {
+            remove_stale_stash(&out, SWEEP_STASH_DIR)?;
+        }
+        for c in &mine {
+            remove_stale_stash(&out.join(&c.folder), SWEEP_STASH_DIR)?;
+        }
+    } else {
+        if shard.is_none() {
+            stashes.push(Stash::put_aside_in(&out, &super::io::SWEEP_FILES, SWEEP_STASH_DIR)?);
+        } else {
+            remove_summary()?;
+        }
+        let mut set: Vec<&str> = ENVELOPE_FILES.to_vec();
+        set.extend([JOURNAL, "vehicle.toml", "track.toml", "solver.toml"]);
+        for c in &mine {
+            let dir = out.join(&c.folder);
+            if dir.is_dir() {
+                match Stash::put_aside_in(&dir, &set, SWEEP_STASH_DIR) {
+                    Ok(s) => stashes.push(s),
+                    Err(e) => {
+                        // Put back what was already put aside, and stop before any work.
+                        return super::io::around_all(stashes, || Err(e));
+                    }
+                }
+            }
         }
     }
-    let mut commands: Vec<String> = Vec::new();
-    for (k, (c, f)) in mine.iter().zip(&files).enumerate() {
-        let dir = out.join(&c.folder);
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        for (_, name, text) in f {
-            super::io::write_set(&dir, &[(name, text.clone().into_bytes())], &[name])?;
+    let work = || -> Result<ExitCode> {
+        let mut commands: Vec<String> = Vec::new();
+        for (k, (c, f)) in mine.iter().zip(&files).enumerate() {
+            let dir = out.join(&c.folder);
+            std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            for (_, name, text) in f {
+                super::io::write_set(&dir, &[(name, text.clone().into_bytes())], &[name])?;
+            }
+            let argv = argv_of(c, &dir);
+            commands.push(
+                std::iter::once("slabsettle envelope".to_string())
+                    .chain(argv[1..].iter().filter(|x| *x != "--resume" && *x != "--force").cloned())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            );
+            status!("combination {} ({}/{}): {}", c.folder, k + 1, mine.len(), c.combination.label());
+            let e = parse(&argv)?;
+            // Errors keep their kind (an input error exits 2), named by the combination.
+            let code = super::envelope::run(e.a)
+                .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
+            if code != ExitCode::SUCCESS {
+                return Ok(code);
+            }
         }
-        let argv = argv_of(c, &dir);
-        commands.push(
-            std::iter::once("slabsettle envelope".to_string())
-                .chain(argv[1..].iter().filter(|x| *x != "--resume" && *x != "--force").cloned())
-                .collect::<Vec<_>>()
-                .join(" "),
-        );
-        status!("combination {} ({}/{}): {}", c.folder, k + 1, mine.len(), c.combination.label());
-        let e = parse(&argv)?;
-        // Errors keep their kind (an input error exits 2), named by the combination.
-        let code = super::envelope::run(e.a)
-            .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
-        if code != ExitCode::SUCCESS {
-            return Ok(code);
-        }
-    }
-    if let Some((i, n)) = shard {
-        println!(
+        if let Some((i, n)) = shard {
+            println!(
             "shard {i}/{n}: {} of {} combinations computed in {}; when every shard is done, `slabsettle sweep {} --resume -o {}` writes the summary",
             mine.len(),
             combos.len(),
@@ -470,10 +511,12 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             a.campaign.display(),
             out.display()
         );
-        return Ok(ExitCode::SUCCESS);
-    }
-    write_summary(&a, &out, &campaign, &cfg, &combos, &commands)?;
-    Ok(ExitCode::SUCCESS)
+            return Ok(ExitCode::SUCCESS);
+        }
+        write_summary(&a, &out, &campaign, &cfg, &combos, &commands)?;
+        Ok(ExitCode::SUCCESS)
+    };
+    super::io::around_all(stashes, work)
 }
 
 /// sweep.csv, sweep.md, sweep.json and a chart per speed, from the combinations' envelopes.
@@ -622,6 +665,7 @@ fn write_summary(
     }
     let hashes: Vec<(&str, &str)> = json_combos.iter().map(|c| (c.folder.as_str(), c.inputs_hash.as_str())).collect();
     let provenance = Provenance::new(std::env::args().collect(), &Inputs { campaign, combinations: hashes })?;
+    md.push_str(&provenance.markdown_footer("sweep.json"));
     let json = SweepJson { format: "slabsettle-sweep", provenance: &provenance, campaign, combinations: json_combos };
     let files = vec![
         ("sweep.csv", csv.into_inner()?),

@@ -135,11 +135,7 @@ impl Criterion {
         };
         let q0 = if self.plus_static_wheel_load { " + Q0" } else { "" };
         let processed = match self.active_processing() {
-            Some(p) => format!(
-                "; processed: {}{}",
-                p.describe(),
-                if p.source.is_empty() { String::new() } else { format!(" ({})", p.source) }
-            ),
+            Some(p) => format!("; processed: {}", p.describe_with_source()),
             None => String::new(),
         };
         format!(

@@ -283,6 +283,15 @@ impl Processing {
         Ok(())
     }
 
+    /// [`Processing::describe`] with its source in parentheses, if it has one.
+    pub fn describe_with_source(&self) -> String {
+        if self.source.is_empty() {
+            self.describe()
+        } else {
+            format!("{} ({})", self.describe(), self.source)
+        }
+    }
+
     /// One line for tables and reports, e.g. `low-pass 20 Hz, Butterworth order 4, zero-phase;
     /// 99.85th percentile`.
     pub fn describe(&self) -> String {

@@ -30,6 +30,11 @@ impl LimitWatch {
             .collect();
         Self { limits, p0_n, exceeded: None }
     }
+
+    /// A watch of no criterion: it never stops a run (a run made to its end).
+    pub fn never() -> Self {
+        Self { limits: Vec::new(), p0_n: 0.0, exceeded: None }
+    }
 }
 
 impl Observer for LimitWatch {

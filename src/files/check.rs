@@ -35,6 +35,7 @@ pub fn exceedances_csv(z: &[Exceedance]) -> Vec<u8> {
         "limit",
         "unit",
         "margin",
+        "beyond_profile",
     ])
     .expect("in-memory CSV");
     for e in z {
@@ -117,9 +118,10 @@ fn line_markdown(r: &CheckResult) -> String {
         for e in &r.exceedances {
             let _ = writeln!(
                 s,
-                "| {:.2} | {:.2} | {} | {} | {} | {:.4} {} | {} {} | {:.1} % |",
+                "| {:.2} | {:.2}{} | {} | {} | {} | {:.4} {} | {} {} | {:.1} % |",
                 e.chainage_from_m,
                 e.chainage_to_m,
+                if e.beyond_profile { " †" } else { "" },
                 e.speed_km_h,
                 e.standard,
                 e.criterion,
@@ -128,6 +130,14 @@ fn line_markdown(r: &CheckResult) -> String {
                 e.limit,
                 e.unit,
                 100.0 * e.margin
+            );
+        }
+        if r.exceedances.iter().any(|e| e.beyond_profile) {
+            let _ = writeln!(
+                s,
+                "\n† The zone reaches beyond the measured profile, where the track is held at the profile's end value: \
+                 the vehicle still responds there to the settlement it has just passed (or, with rail irregularity \
+                 samples, to the rail alone). Column `beyond_profile` of exceedances.csv."
             );
         }
         let _ = writeln!(s);

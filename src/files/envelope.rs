@@ -580,7 +580,7 @@ pub fn markdown(
     }
     s.push_str(&samples_markdown(standard, cfg, points));
     let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
-    let _ = writeln!(s, "Criteria: {}.\n\n{} grid points, {} solver runs.", legend(standard), points.len(), runs);
+    let _ = writeln!(s, "Criteria: {}.\n\n{} grid point(s), {} solver runs.", legend(standard), points.len(), runs);
     s
 }
 
@@ -596,7 +596,8 @@ fn samples_markdown(standard: &Standard, cfg: &EnvelopeConfig, points: &[PointRe
          search in which an amplitude passes only if it passes on every sample (the **worst**). The **median** and the \
          **{q}-quantile** (the A* that {:.0} % of the samples tolerate) interpolate linearly between the order statistics \
          of the A*_k at rank (K − 1) q (Hyndman & Fan 7). Each column is the minimum over the positions of its own \
-         statistic; ≥ marks a value that draws on a sample passing up to the bracket maximum (a lower bound). The design \
+         statistic; ≥ marks a value that draws on a sample passing up to the bracket maximum (a lower bound), \
+         \"fails at\" one that draws on a sample failing at the bracket minimum. The design \
          table uses the **{}** (`--design`).\n\n\
          | speed (km/h) | λ (m) | worst | {q}-quantile | median | A*_k at the worst's position (mm) |\n\
          |---:|---:|---|---|---|---|\n",

@@ -105,7 +105,9 @@ pub struct Summary {
     pub car_end_m: f64,
     /// The run was stopped early by an observer.
     pub stopped_early: bool,
-    /// Wall-clock time of the run (s).
+    /// Wall-clock time of the run (s): shown in the terminal, not written to summary.json (a
+    /// result file is the same bytes for the same inputs, and this is not).
+    #[serde(skip)]
     pub run_time_s: f64,
 }
 

@@ -485,7 +485,8 @@ pub struct PointResult {
     pub governing: String,
     /// Solver runs for this point (the shared zero-amplitude run counts for every point).
     pub runs: u32,
-    /// Metric values at A* (at the bracket minimum when even that fails).
+    /// Metric values at A* (for `fails_at_min`, of the complete run at the bracket minimum:
+    /// [`confirm_failure`]).
     pub at_allowable: Option<Metrics>,
     /// The processed criteria at A*: processed and raw value side by side (empty when the
     /// pack processes nothing).
@@ -750,8 +751,36 @@ pub fn run_sample(
     settlement: &Settlement,
     profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
 ) -> Result<SampleRun, SimError> {
+    let watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
+    judged_run(model, standard, speed_km_h, (settlement, profile), watch)
+}
+
+/// A run that stopped at its first exceeded limit at the bracket minimum decides a point
+/// `fails_at_min` (or every point of a speed, at zero amplitude) from a few steps. Such a run is
+/// made once more to its end without stopping, so that a diverging model is an error
+/// ([`SimError::Unstable`]) and not a failing point: fasteners 1 mm apart (before the accepted
+/// ranges) blew up that way, and the envelope reported "fails at 0.00 mm" with exit 0. The
+/// complete run is judged too: its metrics are the row's values at the bracket minimum
+/// ([`with_confirmed_metrics`]).
+pub fn confirm_failure(
+    model: &Model,
+    standard: &Standard,
+    speed_km_h: f64,
+    settlement: &Settlement,
+    profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
+) -> Result<SampleRun, SimError> {
+    judged_run(model, standard, speed_km_h, (settlement, profile), LimitWatch::never())
+}
+
+/// The run of one sample under `watch` (which may stop it at an exceeded limit), judged.
+fn judged_run(
+    model: &Model,
+    standard: &Standard,
+    speed_km_h: f64,
+    (settlement, profile): (&Settlement, Option<&std::sync::Arc<crate::model::RailProfile>>),
+    mut watch: LimitWatch,
+) -> Result<SampleRun, SimError> {
     let sc = sample_scenario(speed_km_h, settlement, profile);
-    let mut watch = LimitWatch::new(standard, speed_km_h, model.static_wheel_load_n());
     // A processed criterion is judged on the whole history (the watch does not stop on it).
     let (r, history) = if standard.needs_history() {
         let mut obs = (watch, VehicleHistory::new());
@@ -767,18 +796,25 @@ pub fn run_sample(
     Ok(SampleRun::Complete { verdicts: evaluate(standard, &r, speed_km_h, history.as_ref()), metrics: Metrics::of(&r) })
 }
 
-/// A run that stopped at its first exceeded limit at the bracket minimum decides a point
-/// `fails_at_min` (or every point of a speed, at zero amplitude) from a few steps. Such a run is
-/// made once more to its end without stopping, so that a diverging model is an error
-/// ([`SimError::Unstable`]) and not a failing point: fasteners 1 mm apart (before the accepted
-/// ranges) blew up that way, and the envelope reported "fails at 0.00 mm" with exit 0.
-pub fn confirm_failure(
-    model: &Model,
-    speed_km_h: f64,
+/// The failing trial `stopped` at the bracket minimum, with the metrics (and processed values)
+/// of the complete runs `complete` of every sample there (the worst sample's, as in
+/// [`trial_with`]). The verdict and the failing criterion stay those of the stopped trial (the
+/// first limit exceeded); the metrics are only taken when the complete runs fail too, which
+/// they do (a limit exceeded during a run stays exceeded at its end), so that a row never shows
+/// passing values beside a failing verdict.
+fn with_confirmed_metrics(
+    standard: &Standard,
     settlement: &Settlement,
-    profile: Option<&std::sync::Arc<crate::model::RailProfile>>,
-) -> Result<(), SimError> {
-    simulate(model, &sample_scenario(speed_km_h, settlement, profile), &mut ()).map(|_| ())
+    stopped: &Trial,
+    complete: &[SampleRun],
+) -> Result<Trial, SimError> {
+    let full = trial_with(standard, settlement, stopped.amplitude_mm, complete.len(), |k| Ok(complete[k].clone()))?;
+    let mut t = stopped.clone();
+    if !full.pass {
+        t.metrics = full.metrics;
+        t.processed = full.processed;
+    }
+    Ok(t)
 }
 
 /// Simulate one amplitude (on every rail irregularity sample) and judge it, stopping a run at
@@ -915,12 +951,20 @@ impl Baseline {
         let runs: Vec<SampleRun> = (0..profiles.len().max(1))
             .map(|k| run_sample(model, standard, speed_km_h, &Settlement::None, profiles.get(k)))
             .collect::<Result<_, _>>()?;
-        for (k, r) in runs.iter().enumerate() {
-            if matches!(r, SampleRun::Stopped(_)) {
-                confirm_failure(model, speed_km_h, &Settlement::None, profiles.get(k))?;
-            }
+        let mut trial = trial_with(standard, &Settlement::None, 0.0, runs.len(), |k| Ok(runs[k].clone()))?;
+        if runs.iter().any(|r| matches!(r, SampleRun::Stopped(_))) {
+            let complete = runs
+                .iter()
+                .enumerate()
+                .map(|(k, r)| match r {
+                    SampleRun::Stopped(_) => {
+                        confirm_failure(model, standard, speed_km_h, &Settlement::None, profiles.get(k))
+                    }
+                    SampleRun::Complete { .. } => Ok(r.clone()),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            trial = with_confirmed_metrics(standard, &Settlement::None, &trial, &complete)?;
         }
-        let trial = trial_with(standard, &Settlement::None, 0.0, runs.len(), |k| Ok(runs[k].clone()))?;
         Ok(Self { trial, runs })
     }
 }
@@ -1017,9 +1061,13 @@ pub fn search_point(
     if b.status == SearchStatus::FailsAtMin && stopped && baseline.is_none() {
         // (A shared baseline was confirmed when it was made.) Counted as runs of the point.
         let s = trough_at_position(model, wavelength, position, cfg.amp_min_mm)?;
+        let mut complete = Vec::with_capacity(k.max(1));
         for i in 0..k.max(1) {
-            confirm_failure(model, speed, &s, cfg.rail_profiles.get(i))?;
+            complete.push(confirm_failure(model, standard, speed, &s, cfg.rail_profiles.get(i))?);
             runs += 1;
+        }
+        if let Some(t) = b.at_hi.as_mut() {
+            *t = with_confirmed_metrics(standard, &s, t, &complete)?;
         }
     }
     let mut monotone_samples = Vec::new();

@@ -17,6 +17,12 @@
 //! as in [`crate::signal::percentile`]). A sample whose search passed up to the bracket
 //! maximum only bounds its A* from below: a statistic that draws on it (with a non-zero
 //! weight) is itself a lower bound (`passes_at_max`), never a number presented as exact.
+//! A sample that fails at the bracket minimum tolerates none of the bracket's amplitudes (its
+//! A* is below the minimum, not at it): a statistic that draws on it with a non-zero weight
+//! fails at the minimum too (`fails_at_min`, its value the minimum), also when the other order
+//! statistic passed up to the maximum. (Until 2026-12-22 such a sample counted as A* = the
+//! minimum: the median of one sample failing on flat track and one with A* = 5.25 mm was
+//! reported as 2.625 mm, `converged`.)
 //! The governing criterion of a statistic is that of the lower of the two order statistics it
 //! interpolates between.
 //!
@@ -77,8 +83,8 @@ pub struct SampleStatistic {
     /// The value (mm): a lower bound when `status` is `passes_at_max`.
     pub allowable_amplitude_mm: f64,
     /// `converged`; `passes_at_max` when it draws on a sample that passed up to the bracket
-    /// maximum (the value is a lower bound); `fails_at_min` when every sample it draws on
-    /// fails at the bracket minimum.
+    /// maximum (the value is a lower bound); `fails_at_min` when a sample it draws on (with a
+    /// non-zero weight) fails at the bracket minimum (the value is then the minimum).
     pub status: SearchStatus,
     /// Governing criterion (of the lower order statistic drawn on).
     pub governing: String,
@@ -132,7 +138,15 @@ impl PointSamples {
 pub fn order_statistic(samples: &[SampleSearch], q: f64) -> SampleStatistic {
     assert!(!samples.is_empty(), "order_statistic of no samples");
     let mut v: Vec<&SampleSearch> = samples.iter().collect();
-    v.sort_by(|a, b| a.allowable_amplitude_mm.total_cmp(&b.allowable_amplitude_mm).then(a.sample.cmp(&b.sample)));
+    // A sample failing at the bracket minimum ranks below one whose A* is that minimum (it
+    // tolerates less), whatever the sample numbers.
+    let not_failing = |s: &SampleSearch| s.status != SearchStatus::FailsAtMin;
+    v.sort_by(|a, b| {
+        a.allowable_amplitude_mm
+            .total_cmp(&b.allowable_amplitude_mm)
+            .then(not_failing(a).cmp(&not_failing(b)))
+            .then(a.sample.cmp(&b.sample))
+    });
     let h = (v.len() - 1) as f64 * q.clamp(0.0, 1.0);
     let i = (h.floor() as usize).min(v.len() - 1);
     let frac = h - i as f64;
@@ -143,12 +157,17 @@ pub fn order_statistic(samples: &[SampleSearch], q: f64) -> SampleStatistic {
     } else {
         (lo.allowable_amplitude_mm, vec![lo])
     };
-    let status = if drawn.iter().any(|s| s.status == SearchStatus::PassesAtMax) {
-        SearchStatus::PassesAtMax
-    } else if drawn.iter().all(|s| s.status == SearchStatus::FailsAtMin) {
-        SearchStatus::FailsAtMin
+    // A sample failing at the bracket minimum tolerates no amplitude of the bracket: drawn on
+    // with any weight, it makes the statistic fail there too (its value is the minimum, the
+    // sorted first). This comes before the bound from above: a statistic between a sample that
+    // tolerates nothing and one that passes everything is not a number either, and the safe
+    // reading is the failure.
+    let (value, status) = if drawn.iter().any(|s| s.status == SearchStatus::FailsAtMin) {
+        (lo.allowable_amplitude_mm, SearchStatus::FailsAtMin)
+    } else if drawn.iter().any(|s| s.status == SearchStatus::PassesAtMax) {
+        (value, SearchStatus::PassesAtMax)
     } else {
-        SearchStatus::Converged
+        (value, SearchStatus::Converged)
     };
     SampleStatistic { allowable_amplitude_mm: value, status, governing: lo.governing.clone() }
 }
@@ -236,7 +255,26 @@ mod tests {
         assert_eq!(order_statistic(&v, 0.0).status, c);
         let v = vec![s(0, 0.0, f, "pd"), s(1, 0.0, f, "pd"), s(2, 5.0, c, "acc")];
         assert_eq!(order_statistic(&v, 0.0).status, f);
-        assert_eq!(order_statistic(&v, 0.75).status, c);
+        // q = 1: only the converged sample.
+        assert_eq!(order_statistic(&v, 1.0).status, c);
+        assert_eq!(order_statistic(&v, 1.0).allowable_amplitude_mm, 5.0);
+        // q = 0.75: h = 1.5, halfway between a sample failing on flat track and one with A* =
+        // 5 mm: not 2.5 mm converged, but a failure at the minimum.
+        let st = order_statistic(&v, 0.75);
+        assert_eq!((st.status, st.allowable_amplitude_mm, st.governing.as_str()), (f, 0.0, "pd"));
+        // Between a failure at the minimum and a pass up to the maximum: the failure.
+        let v = vec![s(0, 0.0, f, "pd"), s(1, 60.0, m, "none")];
+        assert_eq!(order_statistic(&v, 0.5).status, f);
+        // A failing sample ranks below a converged one at the same amplitude (the bracket
+        // minimum), whatever their numbers: q = 0 is the failure, q = 1 the converged sample.
+        for v in [vec![s(0, 0.0, c, "acc"), s(1, 0.0, f, "pd")], vec![s(0, 0.0, f, "pd"), s(1, 0.0, c, "acc")]] {
+            assert_eq!((order_statistic(&v, 0.0).status, order_statistic(&v, 0.0).governing.as_str()), (f, "pd"));
+            assert_eq!(order_statistic(&v, 1.0).status, c);
+        }
+        // A failing sample with zero weight does not count.
+        let v = vec![s(0, 0.0, f, "pd"), s(1, 4.0, c, "acc"), s(2, 8.0, c, "acc")];
+        assert_eq!(order_statistic(&v, 0.5).status, c);
+        assert_eq!(order_statistic(&v, 0.5).allowable_amplitude_mm, 4.0);
     }
 
     /// Ties are ordered by sample index, so the governing criterion does not depend on the
