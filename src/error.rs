@@ -69,6 +69,9 @@ pub enum SimError {
         /// What was detected.
         what: String,
     },
+    /// Two results that must agree do not (a defect of the program, not of the input).
+    #[error("internal inconsistency: {0}")]
+    Inconsistent(String),
 }
 
 /// A chart or report page that could not be drawn (the message says why).

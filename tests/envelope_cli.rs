@@ -754,3 +754,70 @@ fn a_diverging_model_is_an_error_not_a_failing_point() {
         assert!(!out.join("envelope.csv").exists(), "--amp-min {amp_min}: no result set");
     }
 }
+
+/// A forced run killed on its way leaves the earlier results put aside: a run that does not
+/// replace them is refused and removes nothing; when the killed run had written nothing of its
+/// own, the next run puts them back; a resume of the killed run removes them. A folder of that
+/// name that slabsettle did not make is never removed.
+#[test]
+fn a_killed_forced_run_s_earlier_results_are_kept_until_replaced() {
+    let d = tmp("killed-force");
+    let coarse = ["--solver", COARSE_SOLVER];
+    ok(&envelope(&d, "2", &coarse));
+    let old = read(&d.join("envelope.json"));
+    let full = read(&d.join("envelope.csv"));
+    let kill_after_a_point = || {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+            .args(GRID)
+            .args(["--out", d.to_str().unwrap(), "--force"])
+            .args(coarse)
+            .env("RAYON_NUM_THREADS", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        // The earlier journal is put aside first; then the run's own gets its first point.
+        while !(d.join(".replaced/journal.jsonl").exists()
+            && std::fs::read_to_string(d.join("journal.jsonl")).map_or(0, |s| s.lines().count()) >= 2)
+            && t0.elapsed() < Duration::from_secs(120)
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        assert!(!d.join("envelope.json").exists(), "killed before its end");
+        assert!(read(&d.join(".replaced/envelope.json")) == old, "the earlier results are put aside");
+    };
+    kill_after_a_point();
+    // Beside the killed run's journal: a run that does not replace is refused.
+    let o = envelope(&d, "2", &coarse);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(read(&d.join(".replaced/envelope.json")) == old);
+    // Without it (killed before it wrote anything): the earlier results go back.
+    std::fs::remove_file(d.join("journal.jsonl")).unwrap();
+    let o = envelope(&d, "2", &coarse);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "refused as before the kill: {e}");
+    assert!(e.contains("put back the earlier results that a killed run had put aside"), "{e}");
+    assert!(read(&d.join("envelope.json")) == old && read(&d.join("envelope.csv")) == full);
+    assert!(!d.join(".replaced").exists());
+    // A resume of the killed run finishes it and removes what it had put aside.
+    kill_after_a_point();
+    ok(&envelope(&d, "2", &["--resume", "--solver", COARSE_SOLVER]));
+    assert!(!d.join(".replaced").exists());
+    assert!(read(&d.join("envelope.csv")) == full, "the same inputs give the same envelope");
+    // A folder named .replaced that slabsettle did not make.
+    std::fs::create_dir(d.join(".replaced")).unwrap();
+    std::fs::write(d.join(".replaced/mine.txt"), "mine").unwrap();
+    for more in [&["--force"][..], &["--resume"], &[]] {
+        let mut args = coarse.to_vec();
+        args.extend_from_slice(more);
+        let o = envelope(&d, "2", &args);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{more:?}: {e}");
+        assert!(e.contains("that slabsettle did not make"), "{more:?}: {e}");
+    }
+    assert_eq!(std::fs::read_to_string(d.join(".replaced/mine.txt")).unwrap(), "mine");
+    assert!(read(&d.join("envelope.csv")) == full);
+}

@@ -189,13 +189,37 @@ fn a_failed_forced_sweep_leaves_the_earlier_campaign() {
     std::fs::write(dir.join("out/001/notes.txt"), "keep").unwrap();
     let before = snapshot();
     assert!(before.iter().any(|(n, _)| n.ends_with("sweep.json")) && before.len() > 10);
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    // A shard that fails puts its combination back and leaves the summary, which still
+    // describes the campaign.
+    let o = run(&["sweep", "bad.toml", "-o", "out", "-q", "--force", "--shard", "2/2"], &dir);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    let after = snapshot();
+    assert_eq!(names(&after), names(&before), "the same files, the summary and its chart too");
+    assert!(after == before, "every file as before");
     let o = run(&["sweep", "bad.toml", "-o", "out", "-q", "--force"], &dir);
     assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("combination 002"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("combination 002"), "{err}");
+    // Combination 001 was computed anew before 002 failed: its points are kept beside the
+    // earlier set, under a name of their own (002 finished none: nothing is kept there).
+    let failed = dir.join("out/001/journal.failed.jsonl");
+    assert!(err.contains("the earlier results were put back") && err.contains("journal.failed.jsonl"), "{err}");
+    let kept = std::fs::read_to_string(&failed).unwrap();
+    assert_eq!(kept.lines().count(), 2, "its header and its one point: {kept}");
+    std::fs::remove_file(&failed).unwrap();
     let after = snapshot();
-    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&after), names(&before), "the same files, nothing left aside");
     assert!(after == before, "every file as before");
+    // A forced sweep of more combinations than the earlier campaign had: the folder it made
+    // goes when it fails, so that the earlier campaign can still be resumed.
+    std::fs::write(dir.join("one.toml"), format!("{head}solver.static_max_iterations = [50]\n")).unwrap();
+    ok(&run(&["sweep", "one.toml", "-o", "one", "-q"], &dir));
+    let o = run(&["sweep", "bad.toml", "-o", "one", "-q", "--force"], &dir);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!dir.join("one/002").exists(), "the new combination's folder is left behind");
+    std::fs::remove_file(dir.join("one/001/journal.failed.jsonl")).unwrap();
+    ok(&run(&["sweep", "one.toml", "-o", "one", "-q", "--resume"], &dir));
     // A forced sweep that succeeds replaces the sets, keeps the user's file and leaves nothing
     // aside.
     ok(&run(&["sweep", "good.toml", "-o", "out", "-q", "--force"], &dir));

@@ -138,7 +138,7 @@ pub struct EnvelopeArgs {
     /// Compute shard I of N only (e.g. `--shard 3/8` in a Slurm job array): a deterministic,
     /// interleaved subset of the grid points, into its own --out folder with its own journal
     /// and a shard.json; `slabsettle merge` joins the shards into the envelope.
-    #[arg(long, value_name = "I/N", conflicts_with_all = ["verify", "report", "expect"])]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true, conflicts_with_all = ["verify", "report", "expect"])]
     pub shard: Option<String>,
     /// Largest accepted change of A* with --expect (mm). Default: --tol.
     #[arg(long, value_name = "MM", requires = "expect", allow_hyphen_values = true)]
@@ -307,20 +307,22 @@ fn read_journal(
         // What made it, where the journal says so.
         let made_by = match (&header.build, &header.command_line) {
             (Some(b), _) if *b != build_id() => format!(
-                " It was written by build {b} (this is {}): a journal of another build is not continued, its points could \
+                "It was written by build {b} (this is {}): a journal of another build is not continued, its points could \
                  differ.",
                 build_id()
             ),
             (_, Some(argv)) => format!(
-                " It was started by `{}`: to continue it, give the same inputs (grid, search, model and standard flags) \
-                 with --resume.",
+                "It was started by `{}` (a sweep's command when the folder is a sweep's combination): to continue it, \
+                 give the same inputs (grid, search, model and standard flags, and --shard) with --resume.",
                 argv.join(" ")
             ),
-            _ => String::new(),
+            _ => "It belongs to an envelope of other inputs (grid, search, model or standard flags, or --shard) or of \
+                  another build."
+                .to_string(),
         };
         return Err(InputError(format!(
-            "--resume: journal {} belongs to a different run, an envelope of other inputs (configuration {} vs {}).\
-             {made_by} Otherwise replace it with --force, or use another --out folder",
+            "--resume: journal {} belongs to a different run (configuration {} vs {}). {made_by} Otherwise replace it \
+             with --force, or use another --out folder",
             path.display(),
             header.config_hash,
             hash
@@ -479,6 +481,13 @@ pub(crate) fn grid_config(a: &EnvelopeArgs) -> EnvelopeConfig {
     }
 }
 
+/// The files of an envelope folder that a replacing run puts aside: its results and journal.
+pub fn envelope_set() -> Vec<&'static str> {
+    let mut set: Vec<&str> = ENVELOPE_FILES.to_vec();
+    set.push(JOURNAL);
+    set
+}
+
 /// Run `envelope`.
 pub fn run(a: EnvelopeArgs) -> Result<ExitCode> {
     run_or_check(a, false)
@@ -506,6 +515,11 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     check_search_flags(&a, &cfg)?;
     let shard = a.shard.as_deref().map(|s| parse_shard(s, cfg.points().len())).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
+    // What a run killed before it wrote anything had put aside goes back first, so that the
+    // checks below see the results as they were.
+    if super::io::recover_stash(&out, &envelope_set(), super::io::STASH_DIR)? {
+        status!("note: put back the earlier results that a killed run had put aside in {}", out.display());
+    }
     super::io::check_out(&out, "--out", "envelope")?;
     let journal_path = out.join(JOURNAL);
     // Past results are never replaced without being asked.
@@ -588,7 +602,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     if resumed.is_none() {
         replaced.push(JOURNAL);
     }
-    let stash = super::io::Stash::put_aside(&out, &replaced)?;
+    let stash = super::io::Stash::put_aside(&out, &replaced, a.force || a.resume)?;
     stash.around(|| {
         let journal = if resumed.is_some() {
             OpenOptions::new().append(true).open(&journal_path)?

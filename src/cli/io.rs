@@ -214,15 +214,9 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
         f.sync_all().ok();
     }
     let Some((commit, _)) = files.last() else { return Ok(()) };
-    let remove = |p: &Path| match fs::remove_file(p) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            Err(anyhow::Error::new(e).context(format!("cannot remove {}", p.display())))
-        }
-        _ => Ok(()),
-    };
-    remove(&dir.join(commit))?;
+    remove_if_present(&dir.join(commit))?;
     for stale in set.iter().filter(|n| !files.iter().any(|(f, _)| f == *n)) {
-        remove(&dir.join(stale))?;
+        remove_if_present(&dir.join(stale))?;
     }
     // The commit file is the last of `files`: renamed last.
     for (name, _) in files {
@@ -236,10 +230,10 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<
 }
 
 /// Chart files a result folder may hold from an earlier, longer run (removed with a new set).
-const MAX_CHARTS: usize = 20;
+pub const MAX_CHARTS: usize = 20;
 
 /// The names of the first `n` chart files, `chart-01.svg`, ….
-fn chart_names(n: usize) -> Vec<String> {
+pub fn chart_names(n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("chart-{i:02}.svg")).collect()
 }
 
@@ -263,14 +257,22 @@ pub const STASH_DIR: &str = ".replaced";
 /// a name of its own, so that the envelope run inside a combination folder does not take the
 /// sweep's stash there for a stale one of its own.
 pub const SWEEP_STASH_DIR: &str = ".replaced-by-sweep";
+/// The file that marks a stash folder as slabsettle's own (a folder of that name without it is
+/// the user's, and is never removed).
+const STASH_MARK: &str = "put-aside-by-slabsettle.txt";
+/// Where a failed run that replaced an envelope keeps the journal of the points it had
+/// finished, while the earlier results (and their journal) go back under their own names.
+pub const FAILED_JOURNAL: &str = "journal.failed.jsonl";
 
 /// The files of an earlier result set put aside while a long run replaces it (`envelope
 /// --force`, or a `--resume` that rewrites a finished set; `merge --force`; `sweep --force`
 /// per combination folder): moved into `DIR/.replaced/` before the run starts, so that the
 /// folder never shows them beside the new journal; put back when the run fails; removed when it
-/// has written its set. A run killed on the way leaves them there (its `--force` asked for them
-/// to be replaced); the next run of the same command there removes them. Only the files of the
-/// set are moved: anything else in the folder stays where it is.
+/// has written its set. A run killed on the way leaves them there, with a file that marks the
+/// folder as slabsettle's: when the killed run had written nothing of its own, the next run
+/// there puts them back ([`recover_stash`]); otherwise only a run that replaces or continues
+/// the folder's results (`--force`, `--resume`) removes them ([`clear_stale_stash`]). Only the
+/// files of the set are moved: anything else in the folder stays where it is.
 #[derive(Debug)]
 pub struct Stash {
     dir: PathBuf,
@@ -280,43 +282,121 @@ pub struct Stash {
     /// put-aside that fails half-way moves its files back itself and yields no stash).
     names: Vec<String>,
     moved: Vec<String>,
+    /// `dir` did not exist and is made by the run: a failure that puts an earlier campaign back
+    /// removes it ([`Stash::new_folder`]).
+    new_folder: bool,
 }
 
-/// Remove a stash folder left in `dir` by a killed run (its contents were to be replaced).
-pub fn remove_stale_stash(dir: &Path, folder: &str) -> Result<()> {
+/// Remove `path` if it is there (a file).
+pub fn remove_if_present(path: &Path) -> Result<()> {
+    match fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(anyhow::Error::new(e).context(format!("cannot remove {}", path.display())))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether `dir` holds a stash folder `folder` of slabsettle's; a file, or a folder without the
+/// mark, of that name is refused (exit 2): it is the user's, and is never removed.
+fn has_stash(dir: &Path, folder: &str) -> Result<bool> {
     let aside = dir.join(folder);
-    if aside.is_dir() {
-        fs::remove_dir_all(&aside).with_context(|| format!("cannot remove {}", aside.display()))?;
-    } else if aside.exists() {
+    if !aside.exists() {
+        return Ok(false);
+    }
+    if aside.is_dir() && aside.join(STASH_MARK).is_file() {
+        return Ok(true);
+    }
+    let what = if aside.is_dir() { "a folder" } else { "a file" };
+    Err(InputError(format!(
+        "--out {}: holds {what} named {folder} that slabsettle did not make, where slabsettle puts earlier results aside \
+         while it replaces them: rename or remove it",
+        dir.display()
+    ))
+    .into())
+}
+
+/// The names a stash of `names` covers: the set's files, the report and its charts.
+fn stash_names(names: &[&str]) -> Vec<String> {
+    let mut all: Vec<String> = names.iter().map(|n| n.to_string()).chain(REPORT_FILES.map(String::from)).collect();
+    all.extend(chart_names(MAX_CHARTS));
+    all
+}
+
+/// Put back the stash `folder` that a killed run left in `dir` when that run had written none
+/// of the set's files (`names`, with the report and charts) yet: the earlier results are then
+/// whole in the stash, and go back where they were. Returns whether it did. Called before the
+/// folder is checked, so that the checks see the earlier results.
+pub fn recover_stash(dir: &Path, names: &[&str], folder: &'static str) -> Result<bool> {
+    if !has_stash(dir, folder)? {
+        return Ok(false);
+    }
+    let all = stash_names(names);
+    if all.iter().any(|n| dir.join(n).exists()) {
+        return Ok(false);
+    }
+    let aside = dir.join(folder);
+    let moved: Vec<String> = all.into_iter().filter(|n| aside.join(n).exists()).collect();
+    let stash = Stash { dir: dir.to_path_buf(), folder, names: Vec::new(), moved, new_folder: false };
+    stash.move_back()?;
+    Ok(true)
+}
+
+/// A stash `folder` left in `dir` by a killed run beside files that run wrote: removed when
+/// this run replaces or continues the folder's results (`replacing`: `--force`, `--resume`),
+/// otherwise refused (exit 2), naming the folder.
+pub fn clear_stale_stash(dir: &Path, folder: &str, replacing: bool) -> Result<()> {
+    if !has_stash(dir, folder)? {
+        return Ok(());
+    }
+    let aside = dir.join(folder);
+    if !replacing {
         return Err(InputError(format!(
-            "--out {}: holds a file named {folder}, the name of the folder where slabsettle puts earlier results aside \
-             while it replaces them: rename or remove it",
+            "--out {}: {} holds earlier results that a run killed while it replaced them had put aside: replace them \
+             with --force (or continue that run with --resume), or move the files back into {} to keep them",
+            dir.display(),
+            aside.display(),
             dir.display()
         ))
         .into());
     }
-    Ok(())
+    fs::remove_dir_all(&aside).with_context(|| format!("cannot remove {}", aside.display()))
+}
+
+/// Whether the journal `p` holds a finished point (a line after its header).
+fn holds_a_point(p: &Path) -> bool {
+    read_capped_string(p).is_ok_and(|t| t.lines().filter(|l| !l.trim().is_empty()).count() > 1)
 }
 
 impl Stash {
     /// Put aside the files of `names` (and the charts of a report) that `dir` holds, in
-    /// [`STASH_DIR`].
-    pub fn put_aside(dir: &Path, names: &[&str]) -> Result<Self> {
-        Self::put_aside_in(dir, names, STASH_DIR)
+    /// [`STASH_DIR`]; a stale stash there is removed when `replacing` ([`clear_stale_stash`]).
+    pub fn put_aside(dir: &Path, names: &[&str], replacing: bool) -> Result<Self> {
+        Self::put_aside_in(dir, names, STASH_DIR, replacing)
     }
 
     /// [`Stash::put_aside`] into the stash folder `folder`.
-    pub fn put_aside_in(dir: &Path, names: &[&str], folder: &'static str) -> Result<Self> {
-        remove_stale_stash(dir, folder)?;
+    pub fn put_aside_in(dir: &Path, names: &[&str], folder: &'static str, replacing: bool) -> Result<Self> {
+        clear_stale_stash(dir, folder, replacing)?;
         let aside = dir.join(folder);
-        let mut all: Vec<String> = names.iter().map(|n| n.to_string()).chain(REPORT_FILES.map(String::from)).collect();
-        all.extend(chart_names(MAX_CHARTS));
+        let all = stash_names(names);
         let present: Vec<String> = all.iter().filter(|n| dir.join(n).exists()).cloned().collect();
-        let mut stash = Self { dir: dir.to_path_buf(), folder, names: all, moved: Vec::new() };
+        let mut stash = Self { dir: dir.to_path_buf(), folder, names: all, moved: Vec::new(), new_folder: false };
         if present.is_empty() {
             return Ok(stash);
         }
         fs::create_dir(&aside).with_context(|| format!("cannot create {}", aside.display()))?;
+        let mark = format!(
+            "slabsettle {} put the earlier results of this folder here while `{}` (process {}) replaces them: they go \
+             back if it fails, and are removed when it has written its own.\n",
+            env!("CARGO_PKG_VERSION"),
+            std::env::args().collect::<Vec<_>>().join(" "),
+            std::process::id()
+        );
+        if let Err(e) = fs::write(aside.join(STASH_MARK), mark) {
+            fs::remove_dir_all(&aside).ok();
+            return Err(anyhow::Error::new(e).context(format!("cannot write into {}", aside.display())));
+        }
         for n in present {
             let (from, to) = (dir.join(&n), aside.join(&n));
             if let Err(e) = fs::rename(&from, &to) {
@@ -330,6 +410,18 @@ impl Stash {
             stash.moved.push(n);
         }
         Ok(stash)
+    }
+
+    /// A combination folder `dir` that does not exist yet and that the run makes: when the run
+    /// fails and an earlier campaign goes back, the folder goes (it would be a combination the
+    /// earlier campaign does not have).
+    pub fn new_folder(dir: &Path) -> Self {
+        Self { dir: dir.to_path_buf(), folder: SWEEP_STASH_DIR, names: Vec::new(), moved: Vec::new(), new_folder: true }
+    }
+
+    /// Whether earlier results were put aside.
+    pub fn holds_results(&self) -> bool {
+        !self.moved.is_empty()
     }
 
     /// Move every file put aside back into place, going on past an error (the first is
@@ -348,23 +440,45 @@ impl Stash {
             }
         }
         if first.is_none() {
+            fs::remove_file(aside.join(STASH_MARK)).ok();
             fs::remove_dir(&aside).ok();
         }
         first.map_or(Ok(()), Err)
     }
 
     /// Put the earlier set back (the run failed): what this run wrote under the set's names is
-    /// removed first, going on past an error. Nothing is touched when nothing was put aside: a
-    /// run into a folder without earlier results keeps its journal, to be continued with
-    /// `--resume`.
-    pub fn restore(self) -> Result<()> {
-        if self.moved.is_empty() {
-            return Ok(());
+    /// removed first, going on past an error. Its journal, when it holds a finished point, is
+    /// kept: as [`FAILED_JOURNAL`] when earlier results of the set go back (returned, so that
+    /// the caller can say where), under its own name when only a report was put aside, to be
+    /// continued with `--resume`. Nothing is
+    /// touched when nothing was put aside, so that a run into a folder without earlier results
+    /// keeps its journal. A [`Stash::new_folder`] is removed.
+    pub fn restore(self) -> Result<Option<PathBuf>> {
+        if self.new_folder {
+            return match fs::remove_dir_all(&self.dir) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    Err(anyhow::Error::new(e).context(format!("cannot remove {}", self.dir.display())))
+                }
+                _ => Ok(None),
+            };
         }
+        if self.moved.is_empty() {
+            return Ok(None);
+        }
+        let earlier_set = self.moved.iter().any(|n| !REPORT_FILES.contains(&n.as_str()) && !n.starts_with("chart-"));
         let mut first: Option<anyhow::Error> = None;
+        let mut kept: Option<PathBuf> = None;
         for n in &self.names {
             let p = self.dir.join(n);
-            let r = if p.is_dir() {
+            let r = if n == JOURNAL && p.is_file() && holds_a_point(&p) {
+                if earlier_set {
+                    let to = self.dir.join(FAILED_JOURNAL);
+                    kept = Some(to.clone());
+                    fs::rename(&p, &to)
+                } else {
+                    Ok(())
+                }
+            } else if p.is_dir() {
                 fs::remove_dir_all(&p)
             } else if p.exists() {
                 fs::remove_file(&p)
@@ -378,12 +492,15 @@ impl Stash {
         let back = self.move_back();
         match first {
             Some(e) => Err(e),
-            None => back,
+            None => back.map(|()| kept),
         }
     }
 
     /// Remove the earlier set for good (the run has written its own).
     pub fn discard(self) -> Result<()> {
+        if self.new_folder {
+            return Ok(());
+        }
         let aside = self.dir.join(self.folder);
         match fs::remove_dir_all(&aside) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -400,20 +517,44 @@ impl Stash {
     }
 }
 
-/// [`Stash::around`] for several stashes (a sweep's summary and its combination folders).
+/// [`Stash::around`] for several stashes (a sweep's summary and its combination folders). The
+/// new folders of a run ([`Stash::new_folder`]) are removed on failure only when earlier results
+/// go back (a fresh campaign keeps them, to be continued with `--resume`). After a successful
+/// run a stash that cannot be removed is reported and left; the others are removed.
 pub fn around_all<T>(stashes: Vec<Stash>, f: impl FnOnce() -> Result<T>) -> Result<T> {
     match f() {
         Ok(v) => {
             for s in stashes {
-                s.discard()?;
+                let aside = s.dir.join(s.folder);
+                if let Err(e) = s.discard() {
+                    eprintln!("warning: the results were written, but the earlier ones put aside in {} were not removed: {e:#}", aside.display());
+                }
             }
             Ok(v)
         }
         Err(e) => {
             let mut e = e;
-            for s in stashes {
-                if let Err(r) = s.restore() {
-                    e = e.context(format!("and putting the earlier results back failed: {r:#}"));
+            let earlier = stashes.iter().any(Stash::holds_results);
+            let dirs: Vec<PathBuf> = stashes.iter().filter(|s| s.holds_results()).map(|s| s.dir.clone()).collect();
+            let mut kept: Vec<String> = Vec::new();
+            for s in stashes.into_iter().filter(|s| earlier || !s.new_folder) {
+                match s.restore() {
+                    Ok(Some(p)) => kept.push(p.display().to_string()),
+                    Ok(None) => {}
+                    Err(r) => e = e.context(format!("and putting the earlier results back failed: {r:#}")),
+                }
+            }
+            if earlier {
+                // Said beside the error (printed after this), not as its context: the run's own
+                // error stays the first thing the message says.
+                let dirs: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+                eprintln!("note: the run failed; the earlier results were put back in {}", dirs.join(", "));
+                if !kept.is_empty() {
+                    eprintln!(
+                        "note: the points it had finished are kept in {} (an envelope continues them when the file is \
+                         renamed to {JOURNAL} and its command is run again with --resume)",
+                        kept.join(", ")
+                    );
                 }
             }
             Err(e)
@@ -591,18 +732,28 @@ mod tests {
         fs::write(d.join("envelope.json"), "old json").unwrap();
         fs::write(d.join("journal.jsonl"), "old journal").unwrap();
         fs::write(d.join("notes.txt"), "mine").unwrap();
-        let s = Stash::put_aside(&d, &["envelope.json", "envelope.csv", "journal.jsonl"]).unwrap();
+        let s = Stash::put_aside(&d, &["envelope.json", "envelope.csv", "journal.jsonl"], false).unwrap();
         assert!(!d.join("envelope.json").exists() && d.join(STASH_DIR).join("envelope.json").exists());
-        fs::write(d.join("journal.jsonl"), "new journal").unwrap();
+        assert!(d.join(STASH_DIR).join(STASH_MARK).is_file());
+        fs::write(d.join("journal.jsonl"), "header\npoint\n").unwrap();
         fs::write(d.join("envelope.csv"), "new csv").unwrap();
-        s.restore().unwrap();
+        // The earlier set goes back; the failed run's journal is kept beside it.
+        assert_eq!(s.restore().unwrap(), Some(d.join(FAILED_JOURNAL)));
         assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "old json");
         assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
+        assert_eq!(fs::read_to_string(d.join(FAILED_JOURNAL)).unwrap(), "header\npoint\n");
         assert!(!d.join("envelope.csv").exists(), "written by the failed run");
         assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
         assert!(!d.join(STASH_DIR).exists());
+        fs::remove_file(d.join(FAILED_JOURNAL)).unwrap();
+        // A failed run that finished no point leaves no journal of its own.
+        let s = Stash::put_aside(&d, &["envelope.json", "journal.jsonl"], false).unwrap();
+        fs::write(d.join("journal.jsonl"), "header only\n").unwrap();
+        assert_eq!(s.restore().unwrap(), None);
+        assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
+        assert!(!d.join(FAILED_JOURNAL).exists());
         // Discard after a good run.
-        let s = Stash::put_aside(&d, &["envelope.json"]).unwrap();
+        let s = Stash::put_aside(&d, &["envelope.json"], false).unwrap();
         fs::write(d.join("envelope.json"), "new json").unwrap();
         s.discard().unwrap();
         assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "new json");
@@ -611,17 +762,94 @@ mod tests {
         // folder): the put-aside fails, moves "envelope.json" back and removes nothing.
         fs::create_dir(d.join("sub")).unwrap();
         fs::write(d.join("sub").join("x"), "x").unwrap();
-        let e = Stash::put_aside(&d, &["envelope.json", "sub/x", "journal.jsonl"]).unwrap_err();
+        let e = Stash::put_aside(&d, &["envelope.json", "sub/x", "journal.jsonl"], false).unwrap_err();
         assert!(format!("{e:#}").contains("cannot move"), "{e:#}");
         assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "new json");
         assert_eq!(fs::read_to_string(d.join("sub").join("x")).unwrap(), "x");
         assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
         assert!(!d.join(STASH_DIR).exists());
-        // A file where the stash folder goes is refused as input, not removed.
+        // A file, or a folder without the mark, where the stash folder goes is the user's:
+        // refused as input, never removed, even when replacing.
         fs::write(d.join(STASH_DIR), "a file of the user's").unwrap();
-        let e = Stash::put_aside(&d, &["envelope.json"]).unwrap_err();
+        let e = Stash::put_aside(&d, &["envelope.json"], true).unwrap_err();
         assert!(e.downcast_ref::<InputError>().is_some() && format!("{e}").contains("a file named .replaced"), "{e}");
         assert_eq!(fs::read_to_string(d.join(STASH_DIR)).unwrap(), "a file of the user's");
+        fs::remove_file(d.join(STASH_DIR)).unwrap();
+        fs::create_dir(d.join(STASH_DIR)).unwrap();
+        fs::write(d.join(STASH_DIR).join("envelope.json"), "the user's own").unwrap();
+        for replacing in [false, true] {
+            let e = Stash::put_aside(&d, &["envelope.json"], replacing).unwrap_err();
+            assert!(format!("{e}").contains("a folder named .replaced that slabsettle did not make"), "{e}");
+            let e = recover_stash(&d, &["envelope.json"], STASH_DIR).unwrap_err();
+            assert!(e.downcast_ref::<InputError>().is_some(), "{e}");
+        }
+        assert_eq!(fs::read_to_string(d.join(STASH_DIR).join("envelope.json")).unwrap(), "the user's own");
+        fs::remove_dir_all(&d).ok();
+    }
+
+    /// A run killed after it put the earlier set aside: with nothing of its own written, the
+    /// set goes back; beside files it wrote, only a replacing run removes the stash.
+    #[test]
+    fn a_killed_run_s_stash_is_recovered_or_kept_until_replaced() {
+        let d = tempdir("stale-stash");
+        let set = ["envelope.json", "envelope.csv", "journal.jsonl"];
+        fs::write(d.join("envelope.json"), "old json").unwrap();
+        fs::write(d.join("envelope.csv"), "old csv").unwrap();
+        let s = Stash::put_aside(&d, &set, true).unwrap();
+        std::mem::forget(s); // killed: neither restored nor discarded
+        assert!(recover_stash(&d, &set, STASH_DIR).unwrap());
+        assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "old json");
+        assert_eq!(fs::read_to_string(d.join("envelope.csv")).unwrap(), "old csv");
+        assert!(!d.join(STASH_DIR).exists());
+        assert!(!recover_stash(&d, &set, STASH_DIR).unwrap(), "nothing left to recover");
+        // Killed after it began its journal: the stash stays, a run that does not replace is
+        // refused, a replacing one removes it.
+        std::mem::forget(Stash::put_aside(&d, &set, true).unwrap());
+        fs::write(d.join("journal.jsonl"), "new journal").unwrap();
+        assert!(!recover_stash(&d, &set, STASH_DIR).unwrap());
+        let e = Stash::put_aside(&d, &set, false).unwrap_err();
+        assert!(e.downcast_ref::<InputError>().is_some() && format!("{e}").contains("--force"), "{e}");
+        assert!(d.join(STASH_DIR).join("envelope.json").exists());
+        let s = Stash::put_aside(&d, &set, true).unwrap();
+        assert!(!d.join(STASH_DIR).join("envelope.json").exists(), "the stale stash was replaced");
+        assert!(d.join(STASH_DIR).join("journal.jsonl").exists());
+        s.discard().unwrap();
+        // A report alone put aside: the failed run's journal stays under its own name.
+        fs::write(d.join("report.pdf"), "report").unwrap();
+        let s = Stash::put_aside(&d, &set, false).unwrap();
+        fs::write(d.join("journal.jsonl"), "header\npoint\n").unwrap();
+        assert_eq!(s.restore().unwrap(), None);
+        assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "header\npoint\n");
+        assert_eq!(fs::read_to_string(d.join("report.pdf")).unwrap(), "report");
+        fs::remove_dir_all(&d).ok();
+    }
+
+    /// A folder a failed run made goes only when earlier results go back.
+    #[test]
+    fn new_folders_go_only_when_an_earlier_campaign_goes_back() {
+        let d = tempdir("new-folder");
+        let (old, new) = (d.join("001"), d.join("002"));
+        fs::create_dir(&old).unwrap();
+        fs::write(old.join("envelope.json"), "old").unwrap();
+        let stashes = vec![
+            Stash::put_aside_in(&old, &["envelope.json"], SWEEP_STASH_DIR, true).unwrap(),
+            Stash::new_folder(&new),
+        ];
+        let r: Result<()> = around_all(stashes, || {
+            fs::create_dir(&new)?;
+            fs::write(new.join("journal.jsonl"), "new")?;
+            anyhow::bail!("failed")
+        });
+        assert!(r.is_err());
+        assert_eq!(fs::read_to_string(old.join("envelope.json")).unwrap(), "old");
+        assert!(!new.exists());
+        // A fresh campaign keeps what it made, to be resumed.
+        let r: Result<()> = around_all(vec![Stash::new_folder(&new)], || {
+            fs::create_dir(&new)?;
+            fs::write(new.join("journal.jsonl"), "new")?;
+            anyhow::bail!("failed")
+        });
+        assert!(r.is_err() && new.join("journal.jsonl").exists());
         fs::remove_dir_all(&d).ok();
     }
 }

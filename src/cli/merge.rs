@@ -39,6 +39,9 @@ fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str,
 
 /// Run `merge`.
 pub fn run(a: MergeArgs) -> Result<ExitCode> {
+    if super::io::recover_stash(&a.out, &super::envelope::envelope_set(), super::io::STASH_DIR)? {
+        status!("note: put back the earlier results that a killed run had put aside in {}", a.out.display());
+    }
     super::io::check_out(&a.out, "--out", "merge")?;
     // The merged envelope goes into a folder of its own, never into one of its shards (it would
     // then be both, and read as either).
@@ -184,9 +187,8 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     // Replaced with --force: the journal or shard file of an earlier envelope there goes with
     // its results (a later --resume would otherwise continue the old journal over the merged
     // set, and the folder would read as a shard too); put back if the set cannot be written.
-    let mut replaced: Vec<&str> = ENVELOPE_FILES.to_vec();
-    replaced.push(JOURNAL);
-    super::io::Stash::put_aside(&a.out, &replaced)?.around(|| {
+    let replaced = super::envelope::envelope_set();
+    super::io::Stash::put_aside(&a.out, &replaced, a.force)?.around(|| {
         write_results(
             &a.out,
             &provenance,

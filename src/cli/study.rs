@@ -67,12 +67,12 @@ pub fn run_study(a: StudyArgs) -> Result<ExitCode> {
     if let Some(o) = &a.out {
         cmd.push_str(&format!(" --out {}", o.display()));
     }
-    let files: Vec<String> = (1..=charts.len()).map(|i| format!("`chart-{i:02}.svg`")).collect();
+    let files: Vec<String> = super::io::chart_names(charts.len()).iter().map(|n| format!("`{n}`")).collect();
     let charts_line = if files.is_empty() { String::new() } else { format!("\nCharts: {}.\n", files.join(", ")) };
     let inputs = StudyInputs { study: &a.name, vehicle: &model.vehicle, track: &model.track, solver: &model.solver };
     let provenance = Provenance::new(std::env::args().collect(), &inputs)?;
     let footer = provenance.markdown_footer("study.json");
-    let md = format!("{md}{charts_line}{footer}Regenerate with `{cmd}` (replaces `{}`).\n", out.display());
+    let md = format!("{md}{charts_line}Regenerate with `{cmd}` (replaces `{}`).\n{footer}", out.display());
     let json = StudyJson::new(&a.name, &csv, &provenance)
         .map_err(|e| anyhow::anyhow!("study {}: study.csv does not parse back: {e}", a.name))?;
     // One set, study.json last as its commit; charts of an earlier, longer study go with it.

@@ -46,7 +46,7 @@ pub struct SweepArgs {
     /// Compute the combinations of shard I of N only (every N-th from the I-th), into the same
     /// output folder layout; after all shards, `slabsettle sweep CAMPAIGN --resume -o DIR` on
     /// the joined folder writes the summary without recomputing.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Run a campaign in which a combination's envelope exceeds the work budget of 1e11 time
     /// steps (`envelope --allow-long`); passed on to each combination's envelope.
@@ -311,6 +311,14 @@ fn read_points(dir: &Path, cfg: &EnvelopeConfig, c: &Resolved) -> Result<(String
     Ok((hash, points))
 }
 
+/// The files of a combination folder that a forced sweep replaces (and puts aside meanwhile):
+/// its envelope's results, journal and input files.
+fn combination_set() -> Vec<&'static str> {
+    let mut set: Vec<&str> = super::io::ENVELOPE_FILES.to_vec();
+    set.extend([super::io::JOURNAL, "vehicle.toml", "track.toml", "solver.toml"]);
+    set
+}
+
 /// Run `sweep`.
 pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let text = super::io::read_capped_string(&a.campaign)
@@ -320,9 +328,24 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let shard = a.shard.as_deref().map(|s| parse_shard(s, combos.len())).transpose()?;
     let stem = a.campaign.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/sweeps").join(stem));
-    super::io::check_out(&out, "--out", "sweep")?;
     let mine: Vec<&Resolved> =
         combos.iter().filter(|c| shard.is_none_or(|(i, n)| (c.combination.index - 1) % n == i - 1)).collect();
+    // What a run killed before it wrote anything had put aside goes back first, so that the
+    // checks below see the campaign as it was.
+    let mut recovered: Vec<PathBuf> = Vec::new();
+    if super::io::recover_stash(&out, &super::io::SWEEP_FILES, super::io::SWEEP_STASH_DIR)? {
+        recovered.push(out.clone());
+    }
+    for c in &mine {
+        let dir = out.join(&c.folder);
+        if super::io::recover_stash(&dir, &combination_set(), super::io::SWEEP_STASH_DIR)? {
+            recovered.push(dir);
+        }
+    }
+    for d in &recovered {
+        status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
+    }
+    super::io::check_out(&out, "--out", "sweep")?;
     // Past results are never replaced unasked (a shard looks at its own combinations only).
     if !a.resume && !a.force {
         let taken =
@@ -435,15 +458,12 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     // no summary); all are put back if it fails, so that a failing combination never leaves the
     // earlier campaign half replaced.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    use super::io::{remove_stale_stash, Stash, ENVELOPE_FILES, JOURNAL, SWEEP_STASH_DIR};
+    use super::io::{clear_stale_stash, Stash, SWEEP_STASH_DIR};
+    // The summary and its charts, its commit file first.
     let remove_summary = || -> Result<()> {
-        for f in super::io::SWEEP_FILES.iter().rev() {
-            match std::fs::remove_file(out.join(f)) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(anyhow::Error::new(e).context(format!("cannot remove {}", out.join(f).display())))
-                }
-                _ => {}
-            }
+        let charts = super::io::chart_names(super::io::MAX_CHARTS);
+        for f in super::io::SWEEP_FILES.iter().rev().copied().chain(charts.iter().map(String::as_str)) {
+            super::io::remove_if_present(&out.join(f))?;
         }
         Ok(())
     };
@@ -452,28 +472,32 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         // A resume continues what a killed forced run began: what it had put aside goes.
         remove_summary()?;
         if shard.is_none() {
-            remove_stale_stash(&out, SWEEP_STASH_DIR)?;
+            clear_stale_stash(&out, SWEEP_STASH_DIR, true)?;
         }
         for c in &mine {
-            remove_stale_stash(&out.join(&c.folder), SWEEP_STASH_DIR)?;
+            clear_stale_stash(&out.join(&c.folder), SWEEP_STASH_DIR, true)?;
         }
     } else {
+        // A shard leaves the summary where it is while it runs (other shards may be running
+        // into the folder too, so it can neither own nor put back a stash of it), and removes
+        // it once its combinations are replaced: a shard that fails puts its combinations back,
+        // and the summary still describes them.
         if shard.is_none() {
-            stashes.push(Stash::put_aside_in(&out, &super::io::SWEEP_FILES, SWEEP_STASH_DIR)?);
-        } else {
-            remove_summary()?;
+            stashes.push(Stash::put_aside_in(&out, &super::io::SWEEP_FILES, SWEEP_STASH_DIR, true)?);
         }
-        let mut set: Vec<&str> = ENVELOPE_FILES.to_vec();
-        set.extend([JOURNAL, "vehicle.toml", "track.toml", "solver.toml"]);
+        let set = combination_set();
         for c in &mine {
             let dir = out.join(&c.folder);
-            if dir.is_dir() {
-                match Stash::put_aside_in(&dir, &set, SWEEP_STASH_DIR) {
-                    Ok(s) => stashes.push(s),
-                    Err(e) => {
-                        // Put back what was already put aside, and stop before any work.
-                        return super::io::around_all(stashes, || Err(e));
-                    }
+            let s = if dir.exists() {
+                Stash::put_aside_in(&dir, &set, SWEEP_STASH_DIR, true)
+            } else {
+                Ok(Stash::new_folder(&dir))
+            };
+            match s {
+                Ok(s) => stashes.push(s),
+                Err(e) => {
+                    // Put back what was already put aside, and stop before any work.
+                    return super::io::around_all(stashes, || Err(e));
                 }
             }
         }
@@ -499,10 +523,15 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             let code = super::envelope::run(e.a)
                 .with_context(|| format!("combination {} ({})", c.folder, c.combination.label()))?;
             if code != ExitCode::SUCCESS {
-                return Ok(code);
+                // Not reached today (a combination's envelope has no --expect); an error, so
+                // that the earlier campaign goes back rather than being taken as replaced.
+                anyhow::bail!("combination {} ({}): its envelope did not succeed", c.folder, c.combination.label());
             }
         }
         if let Some((i, n)) = shard {
+            if !a.resume {
+                remove_summary()?;
+            }
             println!(
             "shard {i}/{n}: {} of {} combinations computed in {}; when every shard is done, `slabsettle sweep {} --resume -o {}` writes the summary",
             mine.len(),

@@ -799,9 +799,9 @@ fn judged_run(
 /// The failing trial `stopped` at the bracket minimum, with the metrics (and processed values)
 /// of the complete runs `complete` of every sample there (the worst sample's, as in
 /// [`trial_with`]). The verdict and the failing criterion stay those of the stopped trial (the
-/// first limit exceeded); the metrics are only taken when the complete runs fail too, which
-/// they do (a limit exceeded during a run stays exceeded at its end), so that a row never shows
-/// passing values beside a failing verdict.
+/// first limit exceeded). The complete runs fail too (a limit exceeded during a run stays
+/// exceeded at its end); if they did not, that is an error ([`SimError::Inconsistent`]), so
+/// that a row never shows passing values beside a failing verdict.
 fn with_confirmed_metrics(
     standard: &Standard,
     settlement: &Settlement,
@@ -809,11 +809,16 @@ fn with_confirmed_metrics(
     complete: &[SampleRun],
 ) -> Result<Trial, SimError> {
     let full = trial_with(standard, settlement, stopped.amplitude_mm, complete.len(), |k| Ok(complete[k].clone()))?;
-    let mut t = stopped.clone();
-    if !full.pass {
-        t.metrics = full.metrics;
-        t.processed = full.processed;
+    if full.pass {
+        // A limit exceeded during a run stays exceeded at its end: the complete runs must fail.
+        return Err(SimError::Inconsistent(format!(
+            "at {} mm the run stopped at an exceeded limit, but the complete runs pass",
+            stopped.amplitude_mm
+        )));
     }
+    let mut t = stopped.clone();
+    t.metrics = full.metrics;
+    t.processed = full.processed;
     Ok(t)
 }
 
