@@ -163,16 +163,15 @@ fn simulate_replaces_its_result_set_whole() {
         std::fs::write(out.join(f), "stale").unwrap();
     }
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
-    let r = run(&[
-        "simulate",
-        "--rigid-track",
-        "--amplitude",
-        "20",
-        "--record-every",
-        "50",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let first =
+        ["simulate", "--rigid-track", "--amplitude", "20", "--record-every", "50", "--out", out.to_str().unwrap()];
+    // The folder's report would go with the new set: only when asked.
+    let before = common::files(&out);
+    let r = run(&first);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("holds a report (report.pdf)") && stderr(&r).contains("--force"), "{}", stderr(&r));
+    assert!(common::files(&out) == before, "refused: nothing changed");
+    let r = run(&[&first[..], &["--force"]].concat());
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
     let mut names: Vec<String> =
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();

@@ -646,8 +646,10 @@ fn a_failed_forced_run_leaves_the_earlier_results() {
     std::fs::write(&failing, std::fs::read_to_string(COARSE_SOLVER).unwrap() + "static_max_iterations = 1\n").unwrap();
     let out = d.join("env");
     let run = |solver: &str, more: &[&str]| {
+        let positions = if more.contains(&"--two-positions") { "1,6" } else { "1" };
+        let more: Vec<&str> = more.iter().copied().filter(|m| *m != "--two-positions").collect();
         Command::new(env!("CARGO_BIN_EXE_slabsettle"))
-            .args(["envelope", "--speeds", "300", "--wavelengths", "20", "--positions", "1", "--tol", "1"])
+            .args(["envelope", "--speeds", "300", "--wavelengths", "20", "--positions", positions, "--tol", "1"])
             .args(["--solver", solver, "-q", "--out", out.to_str().unwrap()])
             .args(more)
             .output()
@@ -674,7 +676,7 @@ fn a_failed_forced_run_leaves_the_earlier_results() {
         assert!(after == before, "{more:?}: every file byte for byte as before");
     }
     // A forced run that succeeds replaces the set and leaves nothing aside.
-    ok(&run(COARSE_SOLVER, &["--force", "--positions", "6"])); // the positions 1 and 6
+    ok(&run(COARSE_SOLVER, &["--force", "--two-positions"])); // the positions 1 and 6
     assert!(!out.join(".replaced").exists());
     assert!(!out.join("report.pdf").exists(), "the earlier report went with its set");
     let j: serde_json::Value = serde_json::from_slice(&read(&out.join("envelope.json"))).unwrap();

@@ -119,6 +119,14 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     refused(&out, "governing = \"colour\"", &o);
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("spoiled") && e.contains("shard.json") && e.contains("point 0"), "{e}");
+    // A shard whose count of added base sections was edited: the inputs give another.
+    let added = d.join("added");
+    std::fs::create_dir_all(&added).unwrap();
+    let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(s[0].join("shard.json")).unwrap()).unwrap();
+    j["base_sections_added"] = 5.into();
+    std::fs::write(added.join("shard.json"), j.to_string()).unwrap();
+    let o = d.join("x7");
+    refused(&run(&["merge", added.to_str().unwrap(), b, c], &[], &o), "base_sections_added is 5", &o);
     // A merge does not replace past results unasked.
     let o = run(&args, &[], &merged);
     assert_eq!(o.status.code(), Some(2));

@@ -65,13 +65,14 @@ pub struct CheckArgs {
     #[arg(
         long,
         value_delimiter = ',',
+        action = clap::ArgAction::Set,
         default_value = "200,250,300,350",
         value_name = "KMH,..",
         allow_hyphen_values = true
     )]
     pub speeds: Vec<f64>,
     /// Standard packs (built-in names or TOML files); repeat or comma-separate for several.
-    #[arg(long, value_delimiter = ',', default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
+    #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set, default_value = "china-hsr,japan-slab", value_name = "NAME|FILE")]
     pub standard: Vec<String>,
     /// Output folder.
     #[arg(short, long, default_value = "reports/check", value_name = "DIR")]
@@ -166,6 +167,7 @@ const CHECK_REMEDY: &str =
 pub fn run(a: CheckArgs) -> Result<ExitCode> {
     super::io::check_out(&a.out, "--out", "check")?;
     super::io::check_replace(&a.out, "check", a.force)?;
+    super::io::check_report(&a.out, "check", a.force)?;
     let standards: Vec<Standard> = a.standard.iter().map(|s| load_standard(s)).collect::<Result<_>>()?;
     if !(a.max_spacing.is_finite() && a.max_spacing > 0.0) {
         return Err(InputError(format!("--max-spacing must be > 0 m, got {}", a.max_spacing)).into());

@@ -41,6 +41,7 @@ pub struct EnvelopeArgs {
     #[arg(
         long,
         value_delimiter = ',',
+        action = clap::ArgAction::Set,
         default_value = "200,250,300,350",
         value_name = "KMH,..",
         allow_hyphen_values = true
@@ -50,6 +51,7 @@ pub struct EnvelopeArgs {
     #[arg(
         long,
         value_delimiter = ',',
+        action = clap::ArgAction::Set,
         default_value = "5,6,7,8,10,15,20,30",
         value_name = "M,..",
         allow_hyphen_values = true
@@ -59,6 +61,7 @@ pub struct EnvelopeArgs {
     #[arg(
         long,
         value_delimiter = ',',
+        action = clap::ArgAction::Set,
         default_value = "1,2,3,4,5,6,7,8",
         value_name = "P,..",
         allow_negative_numbers = true
@@ -517,12 +520,13 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     // What a run killed before it wrote anything had put aside goes back first, so that the
     // checks below see the results as they were.
-    if super::io::recover_stash(&out, &envelope_set(), super::io::STASH_DIR)? {
+    if super::io::recover_stash(&out, super::io::STASH_DIR)? {
         status!("note: put back the earlier results that a killed run had put aside in {}", out.display());
     }
     super::io::check_out(&out, "--out", "envelope")?;
     let journal_path = out.join(JOURNAL);
     // Past results are never replaced without being asked.
+    super::io::check_report(&out, "envelope", a.resume || a.force)?;
     if !a.resume && !a.force {
         if let Some(f) = std::iter::once(&JOURNAL).chain(ENVELOPE_FILES.iter()).find(|f| out.join(f).exists()) {
             return Err(InputError(format!(
@@ -615,7 +619,8 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
                 build: Some(build_id()),
                 command_line: Some(provenance.command_line.clone()),
             };
-            writeln!(f, "{}", serde_json::to_string(&h)?)?;
+            writeln!(f, "{}", serde_json::to_string(&h)?)
+                .with_context(|| format!("cannot write {}", journal_path.display()))?;
             f.sync_data().ok();
             f
         };
@@ -657,7 +662,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         let points = run_envelope_points(&model, &standard, &cfg, &indices, done, &on_point)?;
         bar.finish_and_clear();
         if let Some(e) = write_err.into_inner().expect("lock") {
-            return Err(anyhow::Error::new(e).context("writing the journal"));
+            return Err(anyhow::Error::new(e).context(format!("cannot write {}", journal_path.display())));
         }
         let certificates = match &fine {
             Some(fine) => {

@@ -133,6 +133,24 @@ pub fn check_replace(dir: &Path, command: &str, force: bool) -> Result<()> {
     }
 }
 
+/// Refuse, without `--force` (`asked`), a run of `command` into a folder that holds a report
+/// (`report.pdf`): the report is made from the results there, a new set would leave it stale,
+/// and it goes with the set it covers, so only when asked.
+pub fn check_report(dir: &Path, command: &str, asked: bool) -> Result<()> {
+    let Some(f) = REPORT_FILES.iter().rev().find(|f| dir.join(f).exists()) else { return Ok(()) };
+    if asked {
+        return Ok(());
+    }
+    Err(InputError(format!(
+        "--out {} holds a report ({f}) made from the results there: a new `slabsettle {command}` would leave it stale, \
+         so it is removed with them only with --force (`slabsettle report {}` then makes it again), or choose another \
+         --out folder",
+        dir.display(),
+        dir.display()
+    ))
+    .into())
+}
+
 /// Whether the results of `a` and `b` may share a folder: `simulate`, `envelope` (and
 /// `merge`, which writes an envelope) and `check` may, as one report covers them (`report`
 /// refuses them if their inputs disagree; a new set removes the report of the folder, made
@@ -197,26 +215,36 @@ pub fn check_out(path: &Path, flag: &str, command: &str) -> Result<()> {
 }
 
 /// Write a result set into `dir` as one set: every file first to a temporary file beside it,
-/// then the stale files of the set (`set`, names this run does not produce) and the commit
-/// file (the last of `files`) are removed, the others renamed into place, and the commit file
+/// then the earlier set is removed (its commit file, the last of `files`, first; then every
+/// file of `set` and of `files`), the new files renamed into place, and the commit file
 /// renamed last. An interrupted write leaves either the old set or the new one whole, or a
-/// set without its commit file (incomplete, never mixed); leftover temporary files of an
-/// earlier interrupted run are removed.
+/// part of one of them without its commit file (incomplete, never mixed); leftover temporary
+/// files of an earlier interrupted run are removed.
 pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], set: &[&str]) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
     remove_stale_temps(dir, set);
     let pid = std::process::id();
     let tmp = |name: &str| dir.join(format!(".{name}.{pid}.tmp"));
-    for (name, bytes) in files {
+    for (k, (name, bytes)) in files.iter().enumerate() {
         let t = tmp(name);
-        let mut f = fs::File::create(&t).with_context(|| format!("cannot create {}", t.display()))?;
-        f.write_all(bytes).with_context(|| format!("cannot write {}", t.display()))?;
-        f.sync_all().ok();
+        let written =
+            fs::File::create(&t).with_context(|| format!("cannot create {}", t.display())).and_then(|mut f| {
+                f.write_all(bytes).map(|()| drop(f.sync_all())).with_context(|| format!("cannot write {}", t.display()))
+            });
+        if let Err(e) = written {
+            // Nothing of the set has changed yet: the temporary files go, the earlier set stays.
+            for (n, _) in &files[..=k] {
+                fs::remove_file(tmp(n)).ok();
+            }
+            return Err(e);
+        }
     }
     let Some((commit, _)) = files.last() else { return Ok(()) };
+    // The earlier set goes whole before the new one comes (its commit file first): an
+    // interruption leaves a part of one set or of the other, never files of both.
     remove_if_present(&dir.join(commit))?;
-    for stale in set.iter().filter(|n| !files.iter().any(|(f, _)| f == *n)) {
-        remove_if_present(&dir.join(stale))?;
+    for old in set.iter().copied().chain(files.iter().map(|(f, _)| *f)) {
+        remove_if_present(&dir.join(old))?;
     }
     // The commit file is the last of `files`: renamed last.
     for (name, _) in files {
@@ -297,15 +325,22 @@ pub fn remove_if_present(path: &Path) -> Result<()> {
     }
 }
 
-/// Whether `dir` holds a stash folder `folder` of slabsettle's; a file, or a folder without the
-/// mark, of that name is refused (exit 2): it is the user's, and is never removed.
-fn has_stash(dir: &Path, folder: &str) -> Result<bool> {
+/// Whether `dir` holds a stash folder `folder` of slabsettle's. An empty folder of that name is
+/// removed (a run killed as it made or removed its stash; nothing is lost); a file, or a folder
+/// with files but without the mark, of that name is refused (exit 2): it is the user's, and is
+/// never removed. Left-overs of a killed run's stash under a temporary name (with the mark) are
+/// removed.
+pub fn has_stash(dir: &Path, folder: &str) -> Result<bool> {
+    remove_stash_leftovers(dir, folder);
     let aside = dir.join(folder);
     if !aside.exists() {
         return Ok(false);
     }
     if aside.is_dir() && aside.join(STASH_MARK).is_file() {
         return Ok(true);
+    }
+    if aside.is_dir() && fs::remove_dir(&aside).is_ok() {
+        return Ok(false); // it was empty
     }
     let what = if aside.is_dir() { "a folder" } else { "a file" };
     Err(InputError(format!(
@@ -316,6 +351,31 @@ fn has_stash(dir: &Path, folder: &str) -> Result<bool> {
     .into())
 }
 
+/// The temporary names of a stash folder: being made (`.replaced.PID.new`) or removed
+/// (`.replaced.PID.old`).
+fn stash_temp(dir: &Path, folder: &str, what: &str) -> PathBuf {
+    dir.join(format!("{folder}.{}.{what}", std::process::id()))
+}
+
+/// Remove the stash folders under a temporary name ([`stash_temp`]) that a killed run left in
+/// `dir`, when they are empty or carry the mark.
+fn remove_stash_leftovers(dir: &Path, folder: &str) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        let ours = n.strip_prefix(&format!("{folder}.")).and_then(|r| r.rsplit_once('.')).is_some_and(|(pid, what)| {
+            !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) && (what == "new" || what == "old")
+        });
+        let p = e.path();
+        if ours
+            && p.is_dir()
+            && (p.join(STASH_MARK).is_file() || fs::read_dir(&p).is_ok_and(|mut d| d.next().is_none()))
+        {
+            fs::remove_dir_all(&p).ok();
+        }
+    }
+}
+
 /// The names a stash of `names` covers: the set's files, the report and its charts.
 fn stash_names(names: &[&str]) -> Vec<String> {
     let mut all: Vec<String> = names.iter().map(|n| n.to_string()).chain(REPORT_FILES.map(String::from)).collect();
@@ -323,28 +383,66 @@ fn stash_names(names: &[&str]) -> Vec<String> {
     all
 }
 
-/// Put back the stash `folder` that a killed run left in `dir` when that run had written none
-/// of the set's files (`names`, with the report and charts) yet: the earlier results are then
-/// whole in the stash, and go back where they were. Returns whether it did. Called before the
-/// folder is checked, so that the checks see the earlier results.
-pub fn recover_stash(dir: &Path, names: &[&str], folder: &'static str) -> Result<bool> {
+/// What a stash folder left in a folder by a killed run says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StaleStash {
+    /// There is none.
+    None,
+    /// The killed run had not yet written again any of the files it had put aside (it was
+    /// killed while it put them aside, or before it began its own, or a `--resume` that
+    /// appends nothing to its journal): the earlier set is whole across the folder and the
+    /// stash, and can go back ([`recover_stash`]).
+    Recoverable,
+    /// The killed run had written some of its own files: only a run that replaces or continues
+    /// it removes the stash ([`clear_stale_stash`]).
+    Superseded,
+}
+
+/// The state of the stash `folder` in `dir` (see [`StaleStash`]; a stash the user made is
+/// refused, [`has_stash`]). Its mark lists the files the run was to put aside (`present:`) and
+/// every name of the set it covers (`covers:`). The killed run has written a file of its own
+/// when a covered name is in the folder that is not one of the files still to be put aside: a
+/// file that was put aside and is there again, or a file the earlier set did not have (its
+/// new journal beside committed results).
+pub fn stale_stash(dir: &Path, folder: &str) -> Result<StaleStash> {
     if !has_stash(dir, folder)? {
-        return Ok(false);
+        return Ok(StaleStash::None);
     }
-    let all = stash_names(names);
-    if all.iter().any(|n| dir.join(n).exists()) {
+    let aside = dir.join(folder);
+    let mark = read_capped_string(&aside.join(STASH_MARK)).unwrap_or_default();
+    let list = |key: &str| -> Option<Vec<String>> {
+        mark.lines().find_map(|l| l.strip_prefix(key)).map(|r| r.split_whitespace().map(String::from).collect())
+    };
+    let (Some(present), Some(covers)) = (list("present:"), list("covers:")) else {
+        return Ok(StaleStash::Superseded);
+    };
+    let written =
+        covers.iter().filter(|n| dir.join(n).exists()).any(|n| !present.contains(n) || aside.join(n).exists());
+    Ok(if written { StaleStash::Superseded } else { StaleStash::Recoverable })
+}
+
+/// Put back the stash `folder` that a killed run left in `dir` when it is
+/// [`StaleStash::Recoverable`]: the earlier results go back where they were. Returns whether it
+/// did. Called before the folder is checked, so that the checks see the earlier results.
+pub fn recover_stash(dir: &Path, folder: &'static str) -> Result<bool> {
+    if stale_stash(dir, folder)? != StaleStash::Recoverable {
         return Ok(false);
     }
     let aside = dir.join(folder);
-    let moved: Vec<String> = all.into_iter().filter(|n| aside.join(n).exists()).collect();
+    let moved: Vec<String> = fs::read_dir(&aside)
+        .with_context(|| format!("cannot read {}", aside.display()))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != STASH_MARK)
+        .collect();
     let stash = Stash { dir: dir.to_path_buf(), folder, names: Vec::new(), moved, new_folder: false };
     stash.move_back()?;
     Ok(true)
 }
 
-/// A stash `folder` left in `dir` by a killed run beside files that run wrote: removed when
-/// this run replaces or continues the folder's results (`replacing`: `--force`, `--resume`),
-/// otherwise refused (exit 2), naming the folder.
+/// A stash `folder` left in `dir` by a killed run: removed when this run replaces or continues
+/// the folder's results (`replacing`: `--force`, `--resume`), otherwise refused (exit 2),
+/// naming the folder.
 pub fn clear_stale_stash(dir: &Path, folder: &str, replacing: bool) -> Result<()> {
     if !has_stash(dir, folder)? {
         return Ok(());
@@ -360,7 +458,30 @@ pub fn clear_stale_stash(dir: &Path, folder: &str, replacing: bool) -> Result<()
         ))
         .into());
     }
-    fs::remove_dir_all(&aside).with_context(|| format!("cannot remove {}", aside.display()))
+    remove_stash_folder(&aside)
+}
+
+/// Remove a stash folder: renamed first (so that a kill on the way never leaves a folder of the
+/// stash's name without its mark), then removed.
+fn remove_stash_folder(aside: &Path) -> Result<()> {
+    let (dir, folder) = (aside.parent().unwrap_or(Path::new(".")), aside.file_name().unwrap_or_default());
+    let old = stash_temp(dir, &folder.to_string_lossy(), "old");
+    match fs::rename(aside, &old) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(anyhow::Error::new(e).context(format!("cannot remove {}", aside.display()))),
+        Ok(()) => {}
+    }
+    fs::remove_dir_all(&old).with_context(|| format!("cannot remove {}", old.display()))
+}
+
+/// Where a failed run's journal is kept in `dir`: [`FAILED_JOURNAL`], or, when an earlier
+/// failed run's is there, `journal.failed.2.jsonl`, `.3`, … (never replaced).
+fn failed_journal_path(dir: &Path) -> PathBuf {
+    let first = dir.join(FAILED_JOURNAL);
+    if !first.exists() {
+        return first;
+    }
+    (2u32..).map(|k| dir.join(format!("journal.failed.{k}.jsonl"))).find(|p| !p.exists()).expect("a free name")
 }
 
 /// Whether the journal `p` holds a finished point (a line after its header).
@@ -385,17 +506,22 @@ impl Stash {
         if present.is_empty() {
             return Ok(stash);
         }
-        fs::create_dir(&aside).with_context(|| format!("cannot create {}", aside.display()))?;
+        // Made under a temporary name with its mark, then renamed: a folder of the stash's name
+        // always carries the mark.
+        let new = stash_temp(dir, folder, "new");
+        fs::create_dir(&new).with_context(|| format!("cannot create {}", new.display()))?;
         let mark = format!(
             "slabsettle {} put the earlier results of this folder here while `{}` (process {}) replaces them: they go \
-             back if it fails, and are removed when it has written its own.\n",
+             back if it fails, and are removed when it has written its own.\npresent: {}\ncovers: {}\n",
             env!("CARGO_PKG_VERSION"),
             std::env::args().collect::<Vec<_>>().join(" "),
-            std::process::id()
+            std::process::id(),
+            present.join(" "),
+            stash.names.join(" ")
         );
-        if let Err(e) = fs::write(aside.join(STASH_MARK), mark) {
-            fs::remove_dir_all(&aside).ok();
-            return Err(anyhow::Error::new(e).context(format!("cannot write into {}", aside.display())));
+        if let Err(e) = fs::write(new.join(STASH_MARK), mark).and_then(|()| fs::rename(&new, &aside)) {
+            fs::remove_dir_all(&new).ok();
+            return Err(anyhow::Error::new(e).context(format!("cannot make {}", aside.display())));
         }
         for n in present {
             let (from, to) = (dir.join(&n), aside.join(&n));
@@ -472,7 +598,7 @@ impl Stash {
             let p = self.dir.join(n);
             let r = if n == JOURNAL && p.is_file() && holds_a_point(&p) {
                 if earlier_set {
-                    let to = self.dir.join(FAILED_JOURNAL);
+                    let to = failed_journal_path(&self.dir);
                     kept = Some(to.clone());
                     fs::rename(&p, &to)
                 } else {
@@ -501,13 +627,7 @@ impl Stash {
         if self.new_folder {
             return Ok(());
         }
-        let aside = self.dir.join(self.folder);
-        match fs::remove_dir_all(&aside) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                Err(anyhow::Error::new(e).context(format!("cannot remove {}", aside.display())))
-            }
-            _ => Ok(()),
-        }
+        remove_stash_folder(&self.dir.join(self.folder))
     }
 
     /// Run `f`; put the earlier set back if it fails, remove it if it succeeds. An error in
@@ -743,6 +863,13 @@ mod tests {
         assert_eq!(fs::read_to_string(d.join("journal.jsonl")).unwrap(), "old journal");
         assert_eq!(fs::read_to_string(d.join(FAILED_JOURNAL)).unwrap(), "header\npoint\n");
         assert!(!d.join("envelope.csv").exists(), "written by the failed run");
+        // A second failure keeps its points beside the first one's.
+        let s = Stash::put_aside(&d, &["envelope.json", "journal.jsonl"], false).unwrap();
+        fs::write(d.join("journal.jsonl"), "header\nother point\n").unwrap();
+        assert_eq!(s.restore().unwrap(), Some(d.join("journal.failed.2.jsonl")));
+        assert_eq!(fs::read_to_string(d.join(FAILED_JOURNAL)).unwrap(), "header\npoint\n");
+        assert_eq!(fs::read_to_string(d.join("journal.failed.2.jsonl")).unwrap(), "header\nother point\n");
+        fs::remove_file(d.join("journal.failed.2.jsonl")).unwrap();
         assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
         assert!(!d.join(STASH_DIR).exists());
         fs::remove_file(d.join(FAILED_JOURNAL)).unwrap();
@@ -780,7 +907,7 @@ mod tests {
         for replacing in [false, true] {
             let e = Stash::put_aside(&d, &["envelope.json"], replacing).unwrap_err();
             assert!(format!("{e}").contains("a folder named .replaced that slabsettle did not make"), "{e}");
-            let e = recover_stash(&d, &["envelope.json"], STASH_DIR).unwrap_err();
+            let e = recover_stash(&d, STASH_DIR).unwrap_err();
             assert!(e.downcast_ref::<InputError>().is_some(), "{e}");
         }
         assert_eq!(fs::read_to_string(d.join(STASH_DIR).join("envelope.json")).unwrap(), "the user's own");
@@ -797,16 +924,16 @@ mod tests {
         fs::write(d.join("envelope.csv"), "old csv").unwrap();
         let s = Stash::put_aside(&d, &set, true).unwrap();
         std::mem::forget(s); // killed: neither restored nor discarded
-        assert!(recover_stash(&d, &set, STASH_DIR).unwrap());
+        assert!(recover_stash(&d, STASH_DIR).unwrap());
         assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "old json");
         assert_eq!(fs::read_to_string(d.join("envelope.csv")).unwrap(), "old csv");
         assert!(!d.join(STASH_DIR).exists());
-        assert!(!recover_stash(&d, &set, STASH_DIR).unwrap(), "nothing left to recover");
+        assert!(!recover_stash(&d, STASH_DIR).unwrap(), "nothing left to recover");
         // Killed after it began its journal: the stash stays, a run that does not replace is
         // refused, a replacing one removes it.
         std::mem::forget(Stash::put_aside(&d, &set, true).unwrap());
         fs::write(d.join("journal.jsonl"), "new journal").unwrap();
-        assert!(!recover_stash(&d, &set, STASH_DIR).unwrap());
+        assert!(!recover_stash(&d, STASH_DIR).unwrap());
         let e = Stash::put_aside(&d, &set, false).unwrap_err();
         assert!(e.downcast_ref::<InputError>().is_some() && format!("{e}").contains("--force"), "{e}");
         assert!(d.join(STASH_DIR).join("envelope.json").exists());
@@ -814,6 +941,41 @@ mod tests {
         assert!(!d.join(STASH_DIR).join("envelope.json").exists(), "the stale stash was replaced");
         assert!(d.join(STASH_DIR).join("journal.jsonl").exists());
         s.discard().unwrap();
+        // A resume that rewrites a finished set puts aside its results, not its journal: killed
+        // before it wrote them again, the results go back beside the journal.
+        fs::write(d.join("envelope.json"), "json").unwrap();
+        fs::write(d.join("journal.jsonl"), "journal").unwrap();
+        std::mem::forget(Stash::put_aside(&d, &["envelope.json", "envelope.csv"], true).unwrap());
+        assert_eq!(stale_stash(&d, STASH_DIR).unwrap(), StaleStash::Recoverable);
+        assert!(recover_stash(&d, STASH_DIR).unwrap());
+        assert_eq!(fs::read_to_string(d.join("envelope.json")).unwrap(), "json");
+        // Killed half-way through putting the set aside: what was moved goes back.
+        fs::write(d.join("envelope.csv"), "csv").unwrap();
+        let s = Stash::put_aside(&d, &set, true).unwrap();
+        let mark = fs::read_to_string(d.join(STASH_DIR).join(STASH_MARK)).unwrap();
+        assert!(mark.contains("present: envelope.json envelope.csv journal.jsonl\n"), "{mark}");
+        std::mem::forget(s);
+        fs::rename(d.join(STASH_DIR).join("envelope.csv"), d.join("envelope.csv")).unwrap(); // not yet moved
+        assert_eq!(stale_stash(&d, STASH_DIR).unwrap(), StaleStash::Recoverable);
+        assert!(recover_stash(&d, STASH_DIR).unwrap());
+        for (f, t) in [("envelope.json", "json"), ("envelope.csv", "csv"), ("journal.jsonl", "journal")] {
+            assert_eq!(fs::read_to_string(d.join(f)).unwrap(), t);
+        }
+        // Killed as it made or removed a stash: an empty folder of its name goes, and so do the
+        // temporary names with the mark; a temporary name without it stays.
+        fs::create_dir(d.join(STASH_DIR)).unwrap();
+        let tmp_ours = d.join(format!("{STASH_DIR}.123.old"));
+        fs::create_dir(&tmp_ours).unwrap();
+        fs::write(tmp_ours.join(STASH_MARK), "").unwrap();
+        let tmp_theirs = d.join(format!("{STASH_DIR}.123.new"));
+        fs::create_dir(&tmp_theirs).unwrap();
+        fs::write(tmp_theirs.join("x"), "x").unwrap();
+        assert_eq!(stale_stash(&d, STASH_DIR).unwrap(), StaleStash::None);
+        assert!(!d.join(STASH_DIR).exists() && !tmp_ours.exists() && tmp_theirs.join("x").exists());
+        fs::remove_dir_all(&tmp_theirs).unwrap();
+        for f in set {
+            fs::remove_file(d.join(f)).unwrap();
+        }
         // A report alone put aside: the failed run's journal stays under its own name.
         fs::write(d.join("report.pdf"), "report").unwrap();
         let s = Stash::put_aside(&d, &set, false).unwrap();

@@ -39,7 +39,7 @@ fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str,
 
 /// Run `merge`.
 pub fn run(a: MergeArgs) -> Result<ExitCode> {
-    if super::io::recover_stash(&a.out, &super::envelope::envelope_set(), super::io::STASH_DIR)? {
+    if super::io::recover_stash(&a.out, super::io::STASH_DIR)? {
         status!("note: put back the earlier results that a killed run had put aside in {}", a.out.display());
     }
     super::io::check_out(&a.out, "--out", "merge")?;
@@ -133,6 +133,18 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let model = Model::new(vehicle, track, solver).map_err(|e| {
         InputError(format!("{name0}: the inputs recorded in its shard.json are refused by this build: {e}"))
     })?;
+    // The base sections the envelope added so that every trough fits follow from the inputs:
+    // a shard that records another count was edited (or made otherwise), and is refused.
+    let (_, added) = slabsettle::search::model_for_grid(&model, &cfg)
+        .map_err(|e| InputError(format!("{name0}: the grid recorded in its shard.json does not fit its track: {e}")))?;
+    if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added) {
+        return Err(InputError(format!(
+            "{name}: base_sections_added is {}, but its inputs make the envelope add {added} base section(s): the shard \
+             was edited or made otherwise, and is not merged",
+            s.base_sections_added
+        ))
+        .into());
+    }
     // Every grid point exactly once, each from the shard it belongs to.
     let mut points: Vec<Option<PointResult>> = vec![None; n_points];
     for (name, s) in &shards {
@@ -161,6 +173,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     }
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
     // Past results are never replaced without being asked.
+    super::io::check_report(&a.out, "merge", a.force)?;
     if !a.force {
         if let Some(f) = std::iter::once(&JOURNAL).chain(ENVELOPE_FILES.iter()).find(|f| a.out.join(f).exists()) {
             return Err(InputError(format!(

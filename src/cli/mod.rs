@@ -245,7 +245,7 @@ pub struct IrregularityArgs {
     pub seed: u64,
     /// Wavelength band of the random irregularity (m): shortest,longest (default 1,120; 2,120
     /// for china-ballastless).
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", allow_hyphen_values = true)]
+    #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set, value_name = "MIN,MAX", allow_hyphen_values = true)]
     pub band: Option<Vec<f64>>,
     /// A dipped welded joint at this position (m).
     #[arg(long, value_name = "M", allow_hyphen_values = true)]

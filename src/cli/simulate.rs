@@ -146,6 +146,7 @@ fn finite(name: &str, v: f64) -> Result<f64, ParamError> {
 pub fn run(a: SimulateArgs) -> Result<ExitCode> {
     super::io::check_out(&a.out, "--out", "simulate")?;
     super::io::check_replace(&a.out, "simulate", a.force)?;
+    super::io::check_report(&a.out, "simulate", a.force)?;
     let model = a.files.model()?;
     check_rigid_track(&a)?;
     let speed = a.speed;

@@ -331,19 +331,26 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let mine: Vec<&Resolved> =
         combos.iter().filter(|c| shard.is_none_or(|(i, n)| (c.combination.index - 1) % n == i - 1)).collect();
     // What a run killed before it wrote anything had put aside goes back first, so that the
-    // checks below see the campaign as it was.
-    let mut recovered: Vec<PathBuf> = Vec::new();
-    if super::io::recover_stash(&out, &super::io::SWEEP_FILES, super::io::SWEEP_STASH_DIR)? {
-        recovered.push(out.clone());
+    // checks below see the campaign as it was: the summary (unsharded) and the combinations,
+    // all or none (a killed run that had written into one combination leaves every stash to a
+    // run that replaces or continues it, so that an earlier summary never comes back over a
+    // combination the killed run rewrote).
+    use super::io::{stale_stash, StaleStash, STASH_DIR, SWEEP_STASH_DIR};
+    let mut scope: Vec<PathBuf> = mine.iter().map(|c| out.join(&c.folder)).collect();
+    if shard.is_none() {
+        scope.push(out.clone());
     }
-    for c in &mine {
-        let dir = out.join(&c.folder);
-        if super::io::recover_stash(&dir, &combination_set(), super::io::SWEEP_STASH_DIR)? {
-            recovered.push(dir);
+    for d in &scope[..mine.len()] {
+        // A folder of the envelope's stash name that the user made is refused before any work.
+        super::io::has_stash(d, STASH_DIR)?;
+    }
+    let states = scope.iter().map(|d| stale_stash(d, SWEEP_STASH_DIR)).collect::<Result<Vec<_>>>()?;
+    if !states.contains(&StaleStash::Superseded) {
+        for (d, st) in scope.iter().zip(&states) {
+            if *st == StaleStash::Recoverable && super::io::recover_stash(d, SWEEP_STASH_DIR)? {
+                status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
+            }
         }
-    }
-    for d in &recovered {
-        status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
     }
     super::io::check_out(&out, "--out", "sweep")?;
     // Past results are never replaced unasked (a shard looks at its own combinations only).
@@ -458,7 +465,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     // no summary); all are put back if it fails, so that a failing combination never leaves the
     // earlier campaign half replaced.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    use super::io::{clear_stale_stash, Stash, SWEEP_STASH_DIR};
+    use super::io::{clear_stale_stash, Stash};
     // The summary and its charts, its commit file first.
     let remove_summary = || -> Result<()> {
         let charts = super::io::chart_names(super::io::MAX_CHARTS);
