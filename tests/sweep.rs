@@ -226,4 +226,16 @@ fn a_failed_forced_sweep_leaves_the_earlier_campaign() {
     assert_eq!(std::fs::read_to_string(dir.join("out/001/notes.txt")).unwrap(), "keep");
     let left = snapshot();
     assert!(!left.iter().any(|(n, _)| n.contains(".replaced")), "{:?}", left.iter().map(|x| &x.0).collect::<Vec<_>>());
+    // A shard of another campaign that succeeds puts the summary aside for good: it never comes
+    // back over the combination the shard replaced; the unsharded resume that writes the new
+    // summary removes it.
+    std::fs::write(dir.join("other.toml"), format!("{head}solver.static_max_iterations = [55, 60]\n")).unwrap();
+    ok(&run(&["sweep", "other.toml", "-o", "out", "-q", "--force", "--shard", "1/2"], &dir));
+    assert!(!dir.join("out/sweep.json").exists() && dir.join("out/.replaced-by-sweep/sweep.json").exists());
+    let o = run(&["sweep", "good.toml", "-o", "out", "-q"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!dir.join("out/sweep.json").exists(), "the earlier summary came back over a replaced combination");
+    ok(&run(&["sweep", "other.toml", "-o", "out", "-q", "--force", "--shard", "2/2"], &dir));
+    ok(&run(&["sweep", "other.toml", "-o", "out", "-q", "--resume"], &dir));
+    assert!(dir.join("out/sweep.json").exists() && !dir.join("out/.replaced-by-sweep").exists());
 }

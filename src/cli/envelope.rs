@@ -529,8 +529,18 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     super::io::check_report(&out, "envelope", a.resume || a.force)?;
     if !a.resume && !a.force {
         if let Some(f) = std::iter::once(&JOURNAL).chain(ENVELOPE_FILES.iter()).find(|f| out.join(f).exists()) {
+            let aside = out.join(super::io::STASH_DIR);
+            let stash = if aside.is_dir() {
+                format!(
+                    " ({} holds the results it replaces, put aside by that run, which was killed: --resume finishes \
+                     it, --force replaces both)",
+                    aside.display()
+                )
+            } else {
+                String::new()
+            };
             return Err(InputError(format!(
-                "--out {} already holds the results of an envelope ({f}): continue its journal with --resume, \
+                "--out {} already holds the results of an envelope ({f}){stash}: continue its journal with --resume, \
                  replace them with --force, or choose another --out folder",
                 out.display()
             ))

@@ -152,12 +152,12 @@ pub fn check_report(dir: &Path, command: &str, asked: bool) -> Result<()> {
 }
 
 /// Whether the results of `a` and `b` may share a folder: `simulate`, `envelope` (and
-/// `merge`, which writes an envelope) and `check` may, as one report covers them (`report`
-/// refuses them if their inputs disagree; a new set removes the report of the folder, made
-/// from the sets before it); a study and a sweep have charts of their own and need a folder
-/// of their own.
+/// `merge`, which writes an envelope), `check` and `report` may, as one report covers them
+/// (`report` refuses them if their inputs disagree; a new set removes the report of the
+/// folder, made from the sets before it, when asked: [`check_report`]); a study and a sweep
+/// have charts of their own and need a folder of their own.
 fn may_share(a: &str, b: &str) -> bool {
-    let reported = |c: &str| matches!(c, "simulate" | "envelope" | "merge" | "check");
+    let reported = |c: &str| matches!(c, "simulate" | "envelope" | "merge" | "check" | "report");
     a == b || (reported(a) && reported(b))
 }
 

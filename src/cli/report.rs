@@ -59,6 +59,11 @@ pub fn run(a: ReportArgs) -> Result<ExitCode> {
         ))
         .into());
     }
+    // A folder that cannot be written is refused before the report is drawn (one without
+    // results is refused by `build`, which says what it expected).
+    if REPORTED.iter().any(|f| a.dir.join(f).exists()) {
+        super::io::check_out(&a.dir, "DIR", "report")?;
+    }
     let n = build(&a.dir)?;
     status!("wrote report.svg ({n} pages) and report.pdf in {}", a.dir.display());
     Ok(ExitCode::SUCCESS)

@@ -319,6 +319,26 @@ fn combination_set() -> Vec<&'static str> {
     set
 }
 
+/// Whether the summary `sweep_json` describes the combination folders of `out` as they are:
+/// each combination it lists holds a finished envelope of the inputs hash it records, with no
+/// stash beside it.
+fn summary_matches_its_combinations(sweep_json: &Path, out: &Path) -> bool {
+    let Ok(v) = super::io::read_capped_string(sweep_json).map(|t| serde_json::from_str::<serde_json::Value>(&t)) else {
+        return false;
+    };
+    let Some(combos) = v.ok().and_then(|v| v["combinations"].as_array().cloned()) else { return false };
+    !combos.is_empty()
+        && combos.iter().all(|c| {
+            let (Some(folder), Some(hash)) = (c["folder"].as_str(), c["inputs_hash"].as_str()) else { return false };
+            let dir = out.join(folder);
+            let recorded = super::io::read_capped_string(&dir.join("envelope.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|e| e["provenance"]["inputs_hash"].as_str().map(String::from));
+            recorded.as_deref() == Some(hash) && !dir.join(super::io::SWEEP_STASH_DIR).exists()
+        })
+}
+
 /// Run `sweep`.
 pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let text = super::io::read_capped_string(&a.campaign)
@@ -330,27 +350,32 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports/sweeps").join(stem));
     let mine: Vec<&Resolved> =
         combos.iter().filter(|c| shard.is_none_or(|(i, n)| (c.combination.index - 1) % n == i - 1)).collect();
-    // What a run killed before it wrote anything had put aside goes back first, so that the
-    // checks below see the campaign as it was: the summary (unsharded) and the combinations,
-    // all or none (a killed run that had written into one combination leaves every stash to a
-    // run that replaces or continues it, so that an earlier summary never comes back over a
-    // combination the killed run rewrote).
+    // What a run killed (or a shard that failed) had put aside goes back first, so that the
+    // checks below see the campaign as it was: the combinations all or none (a killed run that
+    // had written into one combination leaves every stash to a run that replaces or continues
+    // it), then the summary, only when every combination it lists holds exactly the envelope it
+    // describes (so that an earlier summary never comes back over a combination that a run, or
+    // another shard, rewrote).
     use super::io::{stale_stash, StaleStash, STASH_DIR, SWEEP_STASH_DIR};
-    let mut scope: Vec<PathBuf> = mine.iter().map(|c| out.join(&c.folder)).collect();
-    if shard.is_none() {
-        scope.push(out.clone());
-    }
-    for d in &scope[..mine.len()] {
+    let dirs: Vec<PathBuf> = mine.iter().map(|c| out.join(&c.folder)).collect();
+    for d in &dirs {
         // A folder of the envelope's stash name that the user made is refused before any work.
         super::io::has_stash(d, STASH_DIR)?;
     }
-    let states = scope.iter().map(|d| stale_stash(d, SWEEP_STASH_DIR)).collect::<Result<Vec<_>>>()?;
+    let states = dirs.iter().map(|d| stale_stash(d, SWEEP_STASH_DIR)).collect::<Result<Vec<_>>>()?;
+    let mut recovered: Vec<&Path> = Vec::new();
     if !states.contains(&StaleStash::Superseded) {
-        for (d, st) in scope.iter().zip(&states) {
+        for (d, st) in dirs.iter().zip(&states) {
             if *st == StaleStash::Recoverable && super::io::recover_stash(d, SWEEP_STASH_DIR)? {
-                status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
+                recovered.push(d);
             }
         }
+    }
+    if recover_summary(&out)? {
+        recovered.push(&out);
+    }
+    for d in recovered {
+        status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
     }
     super::io::check_out(&out, "--out", "sweep")?;
     // Past results are never replaced unasked (a shard looks at its own combinations only).
@@ -485,12 +510,17 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             clear_stale_stash(&out.join(&c.folder), SWEEP_STASH_DIR, true)?;
         }
     } else {
-        // A shard leaves the summary where it is while it runs (other shards may be running
-        // into the folder too, so it can neither own nor put back a stash of it), and removes
-        // it once its combinations are replaced: a shard that fails puts its combinations back,
-        // and the summary still describes them.
         if shard.is_none() {
             stashes.push(Stash::put_aside_in(&out, &super::io::SWEEP_FILES, SWEEP_STASH_DIR, true)?);
+        } else if !super::io::has_stash(&out, SWEEP_STASH_DIR)? || out.join("sweep.json").exists() {
+            // A shard puts the summary aside too, but does not own it: other shards may be
+            // replacing their combinations at the same time. It goes back when every
+            // combination is again the one it describes (this shard failed and put its own
+            // back, and no other shard replaced one or is replacing one): at the end of a
+            // failed shard, or at the start of the next sweep run there; the unsharded run
+            // that writes the new summary removes it. (A summary is there beside
+            // a stash only when a run wrote it after the stash was made: that one is kept.)
+            let _aside_for_good = Stash::put_aside_in(&out, &super::io::SWEEP_FILES, SWEEP_STASH_DIR, true)?;
         }
         let set = combination_set();
         for c in &mine {
@@ -536,9 +566,6 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             }
         }
         if let Some((i, n)) = shard {
-            if !a.resume {
-                remove_summary()?;
-            }
             println!(
             "shard {i}/{n}: {} of {} combinations computed in {}; when every shard is done, `slabsettle sweep {} --resume -o {}` writes the summary",
             mine.len(),
@@ -552,7 +579,22 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         write_summary(&a, &out, &campaign, &cfg, &combos, &commands)?;
         Ok(ExitCode::SUCCESS)
     };
-    super::io::around_all(stashes, work)
+    let r = super::io::around_all(stashes, work);
+    if r.is_err() && shard.is_some() {
+        if let Err(e) = recover_summary(&out) {
+            eprintln!("warning: the summary put aside in {} was not put back: {e:#}", out.display());
+        }
+    }
+    r
+}
+
+/// Put back the summary put aside in `out` when it is whole and describes every combination
+/// folder as it is ([`summary_matches_its_combinations`]); returns whether it did.
+fn recover_summary(out: &Path) -> Result<bool> {
+    use super::io::{stale_stash, StaleStash, SWEEP_STASH_DIR};
+    Ok(stale_stash(out, SWEEP_STASH_DIR)? == StaleStash::Recoverable
+        && summary_matches_its_combinations(&out.join(SWEEP_STASH_DIR).join("sweep.json"), out)
+        && super::io::recover_stash(out, SWEEP_STASH_DIR)?)
 }
 
 /// sweep.csv, sweep.md, sweep.json and a chart per speed, from the combinations' envelopes.
