@@ -22,6 +22,20 @@ fn envelope(out: &Path, threads: &str, extra: &[&str]) -> Output {
         .unwrap()
 }
 
+/// The golden grid with the coarse solver into `out`, on one thread, started and not waited
+/// for (to be killed on its way).
+fn spawn_coarse_envelope(out: &Path, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_slabsettle"))
+        .args(GRID)
+        .args(["--out", out.to_str().unwrap(), "--solver", COARSE_SOLVER])
+        .args(extra)
+        .env("RAYON_NUM_THREADS", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
 fn ok(o: &Output) {
     assert_eq!(o.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&o.stderr));
 }
@@ -123,15 +137,7 @@ fn envelope_is_golden_deterministic_and_resumable() {
 
     // kill -9 during a real run, then resume.
     let d = tmp("kill");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
-        .args(GRID)
-        .args(["--out", d.to_str().unwrap()])
-        .args(coarse)
-        .env("RAYON_NUM_THREADS", "1")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_coarse_envelope(&d, &[]);
     let t0 = Instant::now();
     loop {
         let n = std::fs::read_to_string(d.join("journal.jsonl")).map(|s| s.lines().count()).unwrap_or(0);
@@ -769,15 +775,7 @@ fn a_killed_forced_run_s_earlier_results_are_kept_until_replaced() {
     let old = read(&d.join("envelope.json"));
     let full = read(&d.join("envelope.csv"));
     let kill_after_a_point = || {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_slabsettle"))
-            .args(GRID)
-            .args(["--out", d.to_str().unwrap(), "--force"])
-            .args(coarse)
-            .env("RAYON_NUM_THREADS", "1")
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let mut child = spawn_coarse_envelope(&d, &["--force"]);
         let t0 = Instant::now();
         // The earlier journal is put aside first; then the run's own gets its first point.
         while !(d.join(".replaced/journal.jsonl").exists()
