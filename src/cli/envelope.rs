@@ -520,9 +520,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&standard.name));
     // What a run killed before it wrote anything had put aside goes back first, so that the
     // checks below see the results as they were.
-    if super::io::recover_stash(&out, super::io::STASH_DIR)? {
-        status!("note: put back the earlier results that a killed run had put aside in {}", out.display());
-    }
+    super::io::recover_stash(&out, super::io::STASH_DIR)?;
     super::io::check_out(&out, "--out", "envelope")?;
     let journal_path = out.join(JOURNAL);
     // Past results are never replaced without being asked.
@@ -612,10 +610,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     // journal, unless this run continues it) are put aside, so that a killed run never leaves
     // them beside a new journal, and put back if this run fails.
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let mut replaced: Vec<&str> = ENVELOPE_FILES.to_vec();
-    if resumed.is_none() {
-        replaced.push(JOURNAL);
-    }
+    let replaced = if resumed.is_none() { envelope_set() } else { ENVELOPE_FILES.to_vec() };
     let stash = super::io::Stash::put_aside(&out, &replaced, a.force || a.resume)?;
     stash.around(|| {
         let journal = if resumed.is_some() {

@@ -290,7 +290,7 @@ pub const SWEEP_STASH_DIR: &str = ".replaced-by-sweep";
 const STASH_MARK: &str = "put-aside-by-slabsettle.txt";
 /// Where a failed run that replaced an envelope keeps the journal of the points it had
 /// finished, while the earlier results (and their journal) go back under their own names.
-pub const FAILED_JOURNAL: &str = "journal.failed.jsonl";
+const FAILED_JOURNAL: &str = "journal.failed.jsonl";
 
 /// The files of an earlier result set put aside while a long run replaces it (`envelope
 /// --force`, or a `--resume` that rewrites a finished set; `merge --force`; `sweep --force`
@@ -422,8 +422,9 @@ pub fn stale_stash(dir: &Path, folder: &str) -> Result<StaleStash> {
 }
 
 /// Put back the stash `folder` that a killed run left in `dir` when it is
-/// [`StaleStash::Recoverable`]: the earlier results go back where they were. Returns whether it
-/// did. Called before the folder is checked, so that the checks see the earlier results.
+/// [`StaleStash::Recoverable`]: the earlier results go back where they were, and a note says
+/// so. Returns whether it did. Called before the folder is checked, so that the checks see the
+/// earlier results.
 pub fn recover_stash(dir: &Path, folder: &'static str) -> Result<bool> {
     if stale_stash(dir, folder)? != StaleStash::Recoverable {
         return Ok(false);
@@ -437,6 +438,7 @@ pub fn recover_stash(dir: &Path, folder: &'static str) -> Result<bool> {
         .collect();
     let stash = Stash { dir: dir.to_path_buf(), folder, names: Vec::new(), moved, new_folder: false };
     stash.move_back()?;
+    status!("note: put back the earlier results that a killed run had put aside in {}", dir.display());
     Ok(true)
 }
 
@@ -546,7 +548,7 @@ impl Stash {
     }
 
     /// Whether earlier results were put aside.
-    pub fn holds_results(&self) -> bool {
+    fn holds_results(&self) -> bool {
         !self.moved.is_empty()
     }
 
@@ -576,9 +578,9 @@ impl Stash {
     /// removed first, going on past an error. Its journal, when it holds a finished point, is
     /// kept: as [`FAILED_JOURNAL`] when earlier results of the set go back (returned, so that
     /// the caller can say where), under its own name when only a report was put aside, to be
-    /// continued with `--resume`. Nothing is
-    /// touched when nothing was put aside, so that a run into a folder without earlier results
-    /// keeps its journal. A [`Stash::new_folder`] is removed.
+    /// continued with `--resume`. Nothing is touched when nothing was put aside, so that a run
+    /// into a folder without earlier results keeps its journal. A [`Stash::new_folder`] is
+    /// removed.
     pub fn restore(self) -> Result<Option<PathBuf>> {
         if self.new_folder {
             return match fs::remove_dir_all(&self.dir) {
@@ -654,8 +656,8 @@ pub fn around_all<T>(stashes: Vec<Stash>, f: impl FnOnce() -> Result<T>) -> Resu
         }
         Err(e) => {
             let mut e = e;
-            let earlier = stashes.iter().any(Stash::holds_results);
             let dirs: Vec<PathBuf> = stashes.iter().filter(|s| s.holds_results()).map(|s| s.dir.clone()).collect();
+            let earlier = !dirs.is_empty();
             let mut kept: Vec<String> = Vec::new();
             for s in stashes.into_iter().filter(|s| earlier || !s.new_folder) {
                 match s.restore() {

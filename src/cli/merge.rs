@@ -39,9 +39,7 @@ fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str,
 
 /// Run `merge`.
 pub fn run(a: MergeArgs) -> Result<ExitCode> {
-    if super::io::recover_stash(&a.out, super::io::STASH_DIR)? {
-        status!("note: put back the earlier results that a killed run had put aside in {}", a.out.display());
-    }
+    super::io::recover_stash(&a.out, super::io::STASH_DIR)?;
     super::io::check_out(&a.out, "--out", "merge")?;
     // The merged envelope goes into a folder of its own, never into one of its shards (it would
     // then be both, and read as either).

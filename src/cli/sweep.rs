@@ -363,20 +363,14 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         super::io::has_stash(d, STASH_DIR)?;
     }
     let states = dirs.iter().map(|d| stale_stash(d, SWEEP_STASH_DIR)).collect::<Result<Vec<_>>>()?;
-    let mut recovered: Vec<&Path> = Vec::new();
     if !states.contains(&StaleStash::Superseded) {
         for (d, st) in dirs.iter().zip(&states) {
-            if *st == StaleStash::Recoverable && super::io::recover_stash(d, SWEEP_STASH_DIR)? {
-                recovered.push(d);
+            if *st == StaleStash::Recoverable {
+                super::io::recover_stash(d, SWEEP_STASH_DIR)?;
             }
         }
     }
-    if recover_summary(&out)? {
-        recovered.push(&out);
-    }
-    for d in recovered {
-        status!("note: put back the earlier results that a killed run had put aside in {}", d.display());
-    }
+    recover_summary(&out)?;
     super::io::check_out(&out, "--out", "sweep")?;
     // Past results are never replaced unasked (a shard looks at its own combinations only).
     if !a.resume && !a.force {
@@ -589,12 +583,15 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
 }
 
 /// Put back the summary put aside in `out` when it is whole and describes every combination
-/// folder as it is ([`summary_matches_its_combinations`]); returns whether it did.
-fn recover_summary(out: &Path) -> Result<bool> {
+/// folder as it is ([`summary_matches_its_combinations`]).
+fn recover_summary(out: &Path) -> Result<()> {
     use super::io::{stale_stash, StaleStash, SWEEP_STASH_DIR};
-    Ok(stale_stash(out, SWEEP_STASH_DIR)? == StaleStash::Recoverable
+    if stale_stash(out, SWEEP_STASH_DIR)? == StaleStash::Recoverable
         && summary_matches_its_combinations(&out.join(SWEEP_STASH_DIR).join("sweep.json"), out)
-        && super::io::recover_stash(out, SWEEP_STASH_DIR)?)
+    {
+        super::io::recover_stash(out, SWEEP_STASH_DIR)?;
+    }
+    Ok(())
 }
 
 /// sweep.csv, sweep.md, sweep.json and a chart per speed, from the combinations' envelopes.
