@@ -21,7 +21,7 @@ use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::budget::{work_bound, WorkBound, MAX_WORK_STEPS};
 use slabsettle::search::expect::{compare, read_expected, Comparison};
 use slabsettle::search::samples::DesignStatistic;
-use slabsettle::search::verify::{design_points, refined_model, verify_design_values};
+use slabsettle::search::verify::{points_to_verify, refined_model, verify_points, Verified, VerifyScope};
 use slabsettle::search::{
     model_for_grid, run_envelope_points, search_point, shard_indices, EnvelopeConfig, PointResult,
 };
@@ -122,10 +122,11 @@ pub struct EnvelopeArgs {
     #[arg(long)]
     pub report: bool,
     /// Certificate: re-simulate every design value (per speed and wavelength, the minimum over
-    /// the positions) with a refined discretisation (every body at twice the resolution, half
-    /// the time step) at A* and at A* + tol, and report whether the refined model agrees.
-    #[arg(long)]
-    pub verify: bool,
+    /// the positions; `--verify all`: every grid point) with a refined discretisation (every
+    /// body at twice the resolution, half the time step) at A* and at A* + tol, and report
+    /// whether the refined model agrees.
+    #[arg(long, value_name = "SCOPE", num_args = 0..=1, default_missing_value = "design", value_enum)]
+    pub verify: Option<VerifyArg>,
     /// Run an envelope whose worst-case work exceeds the budget of 1e11 time steps (about a
     /// month of processor time; the default envelope's bound is 7.4e9). Without it such an
     /// envelope is refused before any work, with its bound and what to change.
@@ -173,6 +174,24 @@ impl DesignArg {
     }
 }
 
+/// `--verify` SCOPE: which points the certificate re-simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum VerifyArg {
+    /// The design values (per speed and wavelength, the minimum over the positions).
+    Design,
+    /// Every grid point.
+    All,
+}
+
+impl From<VerifyArg> for VerifyScope {
+    fn from(v: VerifyArg) -> Self {
+        match v {
+            VerifyArg::Design => VerifyScope::Design,
+            VerifyArg::All => VerifyScope::All,
+        }
+    }
+}
+
 /// The sample statistics asked for need samples: `--quantile` and `--design median|quantile`
 /// without K >= 2 rail irregularity samples are refused, as is `--verify` of a design table
 /// that is not the worst sample's (the certificate re-simulates the joint search's values).
@@ -186,7 +205,7 @@ fn check_sample_flags(a: &EnvelopeArgs, cfg: &EnvelopeConfig) -> Result<()> {
         .into());
     }
     cfg.validate_samples()?;
-    if a.verify && cfg.design != DesignStatistic::Worst {
+    if a.verify.is_some() && cfg.design != DesignStatistic::Worst {
         return Err(InputError(format!(
             "--verify certifies the worst-sample design values (A* passes on every sample when re-simulated); it cannot \
              certify --design {}: run it with --design worst",
@@ -560,7 +579,10 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
     let base = a.files.model()?;
     let (model, added) = model_for_grid(&base, &cfg)?;
     model.check_processing(&standard, None)?;
-    let fine = if a.verify { Some(refined_model(&model)?) } else { None };
+    let fine = match a.verify {
+        Some(scope) => Some((refined_model(&model)?, VerifyScope::from(scope))),
+        None => None,
+    };
     let mut cfg = cfg;
     cfg.rail_profiles = a.rail.profiles(&model)?;
     check_sample_flags(&a, &cfg)?;
@@ -669,14 +691,19 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         if let Some(e) = write_err.into_inner().expect("lock") {
             return Err(anyhow::Error::new(e).context(format!("cannot write {}", journal_path.display())));
         }
-        let certificates = match &fine {
-            Some(fine) => {
+        let verified = match &fine {
+            Some((fine, scope)) => {
                 status!(
-                    "verify: re-simulating {} design values with the refined discretisation ({})",
-                    design_points(&cfg, &points).len(),
+                    "verify: re-simulating {} {} with the refined discretisation ({})",
+                    points_to_verify(&cfg, &points, *scope).len(),
+                    match scope {
+                        VerifyScope::Design => "design values",
+                        VerifyScope::All => "grid points",
+                    },
                     fine.solver.describe()
                 );
-                Some(verify_design_values(fine, &standard, &cfg, &points)?)
+                let certificates = verify_points(fine, &standard, &cfg, &points, *scope)?;
+                Some(Verified { scope: *scope, certificates })
             }
             None => None,
         };
@@ -707,7 +734,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
             );
             return Ok(ExitCode::SUCCESS);
         }
-        write_results(&out, &provenance, &standard, &cfg, (&model, added), &points, certificates.as_deref(), a.report)?;
+        write_results(&out, &provenance, &standard, &cfg, (&model, added), &points, verified.as_ref(), a.report)?;
         let runs: u64 = points.iter().map(|p| u64::from(p.runs)).sum();
         let sample_runs: u64 = points.iter().filter_map(|p| p.samples.as_ref()).map(|s| u64::from(s.sample_runs)).sum();
         let per_sample = if sample_runs > 0 {
@@ -736,14 +763,15 @@ pub(crate) fn write_results(
     cfg: &EnvelopeConfig,
     (model, added): (&slabsettle::solver::Model, usize),
     points: &[PointResult],
-    certs: Option<&[slabsettle::search::verify::Certificate]>,
+    verified: Option<&Verified>,
     report: bool,
 ) -> Result<()> {
+    let certs = verified.map(|v| v.certificates.as_slice());
     let csv = csv_bytes(points.iter().map(|p| EnvelopeRow::new(p, certs, standard.needs_history())))?;
-    let json = EnvelopeJson::new(provenance, standard, cfg, (model, added), points, certs);
+    let json = EnvelopeJson::new(provenance, standard, cfg, (model, added), points, verified);
     let mut md = markdown(standard, cfg, model, added, points);
-    if let Some(c) = certs {
-        md.push_str(&certificate_markdown(c));
+    if let Some(v) = verified {
+        md.push_str(&certificate_markdown(cfg, points, v));
     }
     md.push_str(&provenance.markdown_footer("envelope.json"));
     // One set, envelope.json (what `report` reads) last as its commit.
@@ -765,8 +793,8 @@ pub(crate) fn write_results(
         status!("report: {n} pages in {}", out.join("report.pdf").display());
     }
     println!("{}", design_table(standard, cfg, points));
-    if let Some(c) = certs {
-        println!("{}", certificate_summary(c));
+    if let Some(v) = verified {
+        println!("{}", certificate_summary(cfg, points, v));
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ use crate::criteria::Standard;
 use crate::provenance::Provenance;
 use crate::search::march::SearchStatus;
 use crate::search::samples::{design_view, statistic_views, DesignStatistic};
-use crate::search::verify::{design_point, Certificate};
+use crate::search::verify::{design_certificates, design_point, Certificate, Verified, VerifyScope};
 use crate::search::{cell_text, EnvelopeConfig, PointResult};
 use crate::solver::Model;
 
@@ -195,7 +195,7 @@ pub struct EnvelopeJson<'a> {
     pub solver_runs: u64,
     /// One result per grid point ([`point_json`]).
     pub points: Vec<serde_json::Value>,
-    /// The `--verify` certificate of the design values, when requested.
+    /// The `--verify` certificate, when requested.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub verification: Option<Verification<'a>>,
 }
@@ -205,27 +205,47 @@ pub struct EnvelopeJson<'a> {
 pub struct Verification<'a> {
     /// What the certificate checks ([`VERIFY_DEFINITION`]).
     pub definition: &'static str,
-    /// One certificate per design value.
-    pub design_values: &'a [Certificate],
+    /// Which points were re-simulated: `design` (the design values) or `all` (every grid point).
+    pub scope: VerifyScope,
+    /// One certificate per design value (with scope `all`, those among `points`).
+    pub design_values: Vec<&'a Certificate>,
+    /// With scope `all`: one certificate per grid point, in the order of `points`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points: Option<&'a [Certificate]>,
 }
 
 /// What the `--verify` certificate checks, stated in envelope.json.
-pub const VERIFY_DEFINITION: &str = "each design value (per speed and wavelength, the minimum of A* over the positions) \
-re-simulated with the refined discretisation (rail modes per bay x2, slab/base modes or finite-element subdivisions x2, \
-half the time step): it agrees when the refined model passes at pass_amplitude_mm (A*, or amp_max_mm for passes_at_max) \
-and fails at fail_amplitude_mm (the first failure above A*, A* + tol; amp_min_mm for fails_at_min). Only these two \
-amplitudes are re-simulated.";
+pub const VERIFY_DEFINITION: &str =
+    "each design value (per speed and wavelength, the minimum of A* over the positions; \
+with scope all, every grid point) re-simulated with the refined discretisation (rail modes per bay x2, slab/base modes \
+or finite-element subdivisions x2, half the time step): it agrees when the refined model passes at pass_amplitude_mm \
+(A*, or amp_max_mm for passes_at_max) and fails at fail_amplitude_mm (the first failure above A*, A* + tol; amp_min_mm \
+for fails_at_min). Only these two amplitudes are re-simulated.";
+
+impl<'a> Verification<'a> {
+    /// The record of certificate `v` of an envelope of `points` made with `cfg`.
+    pub fn new(cfg: &EnvelopeConfig, points: &[PointResult], v: &'a Verified) -> Self {
+        Self {
+            definition: VERIFY_DEFINITION,
+            scope: v.scope,
+            design_values: design_certificates(cfg, points, &v.certificates),
+            points: (v.scope == VerifyScope::All).then_some(v.certificates.as_slice()),
+        }
+    }
+}
 
 impl<'a> EnvelopeRow<'a> {
     /// The row of a grid point, with its `--verify` verdict if `certificates` has one for it;
     /// `processed`: the standard processes a criterion (the `processed` column is written).
     pub fn new(p: &'a PointResult, certificates: Option<&[Certificate]>, processed: bool) -> Self {
         let m = p.at_allowable;
-        let verified = certificates
-            .unwrap_or_default()
-            .iter()
-            .find(|c| c.speed_km_h == p.speed_km_h && c.wavelength_m == p.wavelength_m && c.position == p.position)
-            .map_or("", |c| if c.agrees { "agrees" } else { "DISAGREES" });
+        let verified = certificates.unwrap_or_default().iter().find(|c| c.certifies(p)).map_or("", |c| {
+            if c.agrees {
+                "agrees"
+            } else {
+                "DISAGREES"
+            }
+        });
         let (a_star, at_least, fails_at) = result_columns(p);
         Self {
             speed_km_h: p.speed_km_h,
@@ -288,7 +308,7 @@ impl<'a> EnvelopeJson<'a> {
         cfg: &'a EnvelopeConfig,
         (model, added): (&Model, usize),
         points: &'a [PointResult],
-        certificates: Option<&'a [Certificate]>,
+        verified: Option<&'a Verified>,
     ) -> Self {
         let info = ModelInfo {
             base_sections: model.layout.n_bases,
@@ -308,7 +328,7 @@ impl<'a> EnvelopeJson<'a> {
             model: info,
             solver_runs: runs,
             points: points.iter().map(point_json).collect(),
-            verification: certificates.map(|c| Verification { definition: VERIFY_DEFINITION, design_values: c }),
+            verification: verified.map(|v| Verification::new(cfg, points, v)),
         }
     }
 }
@@ -680,65 +700,128 @@ fn yes_no(b: Option<bool>, yes: &str, no: &str) -> String {
     }
 }
 
-/// The `--verify` certificate as a markdown section of `envelope.md`.
-pub fn certificate_markdown(c: &[Certificate]) -> String {
-    let mut s = String::from(
+/// The `--verify` certificate as markdown sections of `envelope.md`: the design values' table,
+/// and with scope `all` the agreement of every grid point per speed and wavelength and a table of
+/// the points that disagree.
+pub fn certificate_markdown(cfg: &EnvelopeConfig, points: &[PointResult], v: &Verified) -> String {
+    const HEAD: &str =
+        "| speed (km/h) | λ (m) | pos | A* (mm) | refined at A* | refined margin | refined at A* + tol | \
+                        refined agrees |\n|---:|---:|---:|---:|---|---:|---|---|\n";
+    let design = design_certificates(cfg, points, &v.certificates);
+    let mut s = format!(
         "\n## Certificate: the design values with a refined discretisation (`--verify`)\n\n\
          Each design value re-simulated with every body at twice the resolution and half the time step, at A* (must \
          pass) and at the first failure above it, A* + tol (must fail). A disagreement means that the discretisation \
-         moves the design value by more than the search tolerance.\n\n\
-         | speed (km/h) | λ (m) | pos | A* (mm) | refined at A* | refined margin | refined at A* + tol | refined agrees |\n\
-         |---:|---:|---:|---:|---|---:|---|---|\n",
+         moves the design value by more than the search tolerance.\n\n{HEAD}"
     );
-    for x in c {
-        let pass = x
-            .pass_amplitude_mm
-            .map_or("–".into(), |a| format!("{a:.2} mm: {}", yes_no(x.refined_passes, "pass", "**FAIL**")));
-        let fail = x.fail_amplitude_mm.map_or("–".into(), |a| {
-            let crit = match (&x.refined_failed_criterion, x.refined_margin_above) {
-                (Some(c), _) => format!(" ({c})"),
-                (None, Some(m)) => format!(" (margin {:.1} %)", 100.0 * m),
-                _ => String::new(),
-            };
-            format!("{a:.2} mm: {}{crit}", yes_no(x.refined_fails, "fail", "**PASS**"))
-        });
-        let margin = x.refined_margin.map_or("–".into(), |m| format!("{:.1} %", 100.0 * m));
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {:.2} | {pass} | {margin} | {fail} | {} |",
-            x.speed_km_h,
-            x.wavelength_m,
-            x.position,
-            x.allowable_amplitude_mm,
-            if x.agrees { "yes" } else { "**NO**" }
-        );
+    for x in &design {
+        s.push_str(&certificate_row(x));
     }
-    let bad = c.iter().filter(|x| !x.agrees).count();
-    let _ = writeln!(s, "\n{} of {} design values agree with the refined discretisation.", c.len() - bad, c.len());
+    let bad = design.iter().filter(|x| !x.agrees).count();
+    let _ = writeln!(
+        s,
+        "\n{} of {} design values agree with the refined discretisation.",
+        design.len() - bad,
+        design.len()
+    );
+    if v.scope == VerifyScope::All {
+        let c = &v.certificates;
+        let bad: Vec<&Certificate> = c.iter().filter(|x| !x.agrees).collect();
+        let _ = write!(
+            s,
+            "\n## Certificate: every grid point (`--verify all`)\n\n\
+             Every point of the grid re-simulated the same way. {} of {} grid points agree with the refined \
+             discretisation. Points that agree, per speed (rows) and wavelength (columns), out of the positions:\n\n\
+             | speed (km/h) |",
+            c.len() - bad.len(),
+            c.len()
+        );
+        for l in &cfg.wavelengths_m {
+            let _ = write!(s, " λ {l} m |");
+        }
+        s.push_str("\n|---:|");
+        s.push_str(&"---:|".repeat(cfg.wavelengths_m.len()));
+        s.push('\n');
+        for &speed in &cfg.speeds_km_h {
+            let _ = write!(s, "| {speed} |");
+            for &l in &cfg.wavelengths_m {
+                let here: Vec<&Certificate> =
+                    c.iter().filter(|x| x.speed_km_h == speed && x.wavelength_m == l).collect();
+                let agree = here.iter().filter(|x| x.agrees).count();
+                let _ = write!(s, " {agree}/{} |", here.len());
+            }
+            s.push('\n');
+        }
+        if bad.is_empty() {
+            s.push_str("\nNo grid point disagrees.\n");
+        } else {
+            let _ = write!(s, "\nThe grid points that disagree:\n\n{HEAD}");
+            for x in bad {
+                s.push_str(&certificate_row(x));
+            }
+        }
+    }
     s
 }
 
-/// The certificate in one line for the terminal.
-pub fn certificate_summary(c: &[Certificate]) -> String {
-    let bad: Vec<String> = c
-        .iter()
-        .filter(|x| !x.agrees)
-        .map(|x| {
-            format!(
-                "{} km/h λ {} m pos {} (A* {:.2} mm)",
-                x.speed_km_h, x.wavelength_m, x.position, x.allowable_amplitude_mm
-            )
-        })
-        .collect();
-    if bad.is_empty() {
-        format!("verify: all {} design values agree with the refined discretisation", c.len())
-    } else {
+/// One certificate as a row of the certificate tables.
+fn certificate_row(x: &Certificate) -> String {
+    let pass = x
+        .pass_amplitude_mm
+        .map_or("–".into(), |a| format!("{a:.2} mm: {}", yes_no(x.refined_passes, "pass", "**FAIL**")));
+    let fail = x.fail_amplitude_mm.map_or("–".into(), |a| {
+        let crit = match (&x.refined_failed_criterion, x.refined_margin_above) {
+            (Some(c), _) => format!(" ({c})"),
+            (None, Some(m)) => format!(" (margin {:.1} %)", 100.0 * m),
+            _ => String::new(),
+        };
+        format!("{a:.2} mm: {}{crit}", yes_no(x.refined_fails, "fail", "**PASS**"))
+    });
+    let margin = x.refined_margin.map_or("–".into(), |m| format!("{:.1} %", 100.0 * m));
+    format!(
+        "| {} | {} | {} | {:.2} | {pass} | {margin} | {fail} | {} |\n",
+        x.speed_km_h,
+        x.wavelength_m,
+        x.position,
+        x.allowable_amplitude_mm,
+        if x.agrees { "yes" } else { "**NO**" }
+    )
+}
+
+/// The certificate in one line for the terminal (at most ten disagreeing points named; the
+/// rest are counted, and every one is listed in envelope.md).
+pub fn certificate_summary(cfg: &EnvelopeConfig, points: &[PointResult], v: &Verified) -> String {
+    const NAMED: usize = 10;
+    let name = |x: &Certificate| {
         format!(
-            "verify: {} of {} design values DISAGREE with the refined discretisation: {}",
-            bad.len(),
-            c.len(),
-            bad.join("; ")
+            "{} km/h λ {} m pos {} (A* {:.2} mm)",
+            x.speed_km_h, x.wavelength_m, x.position, x.allowable_amplitude_mm
         )
+    };
+    let line = |c: &[&Certificate], what: &str| {
+        let bad: Vec<&&Certificate> = c.iter().filter(|x| !x.agrees).collect();
+        if bad.is_empty() {
+            format!("all {} {what} agree with the refined discretisation", c.len())
+        } else {
+            let mut named: Vec<String> = bad.iter().take(NAMED).map(|x| name(x)).collect();
+            if bad.len() > NAMED {
+                named.push(format!("and {} more, listed in envelope.md", bad.len() - NAMED));
+            }
+            format!(
+                "{} of {} {what} DISAGREE with the refined discretisation: {}",
+                bad.len(),
+                c.len(),
+                named.join("; ")
+            )
+        }
+    };
+    let design = design_certificates(cfg, points, &v.certificates);
+    match v.scope {
+        VerifyScope::Design => format!("verify: {}", line(&design, "design values")),
+        VerifyScope::All => {
+            let all: Vec<&Certificate> = v.certificates.iter().collect();
+            format!("verify: {}; {}", line(&design, "design values"), line(&all, "grid points"))
+        }
     }
 }
 

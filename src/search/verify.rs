@@ -2,6 +2,8 @@
 //! minimum of A* over the trough positions) re-simulated with a refined discretisation
 //! ([`SolverParams::refined`](crate::solver::config::SolverParams::refined): every body at
 //! twice the resolution, half the time step) at A* and at the first failure above it (A* + tol).
+//! With [`VerifyScope::All`] every grid point is certified the same way, not only the design
+//! values: a verdict of convergence at each point of the envelope, where the answer is decided.
 //!
 //! The refined model *agrees* when it passes at A* and fails at A* + tol (for a point that
 //! passes up to the bracket maximum: passes at the maximum; for one that fails at the minimum:
@@ -18,18 +20,50 @@ use crate::criteria::Standard;
 use crate::error::{ParamError, SimError};
 use crate::solver::Model;
 
-/// The refined model's verdict on one design value.
+/// Which points the certificate re-simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VerifyScope {
+    /// The design values: per speed and wavelength, the point with the smallest A* ([`design_point`]).
+    #[default]
+    Design,
+    /// Every grid point.
+    All,
+}
+
+impl VerifyScope {
+    /// The name used in flags and files (`design`, `all`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Design => "design",
+            Self::All => "all",
+        }
+    }
+}
+
+/// A certificate as a whole: its scope and the verdict on each point it re-simulated, in the
+/// order of [`points_to_verify`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verified {
+    /// Which points were re-simulated.
+    pub scope: VerifyScope,
+    /// One verdict per point.
+    pub certificates: Vec<Certificate>,
+}
+
+/// The refined model's verdict on one grid point (a design value, or any point with
+/// [`VerifyScope::All`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Certificate {
     /// Speed (km/h).
     pub speed_km_h: f64,
     /// Wavelength (m).
     pub wavelength_m: f64,
-    /// Trough position of the design value (the position with the smallest A*).
+    /// Trough position (for a design value: the position with the smallest A*).
     pub position: u32,
     /// How the envelope's search ended at this point.
     pub status: SearchStatus,
-    /// The design value A* (mm).
+    /// The point's A* (mm): the design value, for a design point.
     pub allowable_amplitude_mm: f64,
     /// Amplitude at which the refined model must pass (mm): A*, or the bracket maximum for
     /// `passes_at_max`; `None` for `fails_at_min`.
@@ -88,17 +122,47 @@ pub fn refined_model(model: &Model) -> Result<Model, ParamError> {
     })
 }
 
-/// Re-simulate every design value of `points` (made on `model` with `cfg`) on `fine`, the
-/// refined model ([`refined_model`]), in parallel; the certificates come in the order of
-/// [`design_points`], whatever the thread count.
-pub fn verify_design_values(
+/// The points a certificate of `scope` re-simulates: the design points ([`design_points`]), or
+/// every point of `points` in its order.
+pub fn points_to_verify<'a>(
+    cfg: &EnvelopeConfig,
+    points: &'a [PointResult],
+    scope: VerifyScope,
+) -> Vec<&'a PointResult> {
+    match scope {
+        VerifyScope::Design => design_points(cfg, points),
+        VerifyScope::All => points.iter().collect(),
+    }
+}
+
+/// Re-simulate the points of `scope` ([`points_to_verify`]) of `points` (made on `model` with
+/// `cfg`) on `fine`, the refined model ([`refined_model`]), in parallel; the certificates come
+/// in the order of [`points_to_verify`], whatever the thread count.
+pub fn verify_points(
     fine: &Model,
     standard: &Standard,
     cfg: &EnvelopeConfig,
     points: &[PointResult],
+    scope: VerifyScope,
 ) -> Result<Vec<Certificate>, SimError> {
-    let design = design_points(cfg, points);
-    design.par_iter().map(|p| certify(fine, standard, cfg, p)).collect()
+    points_to_verify(cfg, points, scope).par_iter().map(|p| certify(fine, standard, cfg, p)).collect()
+}
+
+/// The certificates of the design values among `certificates` (made with any scope), in the
+/// order of [`design_points`].
+pub fn design_certificates<'a>(
+    cfg: &EnvelopeConfig,
+    points: &[PointResult],
+    certificates: &'a [Certificate],
+) -> Vec<&'a Certificate> {
+    design_points(cfg, points).into_iter().filter_map(|p| certificates.iter().find(|c| c.certifies(p))).collect()
+}
+
+impl Certificate {
+    /// This certificate is the verdict on grid point `p`.
+    pub fn certifies(&self, p: &PointResult) -> bool {
+        self.speed_km_h == p.speed_km_h && self.wavelength_m == p.wavelength_m && self.position == p.position
+    }
 }
 
 fn certify(fine: &Model, standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> Result<Certificate, SimError> {
@@ -182,5 +246,49 @@ mod tests {
             design_points(&cfg, &pts).iter().map(|p| (p.speed_km_h, p.wavelength_m, p.position)).collect();
         // 200 km/h λ 20 m has no points: no design value.
         assert_eq!(d, vec![(300.0, 8.0, 2), (300.0, 20.0, 3), (200.0, 8.0, 2)]);
+        // Scope all: every point, in the order of the points.
+        let all: Vec<u32> = points_to_verify(&cfg, &pts, VerifyScope::All).iter().map(|p| p.position).collect();
+        assert_eq!(all, vec![1, 2, 3, 3, 1, 2]);
+        let design: Vec<u32> = points_to_verify(&cfg, &pts, VerifyScope::Design).iter().map(|p| p.position).collect();
+        assert_eq!(design, vec![2, 3, 2]);
+    }
+
+    /// The design values' certificates are found among the certificates of every point, in the
+    /// order of the design points, whatever the order of the certificates.
+    #[test]
+    fn design_certificates_are_picked_from_all() {
+        let cfg = EnvelopeConfig {
+            speeds_km_h: vec![200.0],
+            wavelengths_m: vec![8.0, 20.0],
+            positions: vec![1, 2],
+            ..EnvelopeConfig::default()
+        };
+        let pts = vec![
+            point(200.0, 8.0, 1, 30.0),
+            point(200.0, 8.0, 2, 12.0),
+            point(200.0, 20.0, 1, 5.0),
+            point(200.0, 20.0, 2, 9.0),
+        ];
+        let cert = |p: &PointResult, agrees: bool| Certificate {
+            speed_km_h: p.speed_km_h,
+            wavelength_m: p.wavelength_m,
+            position: p.position,
+            status: p.status,
+            allowable_amplitude_mm: p.allowable_amplitude_mm,
+            pass_amplitude_mm: Some(p.bracket_lo_mm),
+            refined_passes: Some(agrees),
+            refined_margin: None,
+            fail_amplitude_mm: Some(p.bracket_hi_mm),
+            refined_fails: Some(true),
+            refined_failed_criterion: None,
+            refined_margin_above: None,
+            agrees,
+        };
+        // Reversed, so that the order must come from the design points.
+        let all: Vec<Certificate> = pts.iter().rev().map(|p| cert(p, p.position == 2)).collect();
+        let d: Vec<(f64, u32, bool)> =
+            design_certificates(&cfg, &pts, &all).iter().map(|c| (c.wavelength_m, c.position, c.agrees)).collect();
+        assert_eq!(d, vec![(8.0, 2, true), (20.0, 1, false)]);
+        assert!(all[0].certifies(&pts[3]) && !all[0].certifies(&pts[2]));
     }
 }
