@@ -397,3 +397,63 @@ fn a_tampered_envelope_json_gets_no_report_and_screens_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// The report states the envelope's `--verify` certificate (here the committed default
+/// envelope's), and a certificate that is not the envelope's own — a flipped verdict, another
+/// A*, one missing, a scope without its list — gets no report: exit 2, naming it.
+#[test]
+fn the_report_states_the_certificate_and_refuses_a_tampered_one() {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reports/china-hsr/envelope.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let certs = j["verification"]["design_values"].as_array().unwrap();
+    let agree = certs.iter().filter(|c| c["agrees"].as_bool().unwrap()).count();
+    let report = |name: &str, j: &serde_json::Value| {
+        let d = tmp(&format!("certificate-{name}"));
+        std::fs::write(d.join("envelope.json"), j.to_string()).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_slabsettle")).args(["report", d.to_str().unwrap()]).output().unwrap();
+        (d, o)
+    };
+    let (d, o) = report("as-made", &j);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let (pages, _) = pdf_text(&std::fs::read(d.join("report.pdf")).unwrap());
+    // The extracted lines run together where the text wraps: compared without white space.
+    let bare = |s: &str| s.split_whitespace().collect::<String>();
+    let words = bare(&pages.join(""));
+    let want = format!("{agree} of {} design values agree", certs.len());
+    assert!(words.contains("Certificate(--verify)") && words.contains(&bare(&want)), "no `{want}` in {words}");
+
+    type Tamper = fn(&mut serde_json::Value);
+    let cases: [(&str, Tamper, &str); 4] = [
+        (
+            "flipped",
+            |j| {
+                let a = j["verification"]["design_values"][0]["agrees"].as_bool().unwrap();
+                j["verification"]["design_values"][0]["agrees"] = (!a).into();
+            },
+            "verification.design_values[0]: agrees",
+        ),
+        (
+            "moved",
+            |j| j["verification"]["design_values"][3]["allowable_amplitude_mm"] = 1.5.into(),
+            "verification.design_values[3] (",
+        ),
+        (
+            "missing",
+            |j| {
+                j["verification"]["design_values"].as_array_mut().unwrap().pop();
+            },
+            "verification.design_values holds 31 certificates for 32 points",
+        ),
+        ("scope", |j| j["verification"]["scope"] = "all".into(), "scope all without its points list"),
+    ];
+    for (name, tamper, needle) in cases {
+        let mut t = j.clone();
+        tamper(&mut t);
+        let (d, o) = report(name, &t);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains("envelope.json") && e.contains(needle) && !e.contains("panicked"), "{name}: {e}");
+        assert!(!d.join("report.pdf").exists());
+    }
+}

@@ -127,7 +127,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Allowable settlement envelope over speeds × wavelengths × trough positions.
     #[command(
-        after_help = "Examples:\n  slabsettle envelope                                # the default grid, china-hsr\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --report\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --resume   # continue it, if interrupted\n  slabsettle envelope --verify                       # certify the design values"
+        after_help = "Examples:\n  slabsettle envelope                                # the default grid, china-hsr\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --report\n  slabsettle envelope --speeds 300,350 --wavelengths 5,8,10 -o short --resume   # continue it, if interrupted\n  slabsettle envelope --verify                       # certify the design values\n  slabsettle envelope --verify all                   # certify every grid point"
     )]
     Envelope(envelope::EnvelopeArgs),
     /// Check a measured settlement profile against design standards (exit 0 pass, 1 fail, 2 bad input).

@@ -125,6 +125,9 @@ fn gather(dir: &Path, names: &[&str], extra: Option<(&str, Value)>) -> Result<(F
         env.grid.validate().map_err(|e| bad(format!("envelope.json: its grid: {e}")))?;
         env.standard.validate("envelope.json").map_err(|e| bad(format!("envelope.json: its standard: {e}")))?;
         check_points(&env.points, &env.grid, &env.standard, &layout).map_err(|e| bad(format!("envelope.json: {e}")))?;
+        if let Some(v) = &env.verification {
+            v.check(&env.grid, &env.points).map_err(|e| bad(format!("envelope.json: {e}")))?;
+        }
         let csv_path = dir.join("envelope.csv");
         if csv_path.exists() {
             let rows: Vec<CsvPoint> = read_csv(&csv_path)?;

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::criteria::Standard;
 use crate::provenance::Provenance;
@@ -221,6 +221,98 @@ with scope all, every grid point) re-simulated with the refined discretisation (
 or finite-element subdivisions x2, half the time step): it agrees when the refined model passes at pass_amplitude_mm \
 (A*, or amp_max_mm for passes_at_max) and fails at fail_amplitude_mm (the first failure above A*, A* + tol; amp_min_mm \
 for fails_at_min). Only these two amplitudes are re-simulated.";
+
+/// The `verification` section of an `envelope.json` read back (the report states it).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct VerificationFile {
+    /// Which points were re-simulated (absent in files written before `--verify all`: design).
+    #[serde(default)]
+    pub scope: VerifyScope,
+    /// One certificate per design value.
+    pub design_values: Vec<Certificate>,
+    /// With scope `all`: one certificate per grid point.
+    #[serde(default)]
+    pub points: Option<Vec<Certificate>>,
+}
+
+impl VerificationFile {
+    /// Check the certificates against the envelope's own points (already checked with
+    /// [`check_points`]): one per design point (scope `all`: per grid point too) in their
+    /// order, each for that point's A* and status, its verdict the one its runs give. The
+    /// message names the certificate.
+    pub fn check(&self, cfg: &EnvelopeConfig, points: &[PointResult]) -> Result<(), String> {
+        let design = crate::search::verify::design_points(cfg, points);
+        let all: Vec<&PointResult> = points.iter().collect();
+        let lists: Vec<(&str, &[Certificate], &[&PointResult])> = match (self.scope, &self.points) {
+            (VerifyScope::Design, None) => vec![("design_values", &self.design_values, &design)],
+            (VerifyScope::All, Some(p)) => vec![("design_values", &self.design_values, &design), ("points", p, &all)],
+            (VerifyScope::Design, Some(_)) => return Err("verification: scope design with a points list".into()),
+            (VerifyScope::All, None) => return Err("verification: scope all without its points list".into()),
+        };
+        for (name, certs, of) in lists {
+            if certs.len() != of.len() {
+                return Err(format!("verification.{name} holds {} certificates for {} points", certs.len(), of.len()));
+            }
+            for (i, (c, p)) in certs.iter().zip(of).enumerate() {
+                let verdict = c.refined_passes.unwrap_or(true) && c.refined_fails.unwrap_or(true);
+                if !c.certifies(p) || c.allowable_amplitude_mm != p.allowable_amplitude_mm || c.status != p.status {
+                    return Err(format!(
+                        "verification.{name}[{i}] ({} km/h, λ {} m, position {}, A* {}) is not the certificate of \
+                         point {} km/h, λ {} m, position {}, A* {}",
+                        c.speed_km_h,
+                        c.wavelength_m,
+                        c.position,
+                        crate::error::show(c.allowable_amplitude_mm),
+                        p.speed_km_h,
+                        p.wavelength_m,
+                        p.position,
+                        crate::error::show(p.allowable_amplitude_mm)
+                    ));
+                }
+                if c.agrees != verdict {
+                    return Err(format!("verification.{name}[{i}]: agrees {} contradicts its refined runs", c.agrees));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The certificate in a sentence (the report's envelope page).
+    pub fn sentence(&self) -> String {
+        let bad: Vec<String> = self
+            .design_values
+            .iter()
+            .filter(|c| !c.agrees)
+            .map(|c| {
+                let why = match (c.refined_passes, c.refined_fails) {
+                    (Some(false), _) => format!("fails at A* = {:.2} mm", c.allowable_amplitude_mm),
+                    (_, Some(false)) => format!(
+                        "passes at A* + tol = {:.2} mm as well",
+                        c.fail_amplitude_mm.unwrap_or(c.allowable_amplitude_mm)
+                    ),
+                    _ => "disagrees".into(),
+                };
+                format!("{} km/h, λ {} m, position {} ({why})", c.speed_km_h, c.wavelength_m, c.position)
+            })
+            .collect();
+        let n = self.design_values.len();
+        let mut s = format!(
+            "Certificate (--verify): re-simulated with a refined discretisation (every body at twice the resolution, \
+             half the time step), {} of {n} design values agree: A* passes and A* + tol fails",
+            n - bad.len()
+        );
+        if !bad.is_empty() {
+            let _ = write!(s, "; the refined model disagrees at {}", bad.join("; "));
+        }
+        s.push('.');
+        if let Some(p) = &self.points {
+            let k = p.iter().filter(|c| !c.agrees).count();
+            let _ = write!(s, " At every grid point (--verify all): {} of {} agree", p.len() - k, p.len());
+            s.push_str(if k > 0 { "; those that disagree are listed in envelope.md." } else { "." });
+        }
+        s
+    }
+}
 
 impl<'a> Verification<'a> {
     /// The record of certificate `v` of an envelope of `points` made with `cfg`.
@@ -853,6 +945,60 @@ mod tests {
             scan_window_mm: None,
             samples: None,
         }
+    }
+
+    /// With scope `all`, a certificate of 12 grid points of which 11 disagree: the summary names
+    /// ten and counts the rest, the markdown lists all eleven and counts per wavelength; the
+    /// design value's verdict is reported on its own too.
+    #[test]
+    fn every_disagreeing_point_is_listed_in_the_markdown() {
+        let cfg = EnvelopeConfig {
+            speeds_km_h: vec![300.0],
+            wavelengths_m: vec![6.0],
+            positions: (1..=12).collect(),
+            ..EnvelopeConfig::default()
+        };
+        let pts: Vec<PointResult> =
+            (1..=12).map(|k| point(k, SearchStatus::Converged, 10.0 + k as f64, 10.25 + k as f64)).collect();
+        let certificates = pts
+            .iter()
+            .map(|p| Certificate {
+                speed_km_h: p.speed_km_h,
+                wavelength_m: p.wavelength_m,
+                position: p.position,
+                status: p.status,
+                allowable_amplitude_mm: p.allowable_amplitude_mm,
+                pass_amplitude_mm: Some(p.bracket_lo_mm),
+                refined_passes: Some(true),
+                refined_margin: Some(0.01),
+                fail_amplitude_mm: Some(p.bracket_hi_mm),
+                refined_fails: Some(p.position == 1),
+                refined_failed_criterion: (p.position == 1).then(|| "wheel-load-reduction".into()),
+                refined_margin_above: (p.position != 1).then_some(0.002),
+                agrees: p.position == 1,
+            })
+            .collect();
+        let v = Verified { scope: VerifyScope::All, certificates };
+        let line = certificate_summary(&cfg, &pts, &v);
+        assert!(line.starts_with("verify: all 1 design values agree"), "{line}");
+        assert!(line.contains("11 of 12 grid points DISAGREE"), "{line}");
+        assert!(line.contains("pos 11 (A* 21.00 mm)") && !line.contains("pos 12 "), "{line}");
+        assert!(line.ends_with("and 1 more, listed in envelope.md"), "{line}");
+        let md = certificate_markdown(&cfg, &pts, &v);
+        assert!(md.contains("1 of 1 design values agree"), "{md}");
+        assert!(md.contains("1 of 12 grid points agree") && md.contains("| 300 | 1/12 |"), "{md}");
+        assert_eq!(md.matches("| **NO** |").count(), 11, "{md}");
+        assert!(md.contains(
+            "| 300 | 6 | 12 | 22.00 | 22.00 mm: pass | 1.0 % | 22.25 mm: **PASS** (margin 0.2 %) | **NO** |"
+        ));
+        let json = serde_json::to_value(Verification::new(&cfg, &pts, &v)).unwrap();
+        assert_eq!(json["scope"], "all");
+        assert_eq!(json["points"].as_array().unwrap().len(), 12);
+        assert_eq!(json["design_values"][0]["position"], 1);
+        let design = Verified { scope: VerifyScope::Design, certificates: v.certificates[..1].to_vec() };
+        let json = serde_json::to_value(Verification::new(&cfg, &pts, &design)).unwrap();
+        assert!(json.get("points").is_none() && json["scope"] == "design", "{json}");
+        assert!(!certificate_markdown(&cfg, &pts, &design).contains("every grid point"));
     }
 
     /// A cut-off is not a result: passes_at_max and fails_at_min rows leave A* empty and give

@@ -30,6 +30,9 @@ pub struct EnvelopeFile {
     /// the bracket end as in the journal: `files::envelope::point_json`).
     #[serde(deserialize_with = "points_from_json")]
     pub points: Vec<PointResult>,
+    /// The `--verify` certificate, if the envelope was made with it.
+    #[serde(default)]
+    pub verification: Option<crate::files::envelope::VerificationFile>,
 }
 
 fn points_from_json<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<PointResult>, D::Error> {
@@ -254,6 +257,13 @@ pub fn assemble(inputs: &Inputs, model: &Model, std_pack: &Standard, date: &str)
                 crate::files::envelope::scan_sentence(&e.grid),
                 e.points.len(),
                 e.solver_runs
+            ),
+        );
+        page.para(
+            14.0,
+            &e.verification.as_ref().map_or_else(
+                || "No certificate: the envelope was made without --verify (its design values were not re-simulated with a refined discretisation).".to_string(),
+                |v| v.sentence(),
             ),
         );
         let crit_names: Vec<String> = std_pack.criteria.iter().map(|c| c.id.clone()).collect();
