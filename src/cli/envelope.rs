@@ -656,15 +656,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         let indices = mine;
         let total = indices.len();
         let pending = total - done.len().min(total);
-        let bar = if std::io::stderr().is_terminal() && !super::quiet() {
-            ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr())
-        } else {
-            ProgressBar::hidden()
-        };
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} envelope [{elapsed_precise}] {bar:40} {pos}/{len} points, ETA {eta}")
-                .expect("valid template"),
-        );
+        let bar = points_bar("envelope", pending);
         if added > 0 {
             status!(
                 "note: the model was extended by {added} base section(s) to {} so that every trough of the grid, with the run-out behind it, fits on the rail",
@@ -693,16 +685,18 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         }
         let verified = match &fine {
             Some((fine, scope)) => {
+                let todo = points_to_verify(&cfg, &points, *scope).len();
                 status!(
-                    "verify: re-simulating {} {} with the refined discretisation ({})",
-                    points_to_verify(&cfg, &points, *scope).len(),
+                    "verify: re-simulating {todo} {} with the refined discretisation ({})",
                     match scope {
                         VerifyScope::Design => "design values",
                         VerifyScope::All => "grid points",
                     },
                     fine.solver.describe()
                 );
-                let certificates = verify_points(fine, &standard, &cfg, &points, *scope)?;
+                let bar = points_bar("verify", todo);
+                let certificates = verify_points(fine, &standard, &cfg, &points, *scope, &|_| bar.inc(1))?;
+                bar.finish_and_clear();
                 Some(Verified { scope: *scope, certificates })
             }
             None => None,
@@ -751,6 +745,22 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         );
         Ok(ExitCode::SUCCESS)
     })
+}
+
+/// A progress bar over `len` points on a terminal (hidden otherwise, and with `-q`).
+fn points_bar(what: &str, len: usize) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() && !super::quiet() {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} points, ETA {{eta}}"
+        ))
+        .expect("valid template"),
+    );
+    bar
 }
 
 /// Write an envelope's result set (`envelope.csv`, `design_table.csv`, `envelope.md`,

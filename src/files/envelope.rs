@@ -847,7 +847,16 @@ pub fn certificate_markdown(cfg: &EnvelopeConfig, points: &[PointResult], v: &Ve
         if bad.is_empty() {
             s.push_str("\nNo grid point disagrees.\n");
         } else {
-            let _ = write!(s, "\nThe grid points that disagree:\n\n{HEAD}");
+            // Which way: failing at A* puts the refined model's first failure below the
+            // reported A*; passing at A* + tol says only that it does not fail there.
+            let at_a = bad.iter().filter(|x| x.refined_passes == Some(false)).count();
+            let above = bad.iter().filter(|x| x.refined_fails == Some(false)).count();
+            let _ = write!(
+                s,
+                "\nThe {} grid points that disagree ({at_a} fail at A* with the refined model, {above} pass at A* + tol \
+                 with it):\n\n{HEAD}",
+                bad.len()
+            );
             for x in bad {
                 s.push_str(&certificate_row(x));
             }
@@ -988,6 +997,9 @@ mod tests {
         assert!(md.contains("1 of 1 design values agree"), "{md}");
         assert!(md.contains("1 of 12 grid points agree") && md.contains("| 300 | 1/12 |"), "{md}");
         assert_eq!(md.matches("| **NO** |").count(), 11, "{md}");
+        assert!(
+            md.contains("The 11 grid points that disagree (0 fail at A* with the refined model, 11 pass at A* + tol")
+        );
         assert!(md.contains(
             "| 300 | 6 | 12 | 22.00 | 22.00 mm: pass | 1.0 % | 22.25 mm: **PASS** (margin 0.2 %) | **NO** |"
         ));

@@ -137,15 +137,24 @@ pub fn points_to_verify<'a>(
 
 /// Re-simulate the points of `scope` ([`points_to_verify`]) of `points` (made on `model` with
 /// `cfg`) on `fine`, the refined model ([`refined_model`]), in parallel; the certificates come
-/// in the order of [`points_to_verify`], whatever the thread count.
+/// in the order of [`points_to_verify`], whatever the thread count. `on_done` observes each
+/// certificate as it is made (in the order they finish; for progress).
 pub fn verify_points(
     fine: &Model,
     standard: &Standard,
     cfg: &EnvelopeConfig,
     points: &[PointResult],
     scope: VerifyScope,
+    on_done: &(dyn Fn(&Certificate) + Sync),
 ) -> Result<Vec<Certificate>, SimError> {
-    points_to_verify(cfg, points, scope).par_iter().map(|p| certify(fine, standard, cfg, p)).collect()
+    points_to_verify(cfg, points, scope)
+        .par_iter()
+        .map(|p| {
+            let c = certify(fine, standard, cfg, p)?;
+            on_done(&c);
+            Ok(c)
+        })
+        .collect()
 }
 
 /// The certificates of the design values among `certificates` (made with any scope), in the
