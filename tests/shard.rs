@@ -185,3 +185,60 @@ fn three_shards_merged_equal_the_unsharded_envelope() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("(shard.json)"), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A grid whose troughs need a base section more than the track has (λ 30 m at position 8):
+/// the shards record the extended track, and `merge` takes them (it once refused every such
+/// shard, the default grid's among them, as edited). `merge --verify all` then certifies the
+/// joined envelope exactly as the unsharded `envelope --verify all` does, byte for byte but
+/// for the command line.
+#[test]
+fn shards_of_an_extended_track_merge_and_verify_as_the_unsharded_run() {
+    const EXTENDED: &[&str] = &[
+        "--speeds",
+        "350",
+        "--wavelengths",
+        "30",
+        "--positions",
+        "1,8",
+        "--amp-max",
+        "2",
+        "--tol",
+        "1",
+        "--scan-step",
+        "0",
+        "--solver",
+        common::COARSE_SOLVER,
+        "-q",
+    ];
+    let d = tmp("extended");
+    let full = d.join("full");
+    ok(&run(&["envelope", "--verify", "all"], EXTENDED, &full));
+    let s: Vec<_> = (1..=2)
+        .map(|i| {
+            let out = d.join(format!("s{i}"));
+            ok(&run(&["envelope", "--shard", &format!("{i}/2")], EXTENDED, &out));
+            out
+        })
+        .collect();
+    let merged = d.join("merged");
+    let args: Vec<&str> =
+        ["merge", "--verify", "all"].into_iter().chain(s.iter().map(|p| p.to_str().unwrap())).collect();
+    ok(&run(&args, &["-q"], &merged));
+    let read = |p: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(p.join("envelope.json")).unwrap()).unwrap();
+        v["provenance"].as_object_mut().unwrap().remove("command_line");
+        v
+    };
+    let j = read(&merged);
+    assert_eq!(j["model"]["base_sections_added"], 1, "{}", j["model"]);
+    assert_eq!(j["model"]["base_sections"], 9, "the default 8 and the one added");
+    assert_eq!(j["verification"]["points"].as_array().unwrap().len(), 2);
+    assert_eq!(read(&full), j);
+    for f in ["envelope.csv", "design_table.csv", "envelope.md"] {
+        assert!(
+            std::fs::read(full.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(),
+            "{f} differs from the unsharded run"
+        );
+    }
+}

@@ -9,6 +9,8 @@ use anyhow::Result;
 use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
+use slabsettle::search::samples::DesignStatistic;
+use slabsettle::search::verify::{points_to_verify, refined_model, verify_points, Verified, VerifyScope};
 use slabsettle::search::{shard_indices, shard_of, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
 
@@ -31,6 +33,10 @@ pub struct MergeArgs {
     /// Also write the charts and the report.
     #[arg(long)]
     pub report: bool,
+    /// Certificate, as `envelope --verify [all]`: re-simulate the design values (`all`: every
+    /// grid point) of the joined envelope with the refined discretisation at A* and A* + tol.
+    #[arg(long, value_name = "SCOPE", num_args = 0..=1, default_missing_value = "design", value_enum)]
+    pub verify: Option<super::envelope::VerifyArg>,
 }
 
 fn read_value<T: serde::de::DeserializeOwned>(v: &serde_json::Value, what: &str, file: &str) -> Result<T> {
@@ -131,15 +137,38 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     let model = Model::new(vehicle, track, solver).map_err(|e| {
         InputError(format!("{name0}: the inputs recorded in its shard.json are refused by this build: {e}"))
     })?;
-    // The base sections the envelope added so that every trough fits follow from the inputs:
-    // a shard that records another count was edited (or made otherwise), and is refused.
-    let (_, added) = slabsettle::search::model_for_grid(&model, &cfg)
+    // The inputs record the track the envelope ran on, with the base sections it added so that
+    // every trough fits. The count a shard records must be that extension: the track with that
+    // many sections fewer, extended to fit the grid, is the recorded track again with exactly
+    // that many added. A shard that records another count was edited (or made otherwise), and is
+    // refused; so is one whose recorded track does not fit its grid.
+    let (_, grew) = slabsettle::search::model_for_grid(&model, &cfg)
         .map_err(|e| InputError(format!("{name0}: the grid recorded in its shard.json does not fit its track: {e}")))?;
-    if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added) {
+    if grew > 0 {
         return Err(InputError(format!(
-            "{name}: base_sections_added is {}, but its inputs make the envelope add {added} base section(s): the shard \
-             was edited or made otherwise, and is not merged",
-            s.base_sections_added
+            "{name0}: its recorded track does not fit its grid without {grew} more base section(s): the shard was edited \
+             or made otherwise, and is not merged"
+        ))
+        .into());
+    }
+    let added = first.base_sections_added;
+    let is_the_extension = |k: usize| {
+        let n = model.track.layout.base_sections;
+        if k >= n {
+            return false;
+        }
+        let mut base = model.track.clone();
+        base.layout.base_sections = n - k;
+        Model::new(model.vehicle.clone(), base, model.solver.clone())
+            .ok()
+            .and_then(|m| slabsettle::search::model_for_grid(&m, &cfg).ok())
+            .is_some_and(|(m, grew)| grew == k && m.track == model.track)
+    };
+    if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added || !is_the_extension(added)) {
+        return Err(InputError(format!(
+            "{name}: base_sections_added is {}, but its recorded track of {} base sections is not the grid's extension \
+             of a track by that many: the shard was edited or made otherwise, and is not merged",
+            s.base_sections_added, model.track.layout.base_sections
         ))
         .into());
     }
@@ -170,6 +199,25 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         }
     }
     let points: Vec<PointResult> = points.into_iter().map(|p| p.expect("every point checked")).collect();
+    // The certificate re-simulates on the envelope's own model and rail, from the recorded inputs.
+    let fine = match a.verify {
+        Some(scope) => {
+            if cfg.design != DesignStatistic::Worst {
+                return Err(InputError(format!(
+                    "--verify certifies the worst-sample design values; {name0} records --design {}",
+                    cfg.design.name()
+                ))
+                .into());
+            }
+            let rail = super::IrregularityArgs::from_settings(&inputs["rail"]).ok_or_else(|| {
+                InputError(format!("{name0}: its rail settings cannot be read back for --verify: {}", inputs["rail"]))
+            })?;
+            let mut cfg = cfg.clone();
+            cfg.rail_profiles = rail.profiles(&model)?;
+            Some((refined_model(&model)?, VerifyScope::from(scope), cfg))
+        }
+        None => None,
+    };
     // Past results are never replaced without being asked.
     super::io::check_report(&a.out, "merge", a.force)?;
     if !a.force {
@@ -194,6 +242,18 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         });
         super::report::check_agrees(&a.out, ("envelope.json", own))?;
     }
+    let verified = match &fine {
+        Some((fine, scope, cfg)) => {
+            let todo = points_to_verify(cfg, &points, *scope).len();
+            status!(
+                "verify: re-simulating {todo} point(s) with the refined discretisation ({})",
+                fine.solver.describe()
+            );
+            let certificates = verify_points(fine, &standard, cfg, &points, *scope, &|_| {})?;
+            Some(Verified { scope: *scope, certificates })
+        }
+        None => None,
+    };
     std::fs::create_dir_all(&a.out)?;
     // Replaced with --force: the journal or shard file of an earlier envelope there goes with
     // its results (a later --resume would otherwise continue the old journal over the merged
@@ -207,7 +267,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
             &cfg,
             (&model, first.base_sections_added),
             &points,
-            None,
+            verified.as_ref(),
             a.report,
         )
     })?;

@@ -319,7 +319,29 @@ impl IrregularityArgs {
         Ok(v)
     }
 
-    /// A description for outputs and the journal's configuration hash.
+    /// The settings recorded by [`Self::settings`], read back (`merge --verify` re-simulates
+    /// with them); `None` when `v` is not such a record, or is one that this build would
+    /// record otherwise.
+    pub fn from_settings(v: &serde_json::Value) -> Option<Self> {
+        let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+        let a = IrregularityArgs {
+            irregularity: v.get("irregularity")?.as_str().map(str::to_string),
+            seed: v.get("seed")?.as_u64()?,
+            seeds: v.get("seeds")?.as_u64()?,
+            band: match v.get("band_m")? {
+                serde_json::Value::Null => None,
+                b => Some(serde_json::from_value(b.clone()).ok()?),
+            },
+            dipped_joint: f("dipped_joint_m"),
+            // Recorded with their defaults also without a joint, where the flags are refused.
+            joint_angle: f("dipped_joint_m").and(f("joint_angle_rad")),
+            joint_half_length: f("dipped_joint_m").and(f("joint_half_length_m")),
+            weld: f("weld_m"),
+        };
+        // Read back faithfully, or not at all.
+        (a.settings() == *v).then_some(a)
+    }
+
     /// The irregularity and defect settings as recorded in a result's provenance (SI units in
     /// the key names).
     pub fn settings(&self) -> serde_json::Value {
