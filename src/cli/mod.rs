@@ -534,3 +534,56 @@ pub fn exit_code_for(err: &anyhow::Error) -> ExitCode {
     }
     ExitCode::from(3)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::IrregularityArgs;
+
+    /// What a result records of its rail settings reads back to the same settings (`merge
+    /// --verify` re-simulates with them); a record that this build would write otherwise reads
+    /// back as nothing.
+    #[test]
+    fn rail_settings_read_back_as_recorded() {
+        let smooth = IrregularityArgs {
+            irregularity: None,
+            seed: 1,
+            seeds: 1,
+            band: None,
+            dipped_joint: None,
+            joint_angle: None,
+            joint_half_length: None,
+            weld: None,
+        };
+        let random = IrregularityArgs {
+            irregularity: Some("german-low".into()),
+            seed: 7,
+            seeds: 3,
+            band: Some(vec![2.0, 80.0]),
+            ..smooth.clone()
+        };
+        let defects = IrregularityArgs {
+            dipped_joint: Some(40.0),
+            joint_angle: Some(0.004),
+            joint_half_length: None,
+            weld: Some(55.5),
+            ..smooth.clone()
+        };
+        for a in [&smooth, &random, &defects] {
+            let back = IrregularityArgs::from_settings(&a.settings()).expect("reads back");
+            assert_eq!(back.settings(), a.settings());
+            assert_eq!(back.irregularity, a.irregularity);
+            assert_eq!((back.seed, back.seeds, &back.band), (a.seed, a.seeds, &a.band));
+            assert_eq!((back.dipped_joint, back.weld), (a.dipped_joint, a.weld));
+            // A joint's shape only with a joint, where the flag may be given.
+            assert_eq!(back.joint_angle.is_some(), a.dipped_joint.is_some());
+            assert_eq!(back.joint_angle_rad(), a.joint_angle_rad());
+        }
+        let mut edited = smooth.settings();
+        edited["joint_angle_rad"] = 0.3.into();
+        assert!(IrregularityArgs::from_settings(&edited).is_none(), "a joint angle no smooth rail records");
+        let mut edited = random.settings();
+        edited["band_m"] = "wide".into();
+        assert!(IrregularityArgs::from_settings(&edited).is_none());
+        assert!(IrregularityArgs::from_settings(&serde_json::json!({"seed": 1})).is_none());
+    }
+}
