@@ -424,7 +424,7 @@ fn the_report_states_the_certificate_and_refuses_a_tampered_one() {
     assert!(words.contains("Certificate(--verify)") && words.contains(&bare(&want)), "no `{want}` in {words}");
 
     type Tamper = fn(&mut serde_json::Value);
-    let cases: [(&str, Tamper, &str); 4] = [
+    let cases: [(&str, Tamper, &str); 5] = [
         (
             "flipped",
             |j| {
@@ -445,7 +445,27 @@ fn the_report_states_the_certificate_and_refuses_a_tampered_one() {
             },
             "verification.design_values holds 31 certificates for 32 points",
         ),
-        ("scope", |j| j["verification"]["scope"] = "all".into(), "scope all without its points list"),
+        (
+            "scope",
+            |j| {
+                j["verification"]["scope"] = "all".into();
+                j["verification"].as_object_mut().unwrap().remove("points");
+            },
+            "scope all without its points list",
+        ),
+        (
+            "a-point-moved",
+            |j| {
+                // With scope all, a point's own certificate; made a list of scope all first.
+                let d = j["verification"]["design_values"].clone();
+                if j["verification"]["scope"] != "all" {
+                    j["verification"]["scope"] = "all".into();
+                    j["verification"]["points"] = d;
+                }
+                j["verification"]["points"][0]["position"] = 99.into();
+            },
+            "verification.points",
+        ),
     ];
     for (name, tamper, needle) in cases {
         let mut t = j.clone();
