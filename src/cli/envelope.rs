@@ -684,21 +684,7 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
             return Err(anyhow::Error::new(e).context(format!("cannot write {}", journal_path.display())));
         }
         let verified = match &fine {
-            Some((fine, scope)) => {
-                let todo = points_to_verify(&cfg, &points, *scope).len();
-                status!(
-                    "verify: re-simulating {todo} {} with the refined discretisation ({})",
-                    match scope {
-                        VerifyScope::Design => "design values",
-                        VerifyScope::All => "grid points",
-                    },
-                    fine.solver.describe()
-                );
-                let bar = points_bar("verify", todo);
-                let certificates = verify_points(fine, &standard, &cfg, &points, *scope, &|_| bar.inc(1))?;
-                bar.finish_and_clear();
-                Some(Verified { scope: *scope, certificates })
-            }
+            Some((fine, scope)) => Some(certify(fine, *scope, &standard, &cfg, &points)?),
             None => None,
         };
         let elapsed = clock.elapsed().as_secs_f64();
@@ -745,6 +731,30 @@ fn run_or_check(a: EnvelopeArgs, check_only: bool) -> Result<ExitCode> {
         );
         Ok(ExitCode::SUCCESS)
     })
+}
+
+/// The `--verify` certificate of an envelope's `points` (made with `cfg` against `standard`) on
+/// `fine`, the refined model, with its status line and progress bar (`envelope` and `merge`).
+pub(crate) fn certify(
+    fine: &slabsettle::solver::Model,
+    scope: VerifyScope,
+    standard: &Standard,
+    cfg: &EnvelopeConfig,
+    points: &[PointResult],
+) -> Result<Verified> {
+    let todo = points_to_verify(cfg, points, scope).len();
+    status!(
+        "verify: re-simulating {todo} {} with the refined discretisation ({})",
+        match scope {
+            VerifyScope::Design => "design values",
+            VerifyScope::All => "grid points",
+        },
+        fine.solver.describe()
+    );
+    let bar = points_bar("verify", todo);
+    let certificates = verify_points(fine, standard, cfg, points, scope, &|_| bar.inc(1))?;
+    bar.finish_and_clear();
+    Ok(Verified { scope, certificates })
 }
 
 /// A progress bar over `len` points on a terminal (hidden otherwise, and with `-q`).

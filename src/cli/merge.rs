@@ -10,7 +10,7 @@ use slabsettle::criteria::Standard;
 use slabsettle::model::{TrackParams, VehicleParams};
 use slabsettle::provenance::{build_id, fnv1a, Provenance};
 use slabsettle::search::samples::DesignStatistic;
-use slabsettle::search::verify::{points_to_verify, refined_model, verify_points, Verified, VerifyScope};
+use slabsettle::search::verify::{refined_model, VerifyScope};
 use slabsettle::search::{shard_indices, shard_of, EnvelopeConfig, PointResult};
 use slabsettle::solver::{Model, SolverParams};
 
@@ -164,7 +164,8 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
             .and_then(|m| slabsettle::search::model_for_grid(&m, &cfg).ok())
             .is_some_and(|(m, grew)| grew == k && m.track == model.track)
     };
-    if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added || !is_the_extension(added)) {
+    let consistent = is_the_extension(added);
+    if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added || !consistent) {
         return Err(InputError(format!(
             "{name}: base_sections_added is {}, but its recorded track of {} base sections is not the grid's extension \
              of a track by that many: the shard was edited or made otherwise, and is not merged",
@@ -243,15 +244,7 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         super::report::check_agrees(&a.out, ("envelope.json", own))?;
     }
     let verified = match &fine {
-        Some((fine, scope, cfg)) => {
-            let todo = points_to_verify(cfg, &points, *scope).len();
-            status!(
-                "verify: re-simulating {todo} point(s) with the refined discretisation ({})",
-                fine.solver.describe()
-            );
-            let certificates = verify_points(fine, &standard, cfg, &points, *scope, &|_| {})?;
-            Some(Verified { scope: *scope, certificates })
-        }
+        Some((fine, scope, cfg)) => Some(super::envelope::certify(fine, *scope, &standard, cfg, &points)?),
         None => None,
     };
     std::fs::create_dir_all(&a.out)?;

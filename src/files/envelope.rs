@@ -972,19 +972,10 @@ mod tests {
         let certificates = pts
             .iter()
             .map(|p| Certificate {
-                speed_km_h: p.speed_km_h,
-                wavelength_m: p.wavelength_m,
-                position: p.position,
-                status: p.status,
-                allowable_amplitude_mm: p.allowable_amplitude_mm,
-                pass_amplitude_mm: Some(p.bracket_lo_mm),
-                refined_passes: Some(true),
                 refined_margin: Some(0.01),
-                fail_amplitude_mm: Some(p.bracket_hi_mm),
-                refined_fails: Some(p.position == 1),
                 refined_failed_criterion: (p.position == 1).then(|| "wheel-load-reduction".into()),
                 refined_margin_above: (p.position != 1).then_some(0.002),
-                agrees: p.position == 1,
+                ..Certificate::of(p, true, p.position == 1)
             })
             .collect();
         let v = Verified { scope: VerifyScope::All, certificates };

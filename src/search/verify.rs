@@ -174,6 +174,29 @@ impl Certificate {
     }
 }
 
+#[cfg(test)]
+impl Certificate {
+    /// The certificate of converged point `p` whose refined runs pass at A* as `passes` says and
+    /// fail at A* + tol as `fails` says, no margins or criterion recorded (tests).
+    pub(crate) fn of(p: &PointResult, passes: bool, fails: bool) -> Self {
+        Self {
+            speed_km_h: p.speed_km_h,
+            wavelength_m: p.wavelength_m,
+            position: p.position,
+            status: p.status,
+            allowable_amplitude_mm: p.allowable_amplitude_mm,
+            pass_amplitude_mm: Some(p.bracket_lo_mm),
+            refined_passes: Some(passes),
+            refined_margin: None,
+            fail_amplitude_mm: Some(p.bracket_hi_mm),
+            refined_fails: Some(fails),
+            refined_failed_criterion: None,
+            refined_margin_above: None,
+            agrees: passes && fails,
+        }
+    }
+}
+
 fn certify(fine: &Model, standard: &Standard, cfg: &EnvelopeConfig, p: &PointResult) -> Result<Certificate, SimError> {
     let (pass_at, fail_at) = match p.status {
         SearchStatus::Converged => (Some(p.bracket_lo_mm), Some(p.bracket_hi_mm)),
@@ -278,23 +301,8 @@ mod tests {
             point(200.0, 20.0, 1, 5.0),
             point(200.0, 20.0, 2, 9.0),
         ];
-        let cert = |p: &PointResult, agrees: bool| Certificate {
-            speed_km_h: p.speed_km_h,
-            wavelength_m: p.wavelength_m,
-            position: p.position,
-            status: p.status,
-            allowable_amplitude_mm: p.allowable_amplitude_mm,
-            pass_amplitude_mm: Some(p.bracket_lo_mm),
-            refined_passes: Some(agrees),
-            refined_margin: None,
-            fail_amplitude_mm: Some(p.bracket_hi_mm),
-            refined_fails: Some(true),
-            refined_failed_criterion: None,
-            refined_margin_above: None,
-            agrees,
-        };
         // Reversed, so that the order must come from the design points.
-        let all: Vec<Certificate> = pts.iter().rev().map(|p| cert(p, p.position == 2)).collect();
+        let all: Vec<Certificate> = pts.iter().rev().map(|p| Certificate::of(p, p.position == 2, true)).collect();
         let d: Vec<(f64, u32, bool)> =
             design_certificates(&cfg, &pts, &all).iter().map(|c| (c.wavelength_m, c.position, c.agrees)).collect();
         assert_eq!(d, vec![(8.0, 2, true), (20.0, 1, false)]);
