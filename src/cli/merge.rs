@@ -152,19 +152,15 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         .into());
     }
     let added = first.base_sections_added;
-    let is_the_extension = |k: usize| {
-        let n = model.track.layout.base_sections;
-        if k >= n {
-            return false;
-        }
+    let n = model.track.layout.base_sections;
+    let consistent = added < n && {
         let mut base = model.track.clone();
-        base.layout.base_sections = n - k;
+        base.layout.base_sections = n - added;
         Model::new(model.vehicle.clone(), base, model.solver.clone())
             .ok()
             .and_then(|m| slabsettle::search::model_for_grid(&m, &cfg).ok())
-            .is_some_and(|(m, grew)| grew == k && m.track == model.track)
+            .is_some_and(|(m, grew)| grew == added && m.track == model.track)
     };
-    let consistent = is_the_extension(added);
     if let Some((name, s)) = shards.iter().find(|(_, s)| s.base_sections_added != added || !consistent) {
         return Err(InputError(format!(
             "{name}: base_sections_added is {}, but its recorded track of {} base sections is not the grid's extension \
