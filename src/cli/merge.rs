@@ -152,10 +152,10 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
         .into());
     }
     let added = first.base_sections_added;
-    let n = model.track.layout.base_sections;
-    let consistent = added < n && {
+    let sections = model.track.layout.base_sections;
+    let consistent = added < sections && {
         let mut base = model.track.clone();
-        base.layout.base_sections = n - added;
+        base.layout.base_sections = sections - added;
         Model::new(model.vehicle.clone(), base, model.solver.clone())
             .ok()
             .and_then(|m| slabsettle::search::model_for_grid(&m, &cfg).ok())
